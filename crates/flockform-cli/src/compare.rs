@@ -4,6 +4,7 @@
 use crate::BadInput;
 use anyhow::Context;
 use flockform::experiment::{self, RunRecord};
+use flockform::guidance::GuidanceMode;
 use flockform::methods::METHOD_NAMES;
 use flockform::render;
 use flockform::scenario::{self, Overrides, ScenarioError};
@@ -16,6 +17,7 @@ pub fn compare(
     methods: &[String],
     seeds: u64,
     first_seed: u64,
+    guidance: Option<GuidanceMode>,
     out: &Path,
 ) -> anyhow::Result<()> {
     let bad = |m: String| anyhow::Error::new(BadInput(m));
@@ -58,8 +60,9 @@ pub fn compare(
                 method: Some(m.clone()),
                 seed: Some(seed),
                 agents: None,
+                guidance,
             });
-            let problems = scenario::validate(&s);
+            let problems = scenario::check(&s);
             if !problems.is_empty() {
                 let e = ScenarioError::Invalid {
                     file: format!("{label} (method {m}, seed {seed})"),
@@ -77,6 +80,7 @@ pub fn compare(
             method: Some(method.into()),
             seed: Some(seed),
             agents: None,
+            guidance,
         })
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;

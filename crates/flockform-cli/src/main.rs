@@ -24,6 +24,7 @@ mod output;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use flockform::guidance::GuidanceMode;
 use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -58,6 +59,10 @@ enum Command {
         /// Number of agents (overrides the scenario's `agents`).
         #[arg(long)]
         agents: Option<usize>,
+        /// Route guidance: `route` (default) or `none` (the paper's reactive
+        /// mode, heading for the goal's bearing); overrides `[guidance] mode`.
+        #[arg(long, value_name = "MODE", value_parser = parse_guidance)]
+        guidance: Option<GuidanceMode>,
         /// Output folder (default: out/<scenario>-<method>-seed<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -104,6 +109,9 @@ enum Command {
         /// Generator parameter NAME=VALUE (repeatable; see `flockform scenarios`).
         #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
         params: Vec<(String, String)>,
+        /// Route guidance for every run: `route` or `none` (default: the scenario's).
+        #[arg(long, value_name = "MODE", value_parser = parse_guidance)]
+        guidance: Option<GuidanceMode>,
         /// Output folder (default: out/compare-<scenario>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -213,6 +221,16 @@ fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
 }
 
 /// Parses `NAME=VALUE`.
+fn parse_guidance(s: &str) -> Result<GuidanceMode, String> {
+    match s {
+        "route" => Ok(GuidanceMode::Route),
+        "none" => Ok(GuidanceMode::None),
+        _ => Err(format!(
+            "`{s}` is not a guidance mode: use `route` or `none`"
+        )),
+    }
+}
+
 fn parse_param(s: &str) -> Result<(String, String), String> {
     match s.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
@@ -231,7 +249,7 @@ fn load_checked(
 ) -> anyhow::Result<scenario::Scenario> {
     let (sc, label) = scenario::load_with(arg, params, o.seed).map_err(bad)?;
     let sc = sc.with(&o);
-    let problems = scenario::validate(&sc);
+    let problems = scenario::check(&sc);
     if problems.is_empty() {
         Ok(sc)
     } else {
@@ -254,6 +272,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             method,
             seed,
             agents,
+            guidance,
             out,
             threads,
             record_every,
@@ -269,6 +288,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     method,
                     seed,
                     agents,
+                    guidance,
                 },
             )?;
             let drawing = render || !no_render;
@@ -295,6 +315,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             seeds,
             first_seed,
             params,
+            guidance,
             out,
             threads,
         } => {
@@ -303,7 +324,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 .file_stem()
                 .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{stem}")));
-            compare::compare(&scenario, &params, &methods, seeds, first_seed, &out)
+            compare::compare(
+                &scenario, &params, &methods, seeds, first_seed, guidance, &out,
+            )
         }
         Command::Bench {
             scenario,
@@ -320,6 +343,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     method,
                     seed: None,
                     agents,
+                    guidance: None,
                 },
             )?;
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -380,6 +404,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Validate { file } => {
             let (sc, label) = scenario::load(&file).map_err(bad)?;
+            let problems = scenario::route_problems(&sc);
+            if !problems.is_empty() {
+                return Err(bad(ScenarioError::Invalid {
+                    file: label,
+                    problems,
+                }));
+            }
             say!(
                 "{label}: ok ({} agents, method {}, {} obstacles)",
                 sc.agents,

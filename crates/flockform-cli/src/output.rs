@@ -55,6 +55,8 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     if rec.frames.last().is_none_or(|f| f.step != sim.steps()) {
         rec.frames.push(sim.frame());
     }
+    // Routes re-planned during the run join the first one.
+    rec.routes = sim.routes();
     let wall_s = wall.elapsed().as_secs_f64();
 
     let c = sim.counters();
@@ -95,6 +97,17 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
         summary["agent_steps_outside_boundary"] = json!(c.agent_steps_outside_boundary);
         summary["max_outside_at_once"] = json!(c.max_outside_at_once);
     }
+    // Route guidance: the mode, and per group the first route's length and
+    // the re-plans (stalled progress, or the group left the corridor).
+    summary["guidance"] = json!({
+        "mode": sc.guidance.mode,
+        "groups": sim.route_stats().iter().map(|r| r.map(|r| json!({
+            "route_length_m": r.route_length,
+            "replans": r.replans_stalled + r.replans_strayed,
+            "replans_stalled": r.replans_stalled,
+            "replans_strayed": r.replans_strayed,
+        }))).collect::<Vec<_>>(),
+    });
     // Every metric of docs/METRICS.md, and its time series.
     summary["metrics"] = serde_json::to_value(collector.finish(&sim))?;
     write_file(&out.join("timeseries.csv"), &collector.series().to_csv())?;

@@ -8,6 +8,7 @@
 pub mod experiment;
 pub mod formation;
 pub mod geometry;
+pub mod guidance;
 pub mod math;
 pub mod methods;
 pub mod metrics;

@@ -19,6 +19,7 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
                 method: Some(m.into()),
                 seed: Some(seed),
                 agents: None,
+                guidance: Some(flockform::guidance::GuidanceMode::None),
             });
             assert!(scenario::validate(&sc).is_empty());
             sc

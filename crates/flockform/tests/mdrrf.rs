@@ -1,4 +1,5 @@
-//! The paper's method in whole runs: MDRRF-LS and MDRRF-CC against FRF.
+//! The paper's method in whole runs: MDRRF-LS and MDRRF-CC against FRF, in
+//! the paper's own reactive mode (no route guidance), as the paper ran them.
 
 use flockform::scenario::{self, Overrides};
 use flockform::sim::Simulation;
@@ -8,6 +9,7 @@ fn run(name: &str, method: &str, seed: u64) -> Simulation {
     let sc = sc.with(&Overrides {
         method: Some(method.into()),
         seed: Some(seed),
+        guidance: Some(flockform::guidance::GuidanceMode::None),
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());

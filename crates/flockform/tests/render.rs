@@ -1,5 +1,6 @@
 //! Render module: real content checks on a small synthetic world and run.
 
+use flockform::guidance::RouteSample;
 use flockform::math::{Aabb, PI, Real, Vec2, v2};
 use flockform::render::*;
 use flockform::sim::record::{AgentSample, BoundaryKind, Frame, GroupSample, Recording};
@@ -81,6 +82,19 @@ fn recording() -> Recording {
         sensing: (0.3, 0.2),
         goals: vec![(v2(9.4, 2.5), 0.4); 3],
         frames,
+        // A first route, and a re-plan at t = 1.5 s with one more vertex.
+        routes: vec![
+            RouteSample {
+                t: 0.0,
+                group: 0,
+                points: vec![v2(0.5, 2.5), v2(5.0, 4.0), v2(9.4, 2.5)],
+            },
+            RouteSample {
+                t: 1.5,
+                group: 0,
+                points: vec![v2(4.0, 3.0), v2(6.0, 4.2), v2(8.0, 4.0), v2(9.4, 2.5)],
+            },
+        ],
     }
 }
 
@@ -206,6 +220,17 @@ fn snapshot_svg_has_one_element_per_thing_per_layer() {
         "identical goals drawn once"
     );
     assert!(svg.contains("t = 1.0 s"));
+    // The route in effect at t = 1.0 s (the first: one inner vertex dot).
+    let route = group(&svg, "route").expect("route layer");
+    assert_eq!(route.matches("<polyline").count(), 1);
+    assert_eq!(route.matches("<circle").count(), 1);
+    assert!(route.contains("stroke-dasharray"), "routes are dashed");
+    // After the re-plan the new route is drawn instead.
+    let later = snapshot(&w, &rec, N_FRAMES - 1, &SnapshotOptions::default()).to_svg();
+    assert_eq!(
+        group(&later, "route").unwrap().matches("<circle").count(),
+        2
+    );
 
     // Spline boundaries are dotted; layers switch off.
     let mut rec2 = rec.clone();
@@ -213,6 +238,7 @@ fn snapshot_svg_has_one_element_per_thing_per_layer() {
     let mut opts = SnapshotOptions::default();
     opts.style.layers.sensors = false;
     opts.style.layers.trails = false;
+    opts.style.layers.route = false;
     let svg2 = snapshot(&w, &rec2, 10, &opts).to_svg();
     assert!(
         group(&svg2, "boundary")
@@ -225,6 +251,7 @@ fn snapshot_svg_has_one_element_per_thing_per_layer() {
             .contains("stroke-dasharray")
     );
     assert!(!svg2.contains("id=\"sensors\"") && !svg2.contains("id=\"trails\""));
+    assert!(!svg2.contains("id=\"route\""));
 }
 
 #[test]
@@ -333,6 +360,7 @@ fn replay_html_is_self_contained_and_embeds_the_run() {
         "layer-boundary",
         "layer-sensors",
         "layer-refs",
+        "layer-route",
         "window.flockform",
         "drawnAgents",
     ] {
@@ -354,6 +382,9 @@ fn replay_html_is_self_contained_and_embeds_the_run() {
         (a[6].as_f64().unwrap() - p.x).abs() < 1e-4 && (a[7].as_f64().unwrap() - p.y).abs() < 1e-4
     );
     assert_eq!(frames[20]["g"][0]["k"], "ls-fit");
+    let routes = data["routes"].as_array().unwrap();
+    assert_eq!(routes.len(), 2);
+    assert_eq!(routes[1]["p"].as_array().unwrap().len(), 8);
 }
 
 #[test]

@@ -222,7 +222,17 @@ impl GroupMethod for Boids {
                 .filter(|&&j| j as usize != i)
                 .map(|&j| poses[j as usize]);
             let r = rules(&me, others, &self.params, self.v_a);
-            *g = Guidance::Velocity(self.desired(normalize_or(to, Vec2::ZERO), dist, &r));
+            // With route guidance the goal term seeks the agent's look-ahead
+            // point on the group's route until the route's end is near.
+            let seek = ctx
+                .guide
+                .map_or(self.goals[i], |guide| guide.aim_for(me.p, self.goals[i]));
+            let to_seek = seek - me.p;
+            *g = Guidance::Velocity(self.desired(
+                normalize_or(to_seek, Vec2::ZERO),
+                to_seek.length(),
+                &r,
+            ));
         }
         self.settled = all_in;
         if !poses.is_empty() {

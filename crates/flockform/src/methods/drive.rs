@@ -2,7 +2,7 @@
 //! slow to v ≤ 0.5 s⁻¹·distance, turn to the goal heading within 0.3 m,
 //! stop within 2 cm. Shared by every method that moves a frame.
 
-use crate::math::{Pose, Real, Vec2, angle_of, wrap_angle};
+use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the formation's own motion.
@@ -54,13 +54,20 @@ pub fn approach_speed(dist: Real, p: &DriveParams) -> Real {
     p.approach_gain * dist
 }
 
-/// Moves a frame straight toward `goal` (FRF): heading turns toward the
-/// bearing to the goal (toward the goal heading within `align_radius`);
-/// speed is `v_max` capped so no point at distance `rho` from the centre
-/// moves faster than `v_cap` (m/s).
+/// Moves a frame straight toward `toward` (FRF: the goal itself, or the
+/// look-ahead point of its route), then onto `goal` once within
+/// `align_radius` of it. Heading (ALGORITHM §6): the frame keeps its
+/// heading and translates, and turns to the goal heading only within
+/// `align_radius`; with `turn_to_travel` (route guidance) it turns toward
+/// its direction of travel instead, so a rigid frame follows a route's
+/// bends. Speed is `v_max`, capped so no point at distance `rho` from the
+/// centre moves faster than `v_cap` (m/s).
+#[allow(clippy::too_many_arguments)]
 pub fn step_straight(
     frame: &mut Pose,
     goal: &Pose,
+    toward: Vec2,
+    turn_to_travel: bool,
     v_max: Real,
     v_cap: Real,
     rho: Real,
@@ -69,10 +76,14 @@ pub fn step_straight(
 ) -> DriveStep {
     let to_goal = goal.p - frame.p;
     let dist = to_goal.length();
-    let target = if dist < p.align_radius {
+    let near = dist < p.align_radius;
+    let to_aim = if near { to_goal } else { toward - frame.p };
+    let target = if near {
         goal.theta
+    } else if turn_to_travel {
+        angle_of(to_aim)
     } else {
-        angle_of(to_goal)
+        frame.theta
     };
     let psi_rate = turn_rate(frame.theta, target, p);
     let heading_done = wrap_angle(goal.theta - frame.theta).abs() < 1e-3;
@@ -97,11 +108,7 @@ pub fn step_straight(
         .min(approach_speed(dist, p))
         .min((v_cap - psi_rate.abs() * rho).max(0.0))
         .min(dist / dt);
-    let dir = if dist > 0.0 {
-        to_goal / dist
-    } else {
-        Vec2::ZERO
-    };
+    let dir = normalize_or(to_aim, Vec2::ZERO);
     frame.p += dir * speed * dt;
     frame.theta = wrap_angle(frame.theta + psi_rate * dt);
     DriveStep {

@@ -1,6 +1,9 @@
 //! The paper's baseline (§III, ALGORITHM §6): a fixed reference frame. The
 //! reference points sit in a rigid nominal ellipse whose centre moves
-//! straight to the goal at v_f; no sensor network, no morphing, no boundary.
+//! straight to the goal at v_f, keeping its heading until it is near the
+//! goal (ALGORITHM §6); no sensor network, no morphing, no boundary. With
+//! route guidance it moves toward the route's look-ahead point instead and
+//! turns to its direction of travel.
 
 use super::drive::{DriveParams, step_straight};
 use super::{GroupContext, GroupMethod};
@@ -93,6 +96,8 @@ impl GroupMethod for Frf {
             let s = step_straight(
                 &mut self.frame,
                 &self.goal,
+                ctx.aim.unwrap_or(self.goal.p),
+                ctx.aim.is_some(),
                 self.v_f,
                 0.95 * self.v_a,
                 self.rho,
@@ -116,6 +121,9 @@ impl GroupMethod for Frf {
     }
     fn settled(&self) -> bool {
         self.settled
+    }
+    fn guide_point(&self, _poses: &[Pose]) -> Vec2 {
+        self.frame.p
     }
     fn sample(&self, out: &mut GroupSample) {
         out.center = self.frame.p;

@@ -281,15 +281,23 @@ impl Mdrrf {
 
     /// Moves the virtual unicycle one step (ALGORITHM §3 "Formation steering").
     #[allow(clippy::needless_range_loop)] // sensors are indexed 0..8 across several arrays
-    fn steer(&mut self, dt: Real) {
-        let target = self.target();
+    fn steer(&mut self, dt: Real, aim: Option<Vec2>) {
+        // With route guidance the look-ahead point replaces the goal (and
+        // the waypoints, which the route already passes through).
+        let (target, waypoints_done) = match aim {
+            Some(q) => (q, true),
+            None => {
+                let t = self.target();
+                (t, self.waypoint >= self.p.waypoints.len())
+            }
+        };
         let p = &self.p;
         let psi_hat = self.frame.heading();
         let to_goal = self.goal.p - self.frame.p;
         let dist_goal = to_goal.length();
         let rho = self.rho();
         // Final approach: translate straight onto the goal while turning to its heading.
-        if dist_goal < self.drive.align_radius && self.waypoint >= p.waypoints.len() {
+        if dist_goal < self.drive.align_radius && waypoints_done {
             let psi_rate = turn_rate(self.frame.theta, self.goal.theta, &self.drive);
             if dist_goal <= self.drive.stop_radius {
                 self.frame.p = self.goal.p;
@@ -445,7 +453,7 @@ impl GroupMethod for Mdrrf {
         self.pinched = status.pinched;
         self.area_ratio = status.area_ratio;
         if !self.settled {
-            self.steer(ctx.dt);
+            self.steer(ctx.dt, ctx.aim);
         }
         self.fit_boundary();
         self.prev_refs.clone_from(&self.refs);
@@ -479,6 +487,9 @@ impl GroupMethod for Mdrrf {
     }
     fn settled(&self) -> bool {
         self.settled
+    }
+    fn guide_point(&self, _poses: &[Pose]) -> Vec2 {
+        self.frame.p
     }
     fn crossing_offsets(&self) -> Option<(Real, Real)> {
         Mdrrf::crossing_offsets(self)

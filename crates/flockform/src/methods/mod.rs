@@ -10,6 +10,7 @@ pub mod frf;
 pub mod mdrrf;
 pub mod olfati_saber;
 
+use crate::guidance::RouteGuide;
 use crate::math::{Pose, Real, Vec2};
 use crate::planner::{Guidance, Shaping};
 use crate::robot::RobotParams;
@@ -35,6 +36,12 @@ pub struct GroupContext<'a> {
     pub speeds: &'a [Real],
     /// Robot parameters.
     pub robot: &'a RobotParams,
+    /// With route guidance: the look-ahead point the group heads for
+    /// instead of its goal (ALGORITHM §7b), m. `None`: the paper's mode.
+    pub aim: Option<Vec2>,
+    /// With route guidance: the group's route, for methods that steer each
+    /// agent along it ([`RouteGuide::aim_for`]).
+    pub guide: Option<&'a RouteGuide>,
 }
 
 /// A group method: formation planning above the per-agent planner.
@@ -55,6 +62,11 @@ pub trait GroupMethod: Send + Sync {
     }
     /// Whether the formation has reached its goal pose and stopped.
     fn settled(&self) -> bool;
+    /// The point route guidance tracks along the route, m: the formation
+    /// centre for methods with a frame, the agents' centroid otherwise.
+    fn guide_point(&self, poses: &[Pose]) -> Vec2 {
+        centroid(poses)
+    }
     /// Copies the drawable state into `out` (for recording only).
     fn sample(&self, out: &mut GroupSample);
     /// Current crossing offsets of the boundary's two curves at the front
@@ -64,6 +76,14 @@ pub trait GroupMethod: Send + Sync {
     fn crossing_offsets(&self) -> Option<(Real, Real)> {
         None
     }
+}
+
+/// Centroid of the agents' positions, m (the origin for none).
+pub fn centroid(poses: &[Pose]) -> Vec2 {
+    if poses.is_empty() {
+        return Vec2::ZERO;
+    }
+    poses.iter().map(|q| q.p).sum::<Vec2>() / poses.len() as Real
 }
 
 /// Records a flock without a frame or boundary (boids, Olfati-Saber): its

@@ -395,8 +395,12 @@ impl OlfatiSaber {
             u_beta += sigma_grad(z, eps) * (pr.c1_beta * phi_beta(s, k.d_beta, pr.h_beta));
             u_beta += (b.p / l - p) * (pr.c2_beta * bump(s / k.d_beta, pr.h_beta));
         }
-        // γ-agent: the goal point, at rest.
-        let u_gamma = -sigma1_v(q - self.goals[i] / l) * pr.c1_gamma - p * pr.c2_gamma;
+        // γ-agent: the goal point, at rest; with route guidance the agent's
+        // look-ahead point on the group's route until the route's end is near.
+        let gamma = ctx
+            .guide
+            .map_or(self.goals[i], |guide| guide.aim_for(me.p, self.goals[i]));
+        let u_gamma = -sigma1_v(q - gamma / l) * pr.c1_gamma - p * pr.c2_gamma;
         (u_alpha + u_beta + u_gamma) * l
     }
 }
@@ -581,6 +585,8 @@ mod tests {
             poses: &poses,
             speeds: &speeds,
             robot: &robot,
+            aim: None,
+            guide: None,
         };
         m.index.rebuild(&poses);
         let u = m.accel(&ctx, 0);

@@ -160,5 +160,6 @@ pub fn tunnel_run(
         sensing: (0.3, 0.2),
         goals,
         frames,
+        routes: Vec::new(),
     }
 }

@@ -101,6 +101,7 @@ pub fn replay_data(world: &World, rec: &Recording, opts: &HtmlOptions) -> Value 
         "body": [rec.body.0, rec.body.1],
         "goals": rec.goals.iter().map(|(c, r)| json!([r4(c.x), r4(c.y), r4(*r)])).collect::<Vec<_>>(),
         "frames": frames,
+        "routes": rec.routes.iter().map(|r| json!({ "t": r4(r.t), "g": r.group, "p": flat(&r.points) })).collect::<Vec<_>>(),
     })
 }
 
@@ -167,6 +168,7 @@ const HEAD: &str = r##"<!DOCTYPE html>
     <option value="2">2×</option><option value="4">4×</option><option value="8">8×</option><option value="16">16×</option>
   </select></label>
   <label><input type="checkbox" id="layer-trails" checked> trails</label>
+  <label><input type="checkbox" id="layer-route" checked> route</label>
   <label><input type="checkbox" id="layer-boundary" checked> boundary</label>
   <label><input type="checkbox" id="layer-sensors" checked> sensors</label>
   <label><input type="checkbox" id="layer-refs" checked> reference points</label>
@@ -199,12 +201,12 @@ const SCRIPT: &str = r##"(function () {
     var slider = document.getElementById("scrub"), timeEl = document.getElementById("time");
     var playBtn = document.getElementById("play"), speedSel = document.getElementById("speed");
     var tip = document.getElementById("tip");
-    var layers = { trails: true, boundary: true, sensors: true, refs: true, nodes: true };
+    var layers = { trails: true, route: true, boundary: true, sensors: true, refs: true, nodes: true };
     var st = { t: F.length ? F[0].t : 0, fi: 0, playing: false, speed: 1, last: null, drawn: [] };
     var view = { s: 1, ox: 0, oy: 0, w: 800, h: 400 };
     var C = { obstacle: "#969696", obstacleEdge: "#5a5a5a", frame: "#3c3c3c", goal: "#28963c", boundary: "#1e3cc8",
       node: "#141414", sensor: "#6eaa6e", blocked: "#dc1e1e", ref: "#aa3caa", agent: "#286edc", outside: "#f08c14",
-      arrived: "#1ea046", edge: "#0a1432", trail: "40,110,220" };
+      arrived: "#1ea046", edge: "#0a1432", trail: "40,110,220", route: "#e67800" };
 
     function layout() {
       var bw = Math.max(B[2] - B[0], 1e-9), bh = Math.max(B[3] - B[1], 1e-9);
@@ -279,10 +281,24 @@ const SCRIPT: &str = r##"(function () {
       }
     }
 
+    function routeAt(gi, t) {
+      var R = D.routes || [], best = null;
+      for (var k = 0; k < R.length; k++) if (R[k].g === gi && R[k].t <= t + 1e-9) best = R[k];
+      return best;
+    }
+
     function drawGroups(f, u) {
       var gi, g, i, p;
       for (gi = 0; gi < f.g.length; gi++) {
         g = f.g[gi];
+        var rt = layers.route ? routeAt(gi, f.t) : null;
+        if (rt && rt.p.length >= 4) {
+          ctx.strokeStyle = ctx.fillStyle = C.route; ctx.lineWidth = 1.6 * u; ctx.setLineDash([7 * u, 4 * u]);
+          poly(rt.p, false); ctx.stroke(); ctx.setLineDash([]);
+          for (i = 2; i + 3 < rt.p.length; i += 2) {
+            p = px(rt.p[i], rt.p[i + 1]); ctx.beginPath(); ctx.arc(p[0], p[1], 2.0 * u, 0, 2 * Math.PI); ctx.fill();
+          }
+        }
         if (layers.boundary && g.b.length >= 4 && g.k !== "none") {
           ctx.strokeStyle = C.boundary; ctx.lineCap = "round";
           if (g.k === "spline") { ctx.setLineDash([0.01, 5 * u]); ctx.lineWidth = 2.6 * u; }
@@ -376,7 +392,7 @@ const SCRIPT: &str = r##"(function () {
     slider.addEventListener("input", function () { setTime(F[Number(slider.value)].t); });
     playBtn.addEventListener("click", function () { setPlaying(!st.playing); });
     speedSel.addEventListener("change", function () { st.speed = Number(speedSel.value) || 1; });
-    ["trails", "boundary", "sensors", "refs", "nodes"].forEach(function (k) {
+    ["trails", "route", "boundary", "sensors", "refs", "nodes"].forEach(function (k) {
       var el = document.getElementById("layer-" + k);
       el.addEventListener("change", function () { layers[k] = el.checked; draw(); });
     });

@@ -56,6 +56,8 @@ pub mod palette {
     pub const BOUNDARY: Rgba = Rgba::rgb(30, 60, 200);
     /// Control nodes.
     pub const NODE: Rgba = Rgba::rgb(20, 20, 20);
+    /// Guidance route.
+    pub const ROUTE: Rgba = Rgba::rgb(230, 120, 0);
     /// Free sensor rays.
     pub const SENSOR: Rgba = Rgba::rgb(110, 170, 110);
     /// Blocked sensor rays.

@@ -16,6 +16,8 @@ pub struct Layers {
     pub trails: bool,
     /// Formation boundaries.
     pub boundary: bool,
+    /// Guidance routes.
+    pub route: bool,
     /// Control nodes.
     pub nodes: bool,
     /// Sensor rays.
@@ -35,6 +37,7 @@ impl Default for Layers {
             goals: true,
             trails: true,
             boundary: true,
+            route: true,
             nodes: true,
             sensors: true,
             refs: true,
@@ -279,6 +282,21 @@ pub fn dynamic_items(
             "trails",
             trail_items(rec, fi, view, style.trail_seconds, ui),
         ));
+    }
+    if layers.route {
+        let mut items = Vec::new();
+        let st = Stroke::dashed(palette::ROUTE, 1.6 * ui, &[7.0 * ui, 4.0 * ui]);
+        for gi in 0..frame.groups.len() {
+            let Some(r) = rec.route_at(gi, frame.t) else {
+                continue;
+            };
+            let pts: Vec<Px> = r.points.iter().map(|&p| view.px(p)).collect();
+            for &p in &pts[1..pts.len().saturating_sub(1)] {
+                items.push(Item::circle(p, 2.0 * ui, Style::fill(palette::ROUTE)));
+            }
+            items.push(Item::polyline(pts, st.clone()));
+        }
+        out.push(layer("route", items));
     }
     if layers.boundary {
         let mut items = Vec::new();

@@ -603,6 +603,7 @@ fn scenario(
         robot: Default::default(),
         planner: Default::default(),
         method: MethodSpec::default(),
+        guidance: Default::default(),
     }
 }
 

@@ -15,6 +15,7 @@ pub use error::{Problem, ScenarioError};
 pub use schema::*;
 
 use crate::geometry::polygon_area;
+use crate::guidance::{ClearanceGrid, GuidanceMode, NoRoute, RouteGuide, SearchSpec};
 use crate::math::{Aabb, Pose, Vec2, rotate, v2};
 use crate::methods::drive::DriveParams;
 use crate::methods::{
@@ -44,6 +45,10 @@ pub const BUILTINS: &[Builtin] = &[
     Builtin {
         name: "corridor",
         source: include_str!("../../../../scenarios/corridor.toml"),
+    },
+    Builtin {
+        name: "hairpin",
+        source: include_str!("../../../../scenarios/hairpin.toml"),
     },
 ];
 
@@ -715,6 +720,33 @@ pub fn validate(sc: &Scenario) -> Vec<Problem> {
         1.0,
         false,
     );
+    let gp = &sc.guidance;
+    c.range("guidance.resolution", gp.resolution, 0.01, 1.0, true);
+    c.range("guidance.margin", gp.margin, 0.0, 5.0, true);
+    c.range("guidance.lookahead", gp.lookahead, 0.0, 100.0, true);
+    c.range(
+        "guidance.clearance_weight",
+        gp.clearance_weight,
+        0.0,
+        100.0,
+        true,
+    );
+    c.range("guidance.stall_time", gp.stall_time, 0.0, 1e4, false);
+    c.range(
+        "guidance.stall_progress",
+        gp.stall_progress,
+        0.0,
+        100.0,
+        true,
+    );
+    c.range("guidance.corridor", gp.corridor, 0.0, 100.0, true);
+    if gp.max_replans > 1000 {
+        c.push(
+            "guidance.max_replans",
+            format!("{} re-plans is out of range", gp.max_replans),
+            "valid range is 0–1000",
+        );
+    }
     // Impossible starts and goals: only when the geometry itself is sound.
     if c.0.is_empty() && f_ok && body_ok {
         let world = build_world(sc);
@@ -760,6 +792,41 @@ pub fn validate(sc: &Scenario) -> Vec<Problem> {
         }
     }
     c.0
+}
+
+/// [`validate`], then — when that finds nothing and the scenario's
+/// guidance plans routes — whether a route exists at the formation's
+/// smallest admissible width ([`route_problems`]). What `run`, `validate`
+/// and `compare` check after command-line overrides.
+pub fn check(sc: &Scenario) -> Vec<Problem> {
+    let problems = validate(sc);
+    if problems.is_empty() {
+        route_problems(sc)
+    } else {
+        problems
+    }
+}
+
+/// Whether a valid scenario's formation has a route from its start to its
+/// goal (empty when it has, or when guidance is off): a problem naming
+/// where the way is blocked and how wide the narrowest gap is.
+pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
+    if sc.guidance.mode != GuidanceMode::Route {
+        return Vec::new();
+    }
+    let world = build_world(sc);
+    let grid = ClearanceGrid::build(&world, sc.guidance.resolution, sc.route_search().need);
+    let start = vec(sc.start.position);
+    let goal = vec(sc.goal.position);
+    match sc.route_guide(Arc::new(grid), start, goal) {
+        Ok(_) => Vec::new(),
+        Err(e) => vec![Problem {
+            path: "goal.position".into(),
+            line: None,
+            message: e.to_string(),
+            hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
+        }],
+    }
 }
 
 /// The first pair of non-adjacent polygon edges that cross, if any.
@@ -840,6 +907,8 @@ pub struct Overrides {
     pub seed: Option<u64>,
     /// Number of agents.
     pub agents: Option<usize>,
+    /// Route guidance mode.
+    pub guidance: Option<GuidanceMode>,
 }
 
 impl Scenario {
@@ -859,7 +928,66 @@ impl Scenario {
         if let Some(n) = o.agents {
             self.agents = n;
         }
+        if let Some(g) = o.guidance {
+            self.guidance.mode = g;
+        }
         self
+    }
+
+    /// The route search this scenario's formation needs: clearance at least
+    /// its smallest admissible half-width (the side nodes' floor plus the
+    /// morphing margin m_c) plus `guidance.margin`, preferring the nominal
+    /// half-width b_f. One rule for every method, so all follow the same
+    /// route.
+    pub fn route_search(&self) -> SearchSpec {
+        let (a_f, b_f) = (self.formation.a_f, self.formation.b_f);
+        let morph = &self.method.mdrrf.morph;
+        SearchSpec {
+            need: morph.floor_frac * a_f.min(b_f) + morph.m_c + self.guidance.margin,
+            prefer: b_f,
+            weight: self.guidance.clearance_weight,
+            relax_radius: a_f.max(b_f),
+            near_need: self.robot.body_reach(),
+        }
+    }
+
+    /// Plans this scenario's route from `start` to `goal` (m) on `grid`,
+    /// through the optional waypoints (`method.mdrrf.waypoints`).
+    pub fn route_guide(
+        &self,
+        grid: Arc<ClearanceGrid>,
+        start: Vec2,
+        goal: Vec2,
+    ) -> Result<RouteGuide, NoRoute> {
+        let (a_f, b_f) = (self.formation.a_f, self.formation.b_f);
+        let gp = &self.guidance;
+        let lookahead = if gp.lookahead > 0.0 {
+            gp.lookahead
+        } else {
+            a_f
+        };
+        let corridor = if gp.corridor > 0.0 {
+            gp.corridor
+        } else {
+            a_f.max(b_f)
+        };
+        let via = self
+            .method
+            .mdrrf
+            .waypoints
+            .iter()
+            .map(|&w| vec(w))
+            .collect();
+        RouteGuide::new(
+            grid,
+            self.route_search(),
+            gp.clone(),
+            lookahead,
+            corridor,
+            start,
+            via,
+            goal,
+        )
     }
 
     /// The scenario as TOML text.
@@ -877,9 +1005,22 @@ impl Scenario {
         let poses = jittered_starts(&world, &self.robot, &layout, start, &self.jitter, self.seed);
         let goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
         let method = self.make_method(start, goal, &goals);
+        // Validation has planned this route once already; a scenario that
+        // was never validated runs without guidance rather than panicking.
+        let guide = (self.guidance.mode == GuidanceMode::Route)
+            .then(|| {
+                let grid = Arc::new(ClearanceGrid::build(
+                    &*world,
+                    self.guidance.resolution,
+                    self.route_search().need,
+                ));
+                self.route_guide(grid, start.p, goal.p).ok()
+            })
+            .flatten();
         let groups = vec![Group {
             method,
             agents: 0..n,
+            guide,
         }];
         let cfg = SimConfig {
             dt: self.dt,

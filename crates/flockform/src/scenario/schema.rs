@@ -2,6 +2,7 @@
 //! here; unknown fields are rejected. Units: metres, seconds, degrees for
 //! angles written by people (converted to radians when built).
 
+use crate::guidance::GuidanceParams;
 use crate::methods::MdrrfParams;
 use crate::methods::boids::BoidsParams;
 use crate::methods::drive::DriveParams;
@@ -53,6 +54,10 @@ pub struct Scenario {
     /// Group method and its parameters.
     #[serde(default)]
     pub method: MethodSpec,
+    /// Route guidance (`[guidance]`; beyond the paper, ALGORITHM §7b):
+    /// `mode = "route"` (default) or `"none"` (the paper's goal bearing).
+    #[serde(default)]
+    pub guidance: GuidanceParams,
 }
 
 fn default_name() -> String {

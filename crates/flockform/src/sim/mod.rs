@@ -11,6 +11,7 @@ pub mod record;
 mod sense;
 
 use crate::geometry::ellipses_overlap;
+use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
 use crate::methods::{GroupContext, GroupMethod};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, plan};
@@ -52,6 +53,8 @@ pub struct Group {
     pub method: Box<dyn GroupMethod>,
     /// Agent ids of the group (contiguous).
     pub agents: Range<usize>,
+    /// Route guidance for the group (`None`: the paper's goal-bearing mode).
+    pub guide: Option<RouteGuide>,
 }
 
 /// Something that happened during a run.
@@ -219,6 +222,10 @@ impl Simulation {
         // Phase 0: group methods plan their frames from the snapshot.
         for g in &mut self.groups {
             let r = g.agents.clone();
+            let aim = g.guide.as_mut().map(|guide| {
+                let c = g.method.guide_point(&self.poses[r.clone()]);
+                guide.update(c, self.t)
+            });
             let ctx = GroupContext {
                 world: &self.world,
                 t: self.t,
@@ -226,6 +233,8 @@ impl Simulation {
                 poses: &self.poses[r.clone()],
                 speeds: &self.speed[r.clone()],
                 robot: &self.robot,
+                aim,
+                guide: g.guide.as_ref(),
             };
             g.method.update(&ctx, &mut self.guidance[r]);
         }
@@ -428,6 +437,27 @@ impl Simulation {
     pub fn groups(&self) -> &[Group] {
         &self.groups
     }
+    /// Every route planned so far, over all groups, by group then time.
+    pub fn routes(&self) -> Vec<RouteSample> {
+        let mut out = Vec::new();
+        for (gi, g) in self.groups.iter().enumerate() {
+            for (t, pts) in g.guide.iter().flat_map(|r| r.log()) {
+                out.push(RouteSample {
+                    t: *t,
+                    group: gi,
+                    points: pts.clone(),
+                });
+            }
+        }
+        out
+    }
+    /// What each group's route guidance did (`None` for groups without it).
+    pub fn route_stats(&self) -> Vec<Option<RouteStats>> {
+        self.groups
+            .iter()
+            .map(|g| g.guide.as_ref().map(|r| r.stats()))
+            .collect()
+    }
     /// The world.
     pub fn world(&self) -> &Arc<World> {
         &self.world
@@ -508,6 +538,7 @@ impl Simulation {
             sensing: (self.robot.sense_a, self.robot.sense_b),
             goals: self.goal.iter().map(|&g| (g, self.goal_radius)).collect(),
             frames: Vec::new(),
+            routes: self.routes(),
         }
     }
 }

@@ -2,6 +2,7 @@
 //! frames of every agent and every group. The step loop only copies state
 //! into a [`Recording`]; drawing and analysis read it afterwards.
 
+use crate::guidance::RouteSample;
 use crate::math::{Real, Vec2};
 use serde::{Deserialize, Serialize};
 
@@ -90,4 +91,19 @@ pub struct Recording {
     pub goals: Vec<(Vec2, Real)>,
     /// Sampled frames in time order.
     pub frames: Vec<Frame>,
+    /// Every route a group's guidance planned, with the time it was
+    /// planned (empty without route guidance; absent in older recordings).
+    #[serde(default)]
+    pub routes: Vec<RouteSample>,
+}
+
+impl Recording {
+    /// The route group `group` followed at time `t` (s): the last one
+    /// planned at or before `t`.
+    pub fn route_at(&self, group: usize, t: Real) -> Option<&RouteSample> {
+        self.routes
+            .iter()
+            .rev()
+            .find(|r| r.group == group && r.t <= t + 1e-9)
+    }
 }
