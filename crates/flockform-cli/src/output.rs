@@ -97,6 +97,9 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     }
     // Every metric of docs/METRICS.md, and its time series.
     summary["metrics"] = serde_json::to_value(collector.finish(&sim))?;
+    // Per agent: arrival times (null: not arrived) and the lost agents.
+    summary["arrival_times_s"] = serde_json::to_value(collector.arrival_times())?;
+    summary["lost_agents"] = serde_json::to_value(collector.lost_agents())?;
     write_file(&out.join("timeseries.csv"), &collector.series().to_csv())?;
     write_file(
         &out.join("summary.json"),

@@ -203,6 +203,12 @@ fn open_field_run_arrives_and_is_reproducible() {
         );
     }
     assert_eq!(summary["agents"], 15);
+    // Per agent: arrival times (null: lost) and the lost agents' causes.
+    let times = summary["arrival_times_s"].as_array().unwrap();
+    assert_eq!(times.len(), 15);
+    let lost = summary["lost_agents"].as_array().unwrap();
+    assert_eq!(lost.len(), times.iter().filter(|t| t.is_null()).count());
+    assert_eq!(summary["metrics"]["lost"], lost.len());
     assert_eq!(
         summary["method"], "mdrrf-ls",
         "the default method is the paper's LS-fit MDRRF"

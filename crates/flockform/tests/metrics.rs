@@ -5,6 +5,16 @@ use flockform::scenario::{self, Overrides};
 use flockform::sim::{Event, Simulation};
 
 fn run(name: &str, method: &str, params: MetricsParams) -> (Simulation, RunMetrics, TimeSeries) {
+    let (sim, m, ts, _) = run_full(name, method, params);
+    (sim, m, ts)
+}
+
+/// [`run`], also returning the collector (lost agents, arrival times).
+fn run_full(
+    name: &str,
+    method: &str,
+    params: MetricsParams,
+) -> (Simulation, RunMetrics, TimeSeries, MetricsCollector) {
     let (sc, _) = scenario::load(name).expect("built-in loads");
     let sc = sc.with(&Overrides {
         method: Some(method.into()),
@@ -15,7 +25,8 @@ fn run(name: &str, method: &str, params: MetricsParams) -> (Simulation, RunMetri
     let mut collector = MetricsCollector::new(params);
     sim.run(|s| collector.observe(s));
     let m = collector.finish(&sim);
-    (sim, m, collector.series().clone())
+    let ts = collector.series().clone();
+    (sim, m, ts, collector)
 }
 
 fn finite(x: Option<f64>) -> bool {
@@ -107,6 +118,33 @@ fn check_consistent(sim: &Simulation, m: &RunMetrics, ts: &TimeSeries) {
     assert!(finite(m.step_mean_ms) && finite(m.step_p95_ms) && finite(m.step_max_ms));
     assert!(m.step_p95_ms <= m.step_max_ms);
     assert!(m.entrapped_at_end <= m.entrapped_ever && m.entrapped_ever <= n);
+    // Travel phase: only moving agents off their goal circle; the whole-run
+    // figures are kept alongside.
+    for r in &ts.rows {
+        assert!(r.travelling <= n - r.arrived);
+        assert_eq!(r.order.is_some(), r.travelling > 0);
+        assert!(r.order_all.is_none_or(|o| (0.0..=1.0).contains(&o)));
+    }
+    assert!(finite(m.order_all_mean) && finite(m.spacing_cv_all_mean));
+    // Lost agents: every agent that did not arrive, each with one cause;
+    // entrapment (no progress) never exceeds it.
+    assert_eq!(m.lost, n - m.arrived_at_end);
+    let causes = m.lost_concave_pocket
+        + m.lost_behind_wall
+        + m.lost_outside_boundary
+        + m.lost_stalled
+        + m.lost_moving;
+    assert_eq!(causes, m.lost);
+    assert!(m.entrapped_at_end <= m.lost);
+    // Arrival times: the agents that arrived, median ≤ p90 ≤ time to goal.
+    if m.arrived_at_end > 0 {
+        assert!(m.arrival_time_median_s <= m.arrival_time_p90_s);
+        if let Some(t) = m.time_to_goal_s {
+            assert!(m.arrival_time_p90_s.unwrap() <= t);
+        }
+    } else {
+        assert_eq!(m.arrival_time_median_s, None);
+    }
     // Serialises to JSON (no non-finite numbers) and the series to CSV.
     let json = serde_json::to_string(m).unwrap();
     assert!(json.contains("\"min_separation_m\":"));
@@ -146,8 +184,26 @@ fn frf_has_no_crossings_and_a_sparse_series_keeps_the_last_row() {
 
 #[test]
 fn corridor_frf_metrics_match_the_simulation() {
-    let (sim, m, ts) = run("corridor", "frf", MetricsParams::default());
+    let (sim, m, ts, collector) = run_full("corridor", "frf", MetricsParams::default());
     check_consistent(&sim, &m, &ts);
+    // Every agent that did not arrive is listed, by id, with its cause.
+    let lost = collector.lost_agents();
+    assert_eq!(lost.len(), m.lost);
+    assert!(m.lost >= 1);
+    let (goals, r_goal) = sim.goals();
+    for l in lost {
+        assert!(!sim.arrived()[l.agent]);
+        assert!(l.distance_to_goal_m > r_goal);
+        let p = sim.poses()[l.agent].p;
+        assert_eq!((l.x, l.y), (p.x, p.y));
+        assert_eq!(l.distance_to_goal_m, (p - goals[l.agent]).length());
+        eprintln!("lost: {}", serde_json::to_string(l).unwrap());
+    }
+    let times = collector.arrival_times();
+    assert_eq!(
+        times.iter().filter(|t| t.is_some()).count(),
+        m.arrived_at_end
+    );
     // ALGORITHM §8 claim 4: FRF leaves an agent behind in the tunnel, and
     // the entrapment measure finds it (an entrapped agent is never on goal).
     assert!(m.time_to_goal_s.is_none());

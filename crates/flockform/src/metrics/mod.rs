@@ -28,7 +28,7 @@
 #[cfg(test)]
 mod tests;
 
-use crate::math::{Aabb, Pose, Real, Vec2, unit};
+use crate::math::{Aabb, Pose, Real, Vec2, rotate, unit};
 use crate::sim::record::GroupSample;
 use crate::sim::{AgentIndex, Simulation};
 use crate::world::World;
@@ -56,6 +56,24 @@ pub struct MetricsParams {
     /// observation always gets a row at [`MetricsCollector::finish`]).
     /// Default 1; range ≥ 1.
     pub series_every: u64,
+    /// Loss causes: an obstacle this close along a lost agent's straight
+    /// line to its goal (and nearer than the goal) blocks it, m. Also the
+    /// reach of the pocket fan's rays. Default 0.6; range (0, ∞).
+    pub loss_block_range_m: Real,
+    /// Loss causes: full width of the fan of rays, centred on the goal
+    /// direction, that must all be blocked within `loss_block_range_m` for a
+    /// concave pocket, degrees. Above 180 so a straight wall can never block
+    /// it all. Default 240; range (180, 360].
+    pub loss_pocket_fan_deg: Real,
+    /// Loss causes: number of rays in the pocket fan, evenly spread over it,
+    /// both edges included. Default 17 (every 15°); range ≥ 3.
+    pub loss_pocket_rays: usize,
+    /// Loss causes: a lost agent that stayed within `loss_stall_radius_m` of
+    /// one point for at least this long at the end is stalled, s.
+    /// Default 10; range (0, ∞).
+    pub loss_stall_s: Real,
+    /// Loss causes: the stall radius ε, m. Default 0.02; range (0, ∞).
+    pub loss_stall_radius_m: Real,
 }
 
 impl Default for MetricsParams {
@@ -66,6 +84,11 @@ impl Default for MetricsParams {
             entrapment_progress_m: 0.05,
             entrapment_sample_s: 0.5,
             series_every: 1,
+            loss_block_range_m: 0.6,
+            loss_pocket_fan_deg: 240.0,
+            loss_pocket_rays: 17,
+            loss_stall_s: 10.0,
+            loss_stall_radius_m: 0.02,
         }
     }
 }
@@ -96,6 +119,13 @@ pub struct RunMetrics {
     pub time_to_goal_s: Option<Real>,
     /// First time any agent was on its goal circle, s.
     pub first_arrival_s: Option<Real>,
+    /// Median of the per-agent arrival times a_i over the agents that
+    /// arrived (`arrived_at_end` of them; see
+    /// [`ArrivalTracker::arrival_times`]), s. `None` if none arrived.
+    pub arrival_time_median_s: Option<Real>,
+    /// 90th percentile (nearest rank) of the per-agent arrival times over
+    /// the agents that arrived, s. `None` if none arrived.
+    pub arrival_time_p90_s: Option<Real>,
 
     /// Onsets of agent–agent body overlap (from the simulation's counters).
     pub agent_agent_collisions: u64,
@@ -133,6 +163,20 @@ pub struct RunMetrics {
     /// First time any agent was entrapped, s.
     pub first_entrapment_s: Option<Real>,
 
+    /// Lost agents: N − `arrived_at_end`, every agent not on its goal circle
+    /// at the end, whatever the reason. The sum of the `lost_*` counts.
+    pub lost: usize,
+    /// Lost agents whose cause is [`LossCause::ConcavePocket`].
+    pub lost_concave_pocket: usize,
+    /// Lost agents whose cause is [`LossCause::BehindWall`].
+    pub lost_behind_wall: usize,
+    /// Lost agents whose cause is [`LossCause::OutsideBoundary`].
+    pub lost_outside_boundary: usize,
+    /// Lost agents whose cause is [`LossCause::Stalled`].
+    pub lost_stalled: usize,
+    /// Lost agents whose cause is [`LossCause::Moving`].
+    pub lost_moving: usize,
+
     /// Whether any group has a formation boundary.
     pub has_boundary: bool,
     /// Agent-steps outside the formation boundary (from the counters).
@@ -140,12 +184,23 @@ pub struct RunMetrics {
     /// Most agents outside the boundary at once (from the counters).
     pub max_outside_at_once: u64,
 
-    /// Time mean of the order parameter φ over observations where it is
-    /// defined (some agent moving). `None` if it never is.
+    /// Travel-phase order parameter: time mean of φ over the *travelling*
+    /// agents (moving and not on their goal circle, see
+    /// [`travel_order_parameter`]), over observations where some agent
+    /// travels. `None` if none ever does. The headline alignment measure.
     pub order_mean: Option<Real>,
-    /// Time mean of the nearest-neighbour spacing CV over observations where
-    /// it is defined (N ≥ 2, mean spacing > 0).
+    /// Travel-phase spacing CV: time mean of the nearest-neighbour spacing CV
+    /// among the travelling agents, over observations with at least two of
+    /// them (and mean spacing > 0).
     pub spacing_cv_mean: Option<Real>,
+    /// Whole-run order parameter (the definition before the travel phase):
+    /// time mean of φ over every moving agent, arrived ones included. Kept
+    /// for comparison only; parked agents' headings dominate it after
+    /// arrival.
+    pub order_all_mean: Option<Real>,
+    /// Whole-run spacing CV: time mean of the spacing CV over all agents,
+    /// stopped and arrived ones included (N ≥ 2). For comparison only.
+    pub spacing_cv_all_mean: Option<Real>,
 
     /// Smallest formation area ratio (control-polygon area / nominal) of any
     /// group at any observation. `None` without groups.
@@ -187,9 +242,11 @@ pub struct SeriesRow {
     /// Agents not outside their formation's boundary (agents of groups
     /// without a boundary count as inside).
     pub inside_boundary: usize,
-    /// Order parameter φ (`None`: no agent moving).
+    /// Travel-phase order parameter φ over the travelling agents (`None`:
+    /// nobody travelling).
     pub order: Option<Real>,
-    /// Nearest-neighbour spacing CV (`None`: N < 2 or mean spacing 0).
+    /// Nearest-neighbour spacing CV among the travelling agents (`None`:
+    /// fewer than two travelling, or mean spacing 0).
     pub spacing_cv: Option<Real>,
     /// Mean forward speed over all agents (stopped ones included), m/s.
     pub mean_speed_mps: Real,
@@ -197,6 +254,12 @@ pub struct SeriesRow {
     pub min_separation_m: Option<Real>,
     /// Smallest clearance now, m (`None`: N = 0).
     pub min_clearance_m: Option<Real>,
+    /// Travelling agents: moving and not on their goal circle.
+    pub travelling: usize,
+    /// Order parameter over every moving agent, arrived ones included.
+    pub order_all: Option<Real>,
+    /// Spacing CV over all agents (`None`: N < 2).
+    pub spacing_cv_all: Option<Real>,
     /// Area ratio of each group, by group id.
     pub area_ratio: Vec<Real>,
 }
@@ -212,7 +275,8 @@ impl TimeSeries {
     /// The CSV header: fixed columns, then `area_ratio_g<k>` per group.
     pub fn csv_header(groups: usize) -> String {
         let mut s = String::from(
-            "t_s,arrived,inside_boundary,order,spacing_cv,mean_speed_mps,min_separation_m,min_clearance_m",
+            "t_s,arrived,inside_boundary,order,spacing_cv,mean_speed_mps,min_separation_m,min_clearance_m,\
+             travelling,order_all,spacing_cv_all",
         );
         for g in 0..groups {
             let _ = write!(s, ",area_ratio_g{g}");
@@ -244,6 +308,9 @@ impl TimeSeries {
             opt(&mut s, Some(r.mean_speed_mps));
             opt(&mut s, r.min_separation_m);
             opt(&mut s, r.min_clearance_m);
+            let _ = write!(s, ",{}", r.travelling);
+            opt(&mut s, r.order_all);
+            opt(&mut s, r.spacing_cv_all);
             for g in 0..groups {
                 opt(&mut s, r.area_ratio.get(g).copied());
             }
@@ -259,10 +326,29 @@ impl TimeSeries {
 /// Robots never reverse, so θ_i is the velocity direction. `None` when no
 /// agent moves (all stopped, or N = 0).
 pub fn order_parameter(poses: &[Pose], speeds: &[Real], moving_speed: Real) -> Option<Real> {
+    order_over(poses, |i| speeds[i] > moving_speed)
+}
+
+/// Travel-phase order parameter, the headline alignment measure: φ over
+/// the *travelling* agents T = { i : v_i > `moving_speed` and agent i is not
+/// on its goal circle (`on_goal[i]` false) }. Agents that have arrived are
+/// left out even while they manoeuvre to park, since their headings say
+/// nothing about the flock's travel. `None` when nobody travels.
+pub fn travel_order_parameter(
+    poses: &[Pose],
+    speeds: &[Real],
+    on_goal: &[bool],
+    moving_speed: Real,
+) -> Option<Real> {
+    order_over(poses, |i| speeds[i] > moving_speed && !on_goal[i])
+}
+
+/// ‖mean unit heading‖ over the agents `pick` selects (`None`: none).
+fn order_over(poses: &[Pose], pick: impl Fn(usize) -> bool) -> Option<Real> {
     let mut sum = Vec2::ZERO;
     let mut m = 0usize;
-    for (p, &v) in poses.iter().zip(speeds) {
-        if v > moving_speed {
+    for (i, p) in poses.iter().enumerate() {
+        if pick(i) {
             sum += unit(p.theta);
             m += 1;
         }
@@ -415,6 +501,13 @@ impl ArrivalTracker {
             .iter()
             .try_fold(Real::NEG_INFINITY, |m, s| s.map(|t| m.max(t)))
     }
+    /// Per-agent arrival times a_i, s, by agent id: the entry time of the
+    /// stay on its goal circle that lasts to the last observation (the time
+    /// from which it stayed on its goal circle); `None` for an agent not on
+    /// its goal circle at the last observation. Time to goal is their max.
+    pub fn arrival_times(&self) -> &[Option<Real>] {
+        &self.since
+    }
     /// First time any agent was on its goal circle, s.
     pub fn first_arrival(&self) -> Option<Real> {
         self.first
@@ -526,6 +619,106 @@ impl EntrapmentTracker {
     }
 }
 
+/// Why an agent did not arrive: the first of these that holds at the end,
+/// in this order (see [`loss_cause`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LossCause {
+    /// Behind a wall *and* every ray of a fan wider than a half-plane
+    /// around the goal direction is blocked nearby: in a cup, a dead end or
+    /// an inside corner.
+    ConcavePocket,
+    /// The straight line to its goal is blocked by an obstacle nearby.
+    BehindWall,
+    /// Outside its formation's boundary (methods with a boundary only).
+    OutsideBoundary,
+    /// Has not moved more than the stall radius for the stall time.
+    Stalled,
+    /// Still on its way at the end (none of the above).
+    Moving,
+}
+
+/// An agent that did not arrive, where it ended and why.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct LostAgent {
+    /// Agent id.
+    pub agent: usize,
+    /// Final position, m.
+    pub x: Real,
+    /// Final position, m.
+    pub y: Real,
+    /// Distance from its centre to its goal point, m.
+    pub distance_to_goal_m: Real,
+    /// The cause.
+    pub cause: LossCause,
+    /// Distance to the first obstacle along the straight line to its goal,
+    /// if one is within `loss_block_range_m` and nearer than the goal, m.
+    pub blocked_at_m: Option<Real>,
+    /// Whether it is outside its formation's boundary (`None`: no boundary).
+    pub outside_boundary: Option<bool>,
+    /// How long it has stayed within the stall radius of one point, s.
+    pub still_for_s: Real,
+    /// Final forward speed, m/s.
+    pub speed_mps: Real,
+}
+
+/// Classifies one lost agent at `p` with goal `goal`; `outside` is
+/// [`GroupMethod::outside`](crate::methods::GroupMethod::outside) at `p`,
+/// `still_for_s` how long it has stayed within the stall radius. With
+/// L = `loss_block_range_m`, u the unit direction to the goal and d the
+/// distance to it, the causes are tried in order:
+/// 1. *concave pocket*: behind a wall (2.) and every one of the
+///    `loss_pocket_rays` rays spread over ±`loss_pocket_fan_deg`/2 around u
+///    hits an obstacle within L. A straight wall cannot block a fan wider
+///    than 180°, so only a concave obstacle (cup, dead end, inside corner)
+///    does;
+/// 2. *behind wall*: the ray from p along u hits an obstacle at
+///    s < min(d, L) (a centre inside an obstacle or outside the world hits
+///    at s = 0 and is never in a pocket);
+/// 3. *outside boundary*: `outside == Some(true)`;
+/// 4. *stalled*: `still_for_s ≥ loss_stall_s`;
+/// 5. *moving*: otherwise.
+///
+/// Returns the cause and the blocking distance s, if any.
+pub fn loss_cause(
+    world: &World,
+    p: Vec2,
+    goal: Vec2,
+    outside: Option<bool>,
+    still_for_s: Real,
+    params: &MetricsParams,
+) -> (LossCause, Option<Real>) {
+    let to_goal = goal - p;
+    let d = to_goal.length();
+    let range = params.loss_block_range_m;
+    let u = if d > 0.0 { to_goal / d } else { Vec2::X };
+    let blocked_at = world.ray_cast(p, u, range).filter(|&s| s < d);
+    if let Some(s) = blocked_at {
+        let rays = params.loss_pocket_rays.max(3);
+        let fan = params.loss_pocket_fan_deg.to_radians();
+        // A centre inside an obstacle blocks every ray at 0: no pocket.
+        let pocket = s > 0.0
+            && (0..rays).all(|k| {
+                let a = -0.5 * fan + fan * k as Real / (rays - 1) as Real;
+                world.ray_cast(p, rotate(u, a), range).is_some()
+            });
+        let cause = if pocket {
+            LossCause::ConcavePocket
+        } else {
+            LossCause::BehindWall
+        };
+        return (cause, blocked_at);
+    }
+    let cause = if outside == Some(true) {
+        LossCause::OutsideBoundary
+    } else if still_for_s >= params.loss_stall_s {
+        LossCause::Stalled
+    } else {
+        LossCause::Moving
+    };
+    (cause, None)
+}
+
 /// Running min / sum / max of a quantity.
 #[derive(Clone, Copy, Debug)]
 struct Stat {
@@ -578,8 +771,13 @@ pub struct MetricsCollector {
     arrivals: ArrivalTracker,
     entrapment: EntrapmentTracker,
     neighbours: Option<Neighbours>,
+    travel_neighbours: Option<Neighbours>,
     nn: Vec<Real>,
+    travel_poses: Vec<Pose>,
+    nn_travel: Vec<Real>,
     dist_goal: Vec<Real>,
+    anchors: Vec<(Vec2, Real)>,
+    lost: Vec<LostAgent>,
     samples: Vec<GroupSample>,
     observations: u64,
     series: TimeSeries,
@@ -589,6 +787,8 @@ pub struct MetricsCollector {
     min_clear: Option<(Real, Real)>,
     order: Stat,
     spacing: Stat,
+    order_all: Stat,
+    spacing_all: Stat,
     area: Stat,
     front: Stat,
     rear: Stat,
@@ -613,8 +813,13 @@ impl MetricsCollector {
             params,
             arrivals: ArrivalTracker::default(),
             neighbours: None,
+            travel_neighbours: None,
             nn: Vec::new(),
+            travel_poses: Vec::new(),
+            nn_travel: Vec::new(),
             dist_goal: Vec::new(),
+            anchors: Vec::new(),
+            lost: Vec::new(),
             samples: Vec::new(),
             observations: 0,
             series: TimeSeries::default(),
@@ -624,6 +829,8 @@ impl MetricsCollector {
             min_clear: None,
             order: Stat::default(),
             spacing: Stat::default(),
+            order_all: Stat::default(),
+            spacing_all: Stat::default(),
             area: Stat::default(),
             front: Stat::default(),
             rear: Stat::default(),
@@ -650,6 +857,18 @@ impl MetricsCollector {
         self.dist_goal
             .extend(poses.iter().zip(goals).map(|(p, g)| (p.p - *g).length()));
         self.entrapment.observe(t, &self.dist_goal, arrived);
+        // Stall anchors: an agent that moves more than ε from its anchor
+        // gets a new one there, so since the anchor's time it stayed within ε.
+        let eps = self.params.loss_stall_radius_m;
+        if self.anchors.len() != n {
+            self.anchors.clear();
+            self.anchors.extend(poses.iter().map(|p| (p.p, t)));
+        }
+        for (a, p) in self.anchors.iter_mut().zip(poses) {
+            if (p.p - a.0).length() > eps {
+                *a = (p.p, t);
+            }
+        }
 
         let cell = robot.sense_a.max(robot.sense_b) + robot.body_reach();
         self.neighbours
@@ -668,13 +887,34 @@ impl MetricsCollector {
             self.min_clear = Some((c, t));
         }
 
-        let order = order_parameter(poses, speeds, self.params.moving_speed_mps);
+        // Travel phase: moving agents not on their goal circle.
+        let moving = self.params.moving_speed_mps;
+        let order = travel_order_parameter(poses, speeds, arrived, moving);
         if let Some(o) = order {
             self.order.add(o);
         }
-        let spacing_cv = coefficient_of_variation(&self.nn);
+        self.travel_poses.clear();
+        self.travel_poses.extend(
+            (0..n)
+                .filter(|&i| speeds[i] > moving && !arrived[i])
+                .map(|i| poses[i]),
+        );
+        let travelling = self.travel_poses.len();
+        self.travel_neighbours
+            .get_or_insert_with(|| Neighbours::new(cell))
+            .distances(&self.travel_poses, &mut self.nn_travel);
+        let spacing_cv = coefficient_of_variation(&self.nn_travel);
         if let Some(c) = spacing_cv {
             self.spacing.add(c);
+        }
+        // Whole-run figures, for comparison.
+        let order_all = order_parameter(poses, speeds, moving);
+        if let Some(o) = order_all {
+            self.order_all.add(o);
+        }
+        let spacing_cv_all = coefficient_of_variation(&self.nn);
+        if let Some(c) = spacing_cv_all {
+            self.spacing_all.add(c);
         }
 
         let groups = sim.groups();
@@ -715,6 +955,9 @@ impl MetricsCollector {
             mean_speed_mps: mean_speed,
             min_separation_m: sep,
             min_clearance_m: clear,
+            travelling,
+            order_all,
+            spacing_cv_all,
             area_ratio,
         };
         self.last_row_kept = self.observations % self.params.series_every.max(1) == 0;
@@ -723,6 +966,50 @@ impl MetricsCollector {
         }
         self.last_row = Some(row);
         self.observations += 1;
+    }
+
+    /// Per-agent arrival times so far, s, by agent id (`None`: not on its
+    /// goal circle at the last observation); see
+    /// [`ArrivalTracker::arrival_times`].
+    pub fn arrival_times(&self) -> &[Option<Real>] {
+        self.arrivals.arrival_times()
+    }
+
+    /// The agents that did not arrive, by id, as classified at
+    /// [`finish`](Self::finish) (empty before it).
+    pub fn lost_agents(&self) -> &[LostAgent] {
+        &self.lost
+    }
+
+    /// Every agent not on its goal circle now, with its [`loss_cause`].
+    fn classify_lost(&self, sim: &Simulation) -> Vec<LostAgent> {
+        let poses = sim.poses();
+        let (goals, _) = sim.goals();
+        let t = sim.time();
+        let mut out = Vec::new();
+        for i in (0..poses.len()).filter(|&i| !sim.arrived()[i]) {
+            let p = poses[i].p;
+            let outside = sim
+                .groups()
+                .iter()
+                .find(|g| g.agents.contains(&i))
+                .and_then(|g| g.method.outside(p));
+            let still = self.anchors.get(i).map_or(0.0, |a| t - a.1);
+            let (cause, blocked_at_m) =
+                loss_cause(sim.world(), p, goals[i], outside, still, &self.params);
+            out.push(LostAgent {
+                agent: i,
+                x: p.x,
+                y: p.y,
+                distance_to_goal_m: (p - goals[i]).length(),
+                cause,
+                blocked_at_m,
+                outside_boundary: outside,
+                still_for_s: still,
+                speed_mps: sim.speeds()[i],
+            });
+        }
+        out
     }
 
     /// The time series so far.
@@ -745,6 +1032,10 @@ impl MetricsCollector {
         let frac = |k: usize| if n == 0 { 0.0 } else { k as Real / n as Real };
         let c = sim.counters();
         let (step_mean_ms, step_p95_ms, step_max_ms) = step_times_ms(sim.step_seconds());
+        let (arrival_time_median_s, arrival_time_p90_s) =
+            arrival_time_stats(self.arrivals.arrival_times());
+        self.lost = self.classify_lost(sim);
+        let count = |c: LossCause| self.lost.iter().filter(|l| l.cause == c).count();
         RunMetrics {
             agents: n,
             sim_time_s: sim.time(),
@@ -755,6 +1046,8 @@ impl MetricsCollector {
             ever_arrived_fraction: frac(self.arrivals.ever()),
             time_to_goal_s: self.arrivals.time_to_goal(),
             first_arrival_s: self.arrivals.first_arrival(),
+            arrival_time_median_s,
+            arrival_time_p90_s,
             agent_agent_collisions: c.agent_agent_collisions,
             agent_obstacle_collisions: c.agent_obstacle_collisions,
             agent_agent_overlap_steps: c.agent_agent_overlap_steps,
@@ -769,6 +1062,12 @@ impl MetricsCollector {
             entrapped_ever: self.entrapment.count_ever(),
             entrapment_onsets: self.entrapment.onsets(),
             first_entrapment_s: self.entrapment.first(),
+            lost: self.lost.len(),
+            lost_concave_pocket: count(LossCause::ConcavePocket),
+            lost_behind_wall: count(LossCause::BehindWall),
+            lost_outside_boundary: count(LossCause::OutsideBoundary),
+            lost_stalled: count(LossCause::Stalled),
+            lost_moving: count(LossCause::Moving),
             has_boundary: sim
                 .groups()
                 .iter()
@@ -777,6 +1076,8 @@ impl MetricsCollector {
             max_outside_at_once: c.max_outside_at_once,
             order_mean: self.order.mean(),
             spacing_cv_mean: self.spacing.mean(),
+            order_all_mean: self.order_all.mean(),
+            spacing_cv_all_mean: self.spacing_all.mean(),
             area_ratio_min: self.area.min(),
             area_ratio_mean: self.area.mean(),
             area_ratio_max: self.area.max(),
@@ -790,6 +1091,38 @@ impl MetricsCollector {
             step_max_ms,
         }
     }
+}
+
+/// Median of ascending-sorted `xs`: the middle value, or the mean of the two
+/// middle values for an even count. `None` when empty.
+pub fn median_sorted(xs: &[Real]) -> Option<Real> {
+    let n = xs.len();
+    match n {
+        0 => None,
+        _ if n % 2 == 1 => Some(xs[n / 2]),
+        _ => Some(0.5 * (xs[n / 2 - 1] + xs[n / 2])),
+    }
+}
+
+/// Nearest-rank percentile of ascending-sorted `xs`: the ⌈q·n⌉-th smallest
+/// (the smallest for q·n ≤ 1), q ∈ [0, 1]. `None` when empty.
+pub fn percentile_sorted(xs: &[Real], q: Real) -> Option<Real> {
+    let n = xs.len();
+    if n == 0 {
+        return None;
+    }
+    // Round away float noise in q·n before the ceiling (0.9 · 10 = 9.000…01).
+    let qn = (q * n as Real * 1e9).round() / 1e9;
+    let rank = (qn.ceil() as usize).clamp(1, n);
+    Some(xs[rank - 1])
+}
+
+/// Median and 90th percentile (nearest rank) of per-agent arrival times,
+/// over the agents that arrived (`Some`), s.
+pub fn arrival_time_stats(times: &[Option<Real>]) -> (Option<Real>, Option<Real>) {
+    let mut t: Vec<Real> = times.iter().flatten().copied().collect();
+    t.sort_unstable_by(Real::total_cmp);
+    (median_sorted(&t), percentile_sorted(&t, 0.9))
 }
 
 /// Mean, 95th percentile (nearest rank: the ⌈0.95·n⌉-th smallest) and

@@ -50,6 +50,40 @@ fn stopped_agents_do_not_count_in_order() {
     assert_eq!(order_parameter(&[], &[], 1e-3), None);
 }
 
+#[test]
+fn arrived_agents_do_not_count_in_travel_order() {
+    // Three travellers heading east; two arrived agents still creeping (v
+    // above the moving threshold) while they turn to park, facing west.
+    let poses = [
+        pose(0.0, 0.0, 0.0),
+        pose(1.0, 0.0, 0.0),
+        pose(2.0, 0.0, 0.0),
+        pose(9.0, 0.0, PI),
+        pose(9.5, 0.0, PI),
+    ];
+    let speeds = [0.1, 0.1, 0.1, 0.01, 0.01];
+    let on_goal = [false, false, false, true, true];
+    // Counting the parked pair: ‖(3 − 2, 0)/5‖ = 0.2.
+    close(order_parameter(&poses, &speeds, 1e-3).unwrap(), 0.2);
+    // Travel phase: only the three travellers, all aligned.
+    close(
+        travel_order_parameter(&poses, &speeds, &on_goal, 1e-3).unwrap(),
+        1.0,
+    );
+    // Nobody travelling: undefined, even though agents move.
+    assert_eq!(
+        travel_order_parameter(&poses, &speeds, &[true; 5], 1e-3),
+        None
+    );
+    // A stopped traveller does not count either.
+    let mut slow = speeds;
+    slow[1] = 0.0;
+    close(
+        travel_order_parameter(&poses, &slow, &on_goal, 1e-3).unwrap(),
+        1.0,
+    );
+}
+
 fn lattice(k: usize, spacing: Real) -> Vec<Pose> {
     (0..k * k)
         .map(|i| pose((i % k) as Real * spacing, (i / k) as Real * spacing, 0.0))
@@ -188,6 +222,43 @@ fn time_to_goal_is_the_last_entry_of_the_last_agent() {
 }
 
 #[test]
+fn per_agent_arrival_times_and_their_median_and_p90() {
+    // Four agents; agent 2 never arrives, agent 1 visits at t = 1 and leaves,
+    // then enters again at t = 4 and stays: its arrival time is 4.
+    let mut a = ArrivalTracker::default();
+    let seq: [(Real, [bool; 4]); 6] = [
+        (0.0, [false, false, false, false]),
+        (1.0, [true, true, false, false]),
+        (2.0, [true, false, false, false]),
+        (3.0, [true, false, false, true]),
+        (4.0, [true, true, false, true]),
+        (5.0, [true, true, false, true]),
+    ];
+    for (t, on) in &seq {
+        a.observe(*t, on);
+    }
+    assert_eq!(a.arrival_times(), &[Some(1.0), Some(4.0), None, Some(3.0)]);
+    assert_eq!(a.time_to_goal(), None, "agent 2 is lost");
+    let (median, p90) = arrival_time_stats(a.arrival_times());
+    // Arrived: {1, 3, 4}: median 3; p90 = ⌈2.7⌉ = 3rd smallest = 4.
+    assert_eq!((median, p90), (Some(3.0), Some(4.0)));
+}
+
+#[test]
+fn median_and_nearest_rank_percentiles_on_known_values() {
+    let ten: Vec<Real> = (1..=10).map(Real::from).collect();
+    assert_eq!(median_sorted(&ten), Some(5.5));
+    assert_eq!(percentile_sorted(&ten, 0.9), Some(9.0)); // ⌈9⌉ exactly, not 10
+    assert_eq!(percentile_sorted(&ten, 0.95), Some(10.0));
+    assert_eq!(percentile_sorted(&ten, 0.0), Some(1.0));
+    assert_eq!(median_sorted(&[2.0, 7.0, 9.0]), Some(7.0));
+    assert_eq!(percentile_sorted(&[2.0], 0.9), Some(2.0));
+    assert_eq!(median_sorted(&[]), None);
+    assert_eq!(percentile_sorted(&[], 0.5), None);
+    assert_eq!(arrival_time_stats(&[None, None]), (None, None));
+}
+
+#[test]
 fn separation_and_clearance_next_to_a_wall() {
     // A wall x ∈ [1, 2] across the whole 10 m × 10 m world.
     let world = World::new(
@@ -266,12 +337,74 @@ fn csv_leaves_undefined_cells_empty() {
             mean_speed_mps: 0.0,
             min_separation_m: Some(0.4),
             min_clearance_m: None,
+            travelling: 2,
+            order_all: Some(0.5),
+            spacing_cv_all: None,
             area_ratio: vec![1.0, 0.75],
         }],
     };
     assert_eq!(
         ts.to_csv(),
         "t_s,arrived,inside_boundary,order,spacing_cv,mean_speed_mps,min_separation_m,\
-         min_clearance_m,area_ratio_g0,area_ratio_g1\n0.5,1,3,,0.25,0,0.4,,1,0.75\n"
+         min_clearance_m,travelling,order_all,spacing_cv_all,area_ratio_g0,area_ratio_g1\n\
+         0.5,1,3,,0.25,0,0.4,,2,0.5,,1,0.75\n"
     );
+}
+
+/// A 20 m × 20 m world with a cup open toward −x (inner 0.7 × 0.7 m, its
+/// back wall at x = 5) and a straight wall x ∈ [4.95, 5.05] at y ∈ [4, 8].
+fn loss_world() -> World {
+    World::new(
+        Aabb {
+            min: v2(-10.0, -10.0),
+            max: v2(10.0, 10.0),
+        },
+        &[
+            Obstacle::Wall {
+                points: vec![v2(4.3, 0.4), v2(5.0, 0.4), v2(5.0, -0.4), v2(4.3, -0.4)],
+                thickness: 0.05,
+            },
+            Obstacle::Rectangle {
+                center: v2(5.0, 6.0),
+                size: v2(0.1, 4.0),
+                angle: 0.0,
+            },
+        ],
+    )
+}
+
+#[test]
+fn lost_agents_get_their_cause() {
+    let w = loss_world();
+    let p = MetricsParams::default();
+    let goal = v2(8.0, 0.0);
+    // In the cup, facing its back: pocket (the fan's rays all hit the cup).
+    let (c, s) = loss_cause(&w, v2(4.8, 0.0), goal, Some(true), 0.0, &p);
+    assert_eq!(c, LossCause::ConcavePocket);
+    close(s.unwrap(), 0.2 - 0.025);
+    // Before a straight wall: behind a wall but not a pocket, whatever else.
+    let (c, s) = loss_cause(&w, v2(4.7, 6.0), v2(8.0, 6.0), Some(true), 99.0, &p);
+    assert_eq!(c, LossCause::BehindWall);
+    close(s.unwrap(), 0.25);
+    // The wall is beyond the block range: not blocked.
+    let far = loss_cause(&w, v2(3.0, 6.0), v2(8.0, 6.0), None, 0.0, &p);
+    assert_eq!(far, (LossCause::Moving, None));
+    // The goal is nearer than the wall: not blocked.
+    let (c, _) = loss_cause(&w, v2(4.7, 6.0), v2(4.85, 6.0), None, 0.0, &p);
+    assert_eq!(c, LossCause::Moving);
+    // Free line: outside the boundary, else stalled, else moving.
+    let open = v2(0.0, -5.0);
+    let og = v2(8.0, -5.0);
+    assert_eq!(
+        loss_cause(&w, open, og, Some(true), 99.0, &p).0,
+        LossCause::OutsideBoundary
+    );
+    assert_eq!(
+        loss_cause(&w, open, og, Some(false), 10.0, &p).0,
+        LossCause::Stalled
+    );
+    assert_eq!(loss_cause(&w, open, og, None, 9.9, &p).0, LossCause::Moving);
+    // Inside an obstacle: blocked at 0.
+    let (c, s) = loss_cause(&w, v2(5.0, 6.0), v2(8.0, 6.0), None, 0.0, &p);
+    assert_eq!((c, s), (LossCause::BehindWall, Some(0.0)));
 }

@@ -37,7 +37,8 @@ pub struct RunMetrics {
     pub t: Vec<Real>,
     /// Agents not outside their boundary.
     pub inside: Vec<Real>,
-    /// Order parameter |mean unit heading|.
+    /// Travel-phase order parameter |mean unit heading| (moving agents not
+    /// on their goal circle).
     pub order: Vec<Real>,
     /// Mean forward speed, m/s.
     pub mean_speed: Vec<Real>,
@@ -55,17 +56,21 @@ pub fn run_metrics(rec: &Recording) -> RunMetrics {
         m.inside
             .push(f.agents.iter().filter(|a| !a.outside).count() as Real);
         let n = f.agents.len().max(1) as Real;
-        // One formula for the order parameter: the metrics module's (moving
-        // agents only; NaN, drawn as a gap, while nobody moves).
+        // One formula for the order parameter: the metrics module's travel
+        // phase (moving agents not on their goal circle; NaN, drawn as a
+        // gap, while nobody travels).
         let poses: Vec<Pose> = f
             .agents
             .iter()
             .map(|a| Pose::new(Vec2::new(a.x, a.y), a.theta))
             .collect();
         let speeds: Vec<Real> = f.agents.iter().map(|a| a.v).collect();
+        let on_goal: Vec<bool> = f.agents.iter().map(|a| a.arrived).collect();
         let moving = crate::metrics::MetricsParams::default().moving_speed_mps;
-        m.order
-            .push(crate::metrics::order_parameter(&poses, &speeds, moving).unwrap_or(Real::NAN));
+        m.order.push(
+            crate::metrics::travel_order_parameter(&poses, &speeds, &on_goal, moving)
+                .unwrap_or(Real::NAN),
+        );
         m.mean_speed
             .push(f.agents.iter().map(|a| a.v).sum::<Real>() / n);
         for (g, a) in m.area.iter_mut().enumerate() {
@@ -123,7 +128,7 @@ pub fn run_plots(rec: &Recording) -> Vec<(&'static str, Scene)> {
         (
             "plot_order",
             line_plot(&mk(
-                "Order parameter",
+                "Order parameter (travelling agents)",
                 "|mean heading|",
                 one("order", &m.order),
                 Some((0.0, 1.05)),
