@@ -6,6 +6,8 @@
 //! [`compare`] runs a grid of them in parallel with results in a fixed order
 //! (method-major, then seed), whatever the thread count.
 
+pub mod stats;
+
 use crate::math::Real;
 use crate::metrics::{MetricsCollector, RunMetrics};
 use crate::scenario::Scenario;
