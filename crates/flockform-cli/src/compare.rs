@@ -1,5 +1,7 @@
 //! `flockform compare`: every method on every seed of one scenario, in
-//! parallel, summarised as mean ± standard deviation per metric.
+//! parallel, summarised per metric (mean, standard deviation, bootstrap
+//! confidence interval) and compared pairwise over seeds against the first
+//! method.
 
 use crate::BadInput;
 use anyhow::Context;
@@ -87,8 +89,9 @@ pub fn compare(
     bar.finish_and_clear();
     let wall = clock.elapsed().as_secs_f64();
     let table = experiment::aggregate(methods, &runs);
+    let paired = experiment::paired(methods, &runs);
 
-    let md = format!(
+    let mut md = format!(
         "{} — {} seeds ({}–{}), {} runs in {:.1} s\n\n{}",
         base.name,
         seeds,
@@ -98,6 +101,14 @@ pub fn compare(
         wall,
         table.to_markdown()
     );
+    md.push_str("\nCells: mean [95 % bootstrap CI of the mean] (runs where defined).\n");
+    if methods.len() > 1 {
+        md.push_str(&format!(
+            "\nPaired over seeds against {} (difference = method − {0}; two-sided p):\n\n{}",
+            methods[0],
+            experiment::paired_markdown(&paired)
+        ));
+    }
     write(&out.join("table.md"), &md)?;
     write(&out.join("summary.csv"), &table.to_csv())?;
     write(
@@ -109,6 +120,11 @@ pub fn compare(
         &serde_json::to_string_pretty(&runs)?,
     )?;
     write(&out.join("runs.csv"), &runs_csv(&runs)?)?;
+    write(&out.join("paired.csv"), &experiment::paired_csv(&paired))?;
+    write(
+        &out.join("paired.json"),
+        &serde_json::to_string_pretty(&paired)?,
+    )?;
     for (key, label, stats) in &table.rows {
         if stats.iter().all(|s| s.n == 0) {
             continue;
@@ -126,7 +142,7 @@ pub fn compare(
     }
     say!("{md}");
     say!(
-        "wrote {} (table.md, summary.csv/json, runs.csv/json, bar_*.svg/png)",
+        "wrote {} (table.md, summary.csv/json, runs.csv/json, paired.csv/json, bar_*.svg/png)",
         out.display()
     );
     Ok(())

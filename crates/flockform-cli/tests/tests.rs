@@ -385,6 +385,28 @@ fn compare_tabulates_methods_over_seeds() {
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5);
     assert!(out.join("bar_arrival_fraction.png").exists());
+    // Cells carry a bootstrap CI; paired tests against the first method.
+    assert!(md.contains("| lost (not arrived) |"), "{md}");
+    assert!(md.contains("| arrival fraction | "), "{md}");
+    assert!(md.contains("Wilcoxon p"), "{md}");
+    assert!(
+        md.contains("| arrival fraction | mdrrf-ls − frf | 2 |"),
+        "{md}"
+    );
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(table.contains("Wilcoxon p"));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary.starts_with("metric,method,mean,std,n,of,ci_lo,ci_hi\n"));
+    let paired = std::fs::read_to_string(out.join("paired.csv")).unwrap();
+    assert!(
+        paired.starts_with("metric,method,reference,pairs,"),
+        "{paired}"
+    );
+    assert_eq!(
+        paired.lines().count(),
+        1 + flockform::experiment::PAIRED_METRICS.len()
+    );
+    assert!(out.join("paired.json").exists());
     // The same (method, seed) run alone gives the same final poses.
     let single = dir.path().join("single");
     let o = run(&[

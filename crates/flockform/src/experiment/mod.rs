@@ -1,5 +1,7 @@
 //! Experiments: many runs of one scenario over methods × seeds, and their
-//! aggregation into mean ± standard deviation per metric and method.
+//! aggregation per metric and method (mean, standard deviation, bootstrap
+//! confidence interval of the mean) and paired tests between methods over
+//! seeds ([`stats`]).
 //!
 //! This is the library side of `flockform compare`, and what a sweep driver
 //! (Python, Slurm) calls: [`run_one`] is a pure function of a scenario, and
@@ -8,8 +10,9 @@
 
 pub mod stats;
 
-use crate::math::Real;
+use crate::math::{Fnv1a, Real};
 use crate::metrics::{MetricsCollector, RunMetrics};
+use crate::rng::Rng;
 use crate::scenario::Scenario;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -65,27 +68,59 @@ where
 /// The metrics the comparison table shows, in order, with their labels.
 pub const TABLE_METRICS: &[(&str, &str)] = &[
     ("arrival_fraction", "arrival fraction"),
-    ("time_to_goal_s", "time to goal (s)"),
+    ("time_to_goal_s", "time to goal, all agents (s)"),
+    ("arrival_time_median_s", "arrival time, median agent (s)"),
+    ("arrival_time_p90_s", "arrival time, p90 agent (s)"),
     ("agent_agent_collisions", "agent–agent collisions"),
     ("agent_obstacle_collisions", "agent–obstacle collisions"),
     ("min_separation_m", "min separation (m)"),
     ("min_clearance_m", "min clearance (m)"),
-    ("entrapped_at_end", "entrapped at end"),
+    ("lost", "lost (not arrived)"),
+    ("lost_concave_pocket", "lost: concave pocket"),
+    ("lost_behind_wall", "lost: behind wall"),
+    ("lost_outside_boundary", "lost: outside boundary"),
+    ("lost_stalled", "lost: stalled"),
+    ("lost_moving", "lost: still moving"),
+    ("entrapped_at_end", "entrapped at end (no progress)"),
     (
         "agent_steps_outside_boundary",
         "agent-steps outside boundary",
     ),
     ("max_outside_at_once", "max outside at once"),
-    ("order_mean", "order parameter (mean)"),
-    ("spacing_cv_mean", "spacing CV (mean)"),
+    ("order_mean", "order parameter, travelling (mean)"),
+    ("spacing_cv_mean", "spacing CV, travelling (mean)"),
     ("area_ratio_mean", "area ratio (mean)"),
     ("crossing_front_max_m", "LS crossing offset, front (max, m)"),
     ("crossing_rear_max_m", "LS crossing offset, rear (max, m)"),
     ("step_mean_ms", "compute per step (ms)"),
 ];
 
-/// Mean, standard deviation and count of the defined values of one metric
-/// for one method.
+/// The metrics of the paired comparisons, in order (a subset of
+/// [`TABLE_METRICS`]: outcome measures, not compute time or counts of a
+/// cause).
+pub const PAIRED_METRICS: &[&str] = &[
+    "arrival_fraction",
+    "time_to_goal_s",
+    "arrival_time_median_s",
+    "agent_agent_collisions",
+    "agent_obstacle_collisions",
+    "min_separation_m",
+    "min_clearance_m",
+    "lost",
+    "order_mean",
+    "spacing_cv_mean",
+];
+
+/// Bootstrap resamples per table cell.
+pub const BOOTSTRAP_RESAMPLES: usize = 2000;
+/// Confidence level of the table's intervals.
+pub const CI_LEVEL: Real = 0.95;
+/// Seed of the bootstrap RNG. Each cell draws from its own stream, keyed by
+/// a hash of (metric, method), so a cell's interval does not depend on
+/// which other methods or metrics are in the table.
+pub const BOOTSTRAP_SEED: u64 = 0x5EED_B007_57A7_0001;
+
+/// Statistics of the defined values of one metric for one method.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize)]
 pub struct Stat {
     /// Mean of the defined values (`None` when none is defined).
@@ -96,37 +131,49 @@ pub struct Stat {
     pub n: usize,
     /// Runs in all.
     pub of: usize,
+    /// Lower end of the 95 % percentile-bootstrap confidence interval of
+    /// the mean ([`stats::bootstrap_mean_ci`], [`BOOTSTRAP_RESAMPLES`]).
+    pub ci_lo: Option<Real>,
+    /// Upper end of that interval.
+    pub ci_hi: Option<Real>,
 }
 
-/// Mean ± sample standard deviation over the values that are defined.
+/// [`stat_in_stream`] with stream 0.
 pub fn stat(values: &[Option<Real>]) -> Stat {
+    stat_in_stream(values, 0)
+}
+
+/// Mean, sample standard deviation and bootstrap confidence interval over
+/// the values that are defined (and finite), the bootstrap drawing from
+/// `Rng::stream(BOOTSTRAP_SEED, stream)`.
+pub fn stat_in_stream(values: &[Option<Real>], stream: u64) -> Stat {
     let xs: Vec<Real> = values
         .iter()
         .flatten()
         .copied()
         .filter(|x| x.is_finite())
         .collect();
-    let n = xs.len();
-    if n == 0 {
-        return Stat {
-            mean: None,
-            std: None,
-            n,
-            of: values.len(),
-        };
-    }
-    let mean = xs.iter().sum::<Real>() / n as Real;
-    let var = if n > 1 {
-        xs.iter().map(|x| (x - mean).powi(2)).sum::<Real>() / (n - 1) as Real
-    } else {
-        0.0
-    };
+    let ms = stats::mean_sd(&xs);
+    let mut rng = Rng::stream(BOOTSTRAP_SEED, stream);
+    let ci = stats::bootstrap_mean_ci(&xs, BOOTSTRAP_RESAMPLES, CI_LEVEL, &mut rng);
     Stat {
-        mean: Some(mean),
-        std: Some(var.sqrt()),
-        n,
+        mean: ms.map(|m| m.0),
+        std: ms.map(|m| m.1),
+        n: xs.len(),
         of: values.len(),
+        ci_lo: ci.map(|c| c.0),
+        ci_hi: ci.map(|c| c.1),
     }
+}
+
+/// The bootstrap stream of a table cell: FNV-1a of `metric`, a 0 byte and
+/// `method`.
+pub fn cell_stream(metric: &str, method: &str) -> u64 {
+    let mut h = Fnv1a::default();
+    h.write(metric.as_bytes());
+    h.write(&[0]);
+    h.write(method.as_bytes());
+    h.0
 }
 
 /// One metric of one run as a number (`None` for null or non-numeric).
@@ -156,7 +203,7 @@ pub fn aggregate(methods: &[String], runs: &[RunRecord]) -> Table {
                         .filter(|r| &r.method == m)
                         .map(|r| metric_value(&r.metrics, key))
                         .collect();
-                    stat(&vals)
+                    stat_in_stream(&vals, cell_stream(key, m))
                 })
                 .collect();
             (key.to_string(), label.to_string(), stats)
@@ -183,7 +230,8 @@ fn fmt_num(x: Real) -> String {
 
 impl Table {
     /// The table as Markdown: one row per metric, one column per method,
-    /// cells `mean ± std` (with `(k/n)` when only k of n runs define it).
+    /// cells `mean [lo, hi] (n)`: the mean, its 95 % bootstrap confidence
+    /// interval and the number of runs that define the metric.
     pub fn to_markdown(&self) -> String {
         let mut s = String::from("| metric |");
         for m in &self.methods {
@@ -200,14 +248,14 @@ impl Table {
             }
             s.push_str(&format!("| {label} |"));
             for st in stats {
-                let cell = match (st.mean, st.std) {
-                    (Some(m), Some(d)) => {
-                        let mut c = format!("{} ± {}", fmt_num(m), fmt_num(d));
-                        if st.n < st.of {
-                            c.push_str(&format!(" ({}/{})", st.n, st.of));
-                        }
-                        c
-                    }
+                let cell = match (st.mean, st.ci_lo, st.ci_hi) {
+                    (Some(m), Some(lo), Some(hi)) => format!(
+                        "{} [{}, {}] ({})",
+                        fmt_num(m),
+                        fmt_num(lo),
+                        fmt_num(hi),
+                        st.n
+                    ),
                     _ => "–".into(),
                 };
                 s.push_str(&format!(" {cell} |"));
@@ -217,23 +265,171 @@ impl Table {
         s
     }
 
-    /// The table as CSV: `metric,method,mean,std,n,of`.
+    /// The table as CSV: `metric,method,mean,std,n,of,ci_lo,ci_hi` (an
+    /// undefined value is an empty cell).
     pub fn to_csv(&self) -> String {
-        let mut s = String::from("metric,method,mean,std,n,of\n");
+        let mut s = String::from("metric,method,mean,std,n,of,ci_lo,ci_hi\n");
         for (key, _, stats) in &self.rows {
             for (m, st) in self.methods.iter().zip(stats) {
-                let f = |x: Option<Real>| x.map_or(String::new(), |v| v.to_string());
                 s.push_str(&format!(
-                    "{key},{m},{},{},{},{}\n",
-                    f(st.mean),
-                    f(st.std),
+                    "{key},{m},{},{},{},{},{},{}\n",
+                    cell(st.mean),
+                    cell(st.std),
                     st.n,
-                    st.of
+                    st.of,
+                    cell(st.ci_lo),
+                    cell(st.ci_hi)
                 ));
             }
         }
         s
     }
+}
+
+fn cell(x: Option<Real>) -> String {
+    x.map_or(String::new(), |v| v.to_string())
+}
+
+/// One paired comparison: `method` against `reference` on one metric, over
+/// the seeds where both runs define it. Differences are method − reference.
+#[derive(Clone, Debug, PartialEq, Serialize)]
+pub struct Paired {
+    /// Metric key.
+    pub metric: String,
+    /// Metric label.
+    pub label: String,
+    /// The method compared.
+    pub method: String,
+    /// The reference method (the first listed).
+    pub reference: String,
+    /// Seeds where both runs define the metric.
+    pub pairs: usize,
+    /// Median of the differences over those seeds (zeros included).
+    pub median_diff: Option<Real>,
+    /// Wilcoxon signed-rank test (`None`: no non-zero difference).
+    pub wilcoxon: Option<stats::Wilcoxon>,
+    /// Sign test (`None`: no non-zero difference).
+    pub sign: Option<stats::SignTest>,
+}
+
+/// Paired comparisons of every method after the first against the first
+/// (the reference), for each metric of [`PAIRED_METRICS`], runs matched by
+/// seed. Metric-major, then method order.
+pub fn paired(methods: &[String], runs: &[RunRecord]) -> Vec<Paired> {
+    let mut seeds: Vec<u64> = runs.iter().map(|r| r.seed).collect();
+    seeds.sort_unstable();
+    seeds.dedup();
+    let value = |m: &str, seed: u64, key: &str| {
+        runs.iter()
+            .find(|r| r.method == m && r.seed == seed)
+            .and_then(|r| metric_value(&r.metrics, key))
+    };
+    paired_by(methods, &seeds, PAIRED_METRICS, value)
+}
+
+/// [`paired`] over given seeds and metrics, reading each value from
+/// `value(method, seed, metric)` (`None` or non-finite: undefined).
+pub fn paired_by(
+    methods: &[String],
+    seeds: &[u64],
+    metrics: &[&str],
+    value: impl Fn(&str, u64, &str) -> Option<Real>,
+) -> Vec<Paired> {
+    let Some(reference) = methods.first() else {
+        return Vec::new();
+    };
+    let value = |m: &str, s: u64, k: &str| value(m, s, k).filter(|x| x.is_finite());
+    let mut out = Vec::new();
+    for &key in metrics {
+        let label = TABLE_METRICS
+            .iter()
+            .find(|m| m.0 == key)
+            .map_or(key, |m| m.1);
+        for m in &methods[1..] {
+            let diffs: Vec<Real> = seeds
+                .iter()
+                .filter_map(|&s| Some(value(m, s, key)? - value(reference, s, key)?))
+                .collect();
+            out.push(Paired {
+                metric: key.into(),
+                label: label.into(),
+                method: m.clone(),
+                reference: reference.clone(),
+                pairs: diffs.len(),
+                median_diff: stats::median(&diffs),
+                wilcoxon: stats::wilcoxon_signed_rank(&diffs),
+                sign: stats::sign_test(&diffs),
+            });
+        }
+    }
+    out
+}
+
+fn fmt_p(p: Real) -> String {
+    if p < 1e-4 {
+        format!("{p:.1e}")
+    } else {
+        format!("{p:.4}")
+    }
+}
+
+/// Paired comparisons as Markdown: one row per metric and method, with the
+/// pairs, the median difference, the Wilcoxon signed-rank p (marked
+/// `exact` or `normal`) and the sign-test p, two-sided. A p-value of `–`
+/// means every difference was zero.
+pub fn paired_markdown(rows: &[Paired]) -> String {
+    let mut s = String::from(
+        "| metric | method − reference | pairs | median diff | Wilcoxon p | sign test p (+/−) |\n\
+         |---|---|---|---|---|---|\n",
+    );
+    for r in rows {
+        let med = r.median_diff.map_or("–".into(), fmt_num);
+        let w = r.wilcoxon.map_or("–".into(), |w| {
+            format!(
+                "{} ({})",
+                fmt_p(w.p),
+                if w.exact { "exact" } else { "normal" }
+            )
+        });
+        let sg = r.sign.map_or("–".into(), |t| {
+            format!("{} ({}/{})", fmt_p(t.p), t.plus, t.minus)
+        });
+        s.push_str(&format!(
+            "| {} | {} − {} | {} | {med} | {w} | {sg} |\n",
+            r.label, r.method, r.reference, r.pairs
+        ));
+    }
+    s
+}
+
+/// Paired comparisons as CSV: `metric,method,reference,pairs,median_diff,
+/// nonzero,w_plus,wilcoxon_p,wilcoxon_exact,sign_plus,sign_minus,sign_p`
+/// (empty cells when undefined).
+pub fn paired_csv(rows: &[Paired]) -> String {
+    let mut s = String::from(
+        "metric,method,reference,pairs,median_diff,nonzero,w_plus,wilcoxon_p,wilcoxon_exact,\
+         sign_plus,sign_minus,sign_p\n",
+    );
+    for r in rows {
+        let w = r.wilcoxon;
+        let t = r.sign;
+        s.push_str(&format!(
+            "{},{},{},{},{},{},{},{},{},{},{},{}\n",
+            r.metric,
+            r.method,
+            r.reference,
+            r.pairs,
+            cell(r.median_diff),
+            w.map_or(0, |w| w.n),
+            cell(w.map(|w| w.w_plus)),
+            cell(w.map(|w| w.p)),
+            w.map_or(String::new(), |w| w.exact.to_string()),
+            t.map_or(0, |t| t.plus),
+            t.map_or(0, |t| t.minus),
+            cell(t.map(|t| t.p)),
+        ));
+    }
+    s
 }
 
 #[cfg(test)]
@@ -252,6 +448,59 @@ mod tests {
     }
 
     #[test]
+    fn paired_tests_match_seeds_and_skip_undefined_pairs() {
+        let methods: Vec<String> = vec!["ref".into(), "b".into()];
+        let seeds: Vec<u64> = (1..=6).collect();
+        // b beats ref by s on seed s, except seed 4 where b is undefined.
+        let value = |m: &str, s: u64, _k: &str| match (m, s) {
+            ("b", 4) => None,
+            ("b", _) => Some(10.0 + s as Real),
+            _ => Some(10.0),
+        };
+        let rows = paired_by(&methods, &seeds, &["x"], value);
+        assert_eq!(rows.len(), 1);
+        let r = &rows[0];
+        assert_eq!(
+            (r.pairs, r.method.as_str(), r.reference.as_str()),
+            (5, "b", "ref")
+        );
+        // Differences 1, 2, 3, 5, 6: median 3; all positive, W⁺ = 15,
+        // exact p = 2/32; sign test 5/0, p = 2/32.
+        assert_eq!(r.median_diff, Some(3.0));
+        let w = r.wilcoxon.unwrap();
+        assert_eq!((w.n, w.w_plus, w.exact), (5, 15.0, true));
+        assert_eq!(w.p, 0.0625);
+        assert_eq!(r.sign.unwrap().p, 0.0625);
+        let md = paired_markdown(&rows);
+        assert!(
+            md.contains("| x | b − ref | 5 | 3.00 | 0.0625 (exact) | 0.0625 (5/0) |"),
+            "{md}"
+        );
+        let csv = paired_csv(&rows);
+        assert!(
+            csv.ends_with("x,b,ref,5,3,5,15,0.0625,true,5,0,0.0625\n"),
+            "{csv}"
+        );
+        // Identical methods: no non-zero difference, no test.
+        let same = paired_by(&methods, &seeds, &["x"], |_, _, _| Some(1.0));
+        assert_eq!(
+            (same[0].pairs, same[0].wilcoxon, same[0].sign),
+            (6, None, None)
+        );
+        assert!(paired_markdown(&same).contains("| 0 | – | – |"));
+    }
+
+    #[test]
+    fn table_intervals_are_reproducible_per_cell() {
+        let vals: Vec<Option<Real>> = (0..8).map(|k| Some((k * k) as Real)).collect();
+        let a = stat_in_stream(&vals, cell_stream("m", "x"));
+        assert_eq!(a, stat_in_stream(&vals, cell_stream("m", "x")));
+        let (lo, hi) = (a.ci_lo.unwrap(), a.ci_hi.unwrap());
+        assert!(lo < a.mean.unwrap() && a.mean.unwrap() < hi);
+        assert_ne!(cell_stream("m", "x"), cell_stream("mx", ""));
+    }
+
+    #[test]
     fn markdown_cells_show_partial_counts() {
         let t = Table {
             methods: vec!["a".into(), "b".into()],
@@ -262,10 +511,18 @@ mod tests {
             )],
         };
         let md = t.to_markdown();
+        let a = &t.rows[0].2[0];
+        let (lo, hi) = (a.ci_lo.unwrap(), a.ci_hi.unwrap());
+        // Resamples of {1, 2} have means 1, 1.5 or 2.
+        assert!(lo == 1.0 && hi == 2.0, "{lo} {hi}");
         assert!(
-            md.contains("| x (s) | 1.50 ± 0.707 | 10.00 ± 0 (1/2) |"),
+            md.contains("| x (s) | 1.50 [1.00, 2.00] (2) | 10.00 [10.00, 10.00] (1) |"),
             "{md}"
         );
-        assert!(t.to_csv().contains("x,b,10,0,1,2"));
+        assert!(
+            t.to_csv().contains("x,b,10,0,1,2,10,10\n"),
+            "{}",
+            t.to_csv()
+        );
     }
 }
