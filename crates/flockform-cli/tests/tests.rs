@@ -203,6 +203,12 @@ fn open_field_run_arrives_and_is_reproducible() {
         );
     }
     assert_eq!(summary["agents"], 15);
+    // Per agent: arrival times (null: lost) and the lost agents' causes.
+    let times = summary["arrival_times_s"].as_array().unwrap();
+    assert_eq!(times.len(), 15);
+    let lost = summary["lost_agents"].as_array().unwrap();
+    assert_eq!(lost.len(), times.iter().filter(|t| t.is_null()).count());
+    assert_eq!(summary["metrics"]["lost"], lost.len());
     assert_eq!(
         summary["method"], "mdrrf-ls",
         "the default method is the paper's LS-fit MDRRF"
@@ -379,6 +385,28 @@ fn compare_tabulates_methods_over_seeds() {
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
     assert_eq!(csv.lines().count(), 5);
     assert!(out.join("bar_arrival_fraction.png").exists());
+    // Cells carry a bootstrap CI; paired tests against the first method.
+    assert!(md.contains("| lost (not arrived) |"), "{md}");
+    assert!(md.contains("| arrival fraction | "), "{md}");
+    assert!(md.contains("Wilcoxon p"), "{md}");
+    assert!(
+        md.contains("| arrival fraction | mdrrf-ls − frf | 2 |"),
+        "{md}"
+    );
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(table.contains("Wilcoxon p"));
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary.starts_with("metric,method,mean,std,n,of,ci_lo,ci_hi\n"));
+    let paired = std::fs::read_to_string(out.join("paired.csv")).unwrap();
+    assert!(
+        paired.starts_with("metric,method,reference,pairs,"),
+        "{paired}"
+    );
+    assert_eq!(
+        paired.lines().count(),
+        1 + flockform::experiment::PAIRED_METRICS.len()
+    );
+    assert!(out.join("paired.json").exists());
     // The same (method, seed) run alone gives the same final poses.
     let single = dir.path().join("single");
     let o = run(&[
