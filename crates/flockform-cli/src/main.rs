@@ -407,6 +407,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         p.hi
                     );
                 }
+                for r in b.rules {
+                    say!("    rule ({} + {}): {}", r.params[0], r.params[1], r.text);
+                }
             }
             Ok(())
         }

@@ -92,7 +92,14 @@ fn tunnel_walls_are_solid() {
 
 #[test]
 fn bottleneck_gap_equals_the_parameter() {
-    for (gap, off) in [(0.8, 0.0), (1.2, 0.0), (1.7, 0.5), (0.5, -1.0)] {
+    for (gap, off) in [
+        (0.8, 0.0),
+        (1.2, 0.0),
+        (1.7, 0.5),
+        (0.5, -1.0),
+        (3.0, 2.0),
+        (5.5, -2.0),
+    ] {
         let sc = scenario::generate(
             "bottleneck",
             &[
@@ -152,6 +159,9 @@ fn u_gap_cup_sits_on_the_centre_line() {
     let none = scenario::generate("u-gap", &[p("side_width", "0")], 1).unwrap();
     let world = build_world(&none);
     assert!((free(&world, v2(4.4, 1.0), v2(0.0, 1.0)) - 0.5).abs() < 1e-6);
+    // side = 0 is no side corridor too.
+    let zero = scenario::generate("u-gap", &[p("side", "0")], 1).unwrap();
+    assert_eq!(zero.world.obstacles, none.world.obstacles);
 }
 
 #[test]
@@ -249,16 +259,82 @@ fn bad_parameters_are_typed_errors() {
         scenario::generate("atlantis", &[], 1),
         Err(ScenarioError::UnknownBuiltin { .. })
     ));
-    // Parameters valid alone but not together.
-    match scenario::generate(
-        "bottleneck",
-        &[p("gap_width", "3"), p("gap_offset", "2")],
-        1,
-    ) {
-        Err(ScenarioError::BadParam { name, value, .. }) => {
-            assert_eq!((name.as_str(), value.as_str()), ("gap_offset", "2"))
+    // Parameters valid alone but not together: the error names both and
+    // the rule, which the listing documents.
+    match scenario::generate("u-gap", &[p("cup_width", "1.8"), p("width", "2.5")], 1) {
+        Err(e @ ScenarioError::BadParam { .. }) => {
+            let msg = e.to_string();
+            assert!(
+                msg.contains("`cup_width`") && msg.contains("`width`"),
+                "{msg}"
+            );
+            assert!(msg.contains("cup_width + 1.0 <= width"), "{msg}");
+            let ScenarioError::BadParam { name, value, .. } = e else {
+                unreachable!()
+            };
+            assert_eq!((name.as_str(), value.as_str()), ("cup_width", "1.8"));
         }
         other => panic!("{other:?}"),
+    }
+    let g = generators::generator("u-gap").unwrap();
+    assert!(g.rules.iter().any(|r| r.params == ["cup_width", "width"]));
+}
+
+/// The scenes the issue tracker reported as "the polygon crosses itself",
+/// and gaps that used to leave the bottleneck's room, now validate.
+#[test]
+fn sharp_bends_and_wide_gaps_validate() {
+    for (name, params) in [
+        ("tunnel", vec![p("bend_deg", "90")]),
+        ("tunnel", vec![p("bend_deg", "-90")]),
+        (
+            "zigzag",
+            vec![
+                p("width", "3"),
+                p("bend_deg", "80"),
+                p("segment_length", "1"),
+            ],
+        ),
+        (
+            "tunnel",
+            vec![
+                p("bend_deg", "90"),
+                p("narrow_width", "6"),
+                p("narrow_length", "0.3"),
+                p("post_bend_length", "0.3"),
+            ],
+        ),
+        (
+            "bottleneck",
+            vec![p("gap_width", "5.5"), p("gap_offset", "2")],
+        ),
+    ] {
+        let sc = scenario::generate(name, &params, 1)
+            .unwrap_or_else(|e| panic!("{name} {params:?}: {e}"));
+        assert!(scenario::validate(&sc).is_empty());
+        if name == "bottleneck" {
+            continue; // a room: the world's boundary is its wall
+        }
+        // Tunnel walls stay solid: no ray from the start or goal reaches
+        // the world's boundary.
+        let world = build_world(&sc);
+        let b = world.bounds();
+        for o in [sc.start.position, sc.goal.position] {
+            let o = v2(o[0], o[1]);
+            for k in 0..360 {
+                let a = k as f64 * std::f64::consts::TAU / 360.0;
+                let hit = o + v2(a.cos(), a.sin()) * free(&world, o, v2(a.cos(), a.sin()));
+                let on_edge = [
+                    hit.x - b.min.x,
+                    hit.x - b.max.x,
+                    hit.y - b.min.y,
+                    hit.y - b.max.y,
+                ]
+                .iter()
+                .any(|d| d.abs() < 1e-6);
+                assert!(!on_edge, "{name} {params:?}: ray {a} from {o} leaks");
+            }
+        }
     }
 }
 
@@ -272,4 +348,54 @@ fn files_and_names_still_load() {
     let dir = env!("CARGO_MANIFEST_DIR");
     let (sc, _) = scenario::load(&format!("{dir}/../../scenarios/corridor.toml")).unwrap();
     assert_eq!(sc.name, "corridor");
+}
+
+/// Draws per generator in the random-parameter test.
+const DRAWS: u64 = 200;
+
+/// Every draw of parameters inside the documented ranges either gives a
+/// valid scene or is refused with a message naming both parameters of one
+/// of the generator's documented rules; at most a quarter are refused.
+#[test]
+fn random_parameters_in_range_validate_or_name_a_rule() {
+    let mut report = Vec::new();
+    let mut failures = Vec::new();
+    for g in generators::GENERATORS {
+        let mut refused = 0;
+        for seed in 1..=DRAWS {
+            let params = g.random_params(seed);
+            for (d, (k, v)) in g.params.iter().zip(&params) {
+                assert_eq!(d.name, k);
+                let x: f64 = v.parse().unwrap();
+                assert!((d.lo..=d.hi).contains(&x), "{}: {k}={v}", g.name);
+                if d.integer {
+                    assert_eq!(x.fract(), 0.0, "{}: {k}={v}", g.name);
+                }
+            }
+            match scenario::generate(g.name, &params, seed) {
+                Ok(sc) => assert!(scenario::validate(&sc).is_empty()),
+                Err(e) => {
+                    refused += 1;
+                    let msg = e.to_string();
+                    let named = g
+                        .rules
+                        .iter()
+                        .any(|r| r.params.iter().all(|p| msg.contains(&format!("`{p}`"))));
+                    if !named {
+                        let args: Vec<String> =
+                            params.iter().map(|(k, v)| format!("{k}={v}")).collect();
+                        failures.push(format!("{} {}: {msg}", g.name, args.join(" ")));
+                    }
+                }
+            }
+        }
+        report.push(format!("{}: {refused}/{DRAWS} refused", g.name));
+        assert!(
+            refused * 4 <= DRAWS,
+            "{}: {refused} of {DRAWS} draws refused",
+            g.name
+        );
+    }
+    eprintln!("{}", report.join("\n"));
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
 }

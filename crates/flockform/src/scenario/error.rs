@@ -42,7 +42,7 @@ pub enum ScenarioError {
     },
     /// A generator parameter with a value that is not valid.
     #[error(
-        "{scenario}: bad value `{value}` for parameter `{name}`: {reason}\n  hint: `flockform scenarios` lists every parameter with its unit, default and range"
+        "{scenario}: bad value `{value}` for parameter `{name}`: {reason}\n  hint: `flockform scenarios` lists every parameter with its unit, default and range, and the rules between parameters"
     )]
     BadParam {
         scenario: String,

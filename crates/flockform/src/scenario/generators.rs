@@ -33,6 +33,33 @@ pub struct ParamDoc {
     pub lo: f64,
     /// Largest valid value.
     pub hi: f64,
+    /// Whole numbers only (drawn among the integers of the range).
+    pub integer: bool,
+}
+
+/// Whether a parameter type takes whole numbers.
+trait ParamKind {
+    const INTEGER: bool;
+}
+impl ParamKind for f64 {
+    const INTEGER: bool = false;
+}
+impl ParamKind for i64 {
+    const INTEGER: bool = true;
+}
+impl ParamKind for u32 {
+    const INTEGER: bool = true;
+}
+
+/// A rule between two parameters that the ranges alone do not express.
+/// Every refusal of a generator names the two parameters of one of its
+/// rules; `flockform scenarios` prints the rules under the parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rule {
+    /// The two parameters the rule ties together.
+    pub params: [&'static str; 2],
+    /// The rule in words, with the fix.
+    pub text: &'static str,
 }
 
 /// Declares a parameter struct (serde, `deny_unknown_fields`, defaults), its
@@ -60,7 +87,7 @@ macro_rules! params {
         impl $name {
             /// Documentation of every parameter, in declaration order.
             pub const PARAMS: &'static [ParamDoc] = &[
-                $( ParamDoc { name: stringify!($field), doc: $d, unit: $unit, default: stringify!($def), lo: $lo as f64, hi: $hi as f64 }, )*
+                $( ParamDoc { name: stringify!($field), doc: $d, unit: $unit, default: stringify!($def), lo: $lo as f64, hi: $hi as f64, integer: <$ty as ParamKind>::INTEGER }, )*
             ];
         }
     };
@@ -79,7 +106,7 @@ params! {
         narrow_width: f64 = 1.5, "m", [0.4, 6.0];
         /// Length of the narrow leg before the bend.
         narrow_length: f64 = 1.5, "m", [0.3, 10.0];
-        /// Bend angle (positive turns left), which is also the goal heading.
+        /// Bend angle (positive turns left), which is also the goal heading; where sections before and after a sharp bend overlap, they merge (the wall between them is cut off).
         bend_deg: f64 = 45.0, "deg", [-90.0, 90.0];
         /// Length of the narrow leg after the bend.
         post_bend_length: f64 = 0.8, "m", [0.3, 10.0];
@@ -118,7 +145,7 @@ params! {
         side_depth: f64 = 1.5, "m", [0.2, 5.0];
         /// Centre of the side corridor's mouth along the corridor, relative to the cup's mouth.
         side_offset: f64 = 0.4, "m", [-2.0, 4.0];
-        /// Side of the dead end: 1 = left, -1 = right.
+        /// Side of the dead end: 1 = left, -1 = right, 0 = none (as side_width = 0).
         side: i64 = 1, "sign", [-1, 1];
         /// Corridor length from the cup's back to the clearance.
         exit_length: f64 = 2.0, "m", [1.0, 20.0];
@@ -132,7 +159,7 @@ params! {
         width: f64 = 1.6, "m", [0.4, 6.0];
         /// Length of each straight segment (there are `bends` + 1).
         segment_length: f64 = 2.5, "m", [1.0, 20.0];
-        /// Turn at each bend (alternately left and right).
+        /// Turn at each bend (alternately left and right); at the inside of a sharp bend the walls meet where they cross.
         bend_deg: f64 = 40.0, "deg", [0.0, 80.0];
         /// Number of bends.
         bends: u32 = 3, "count", [0, 12];
@@ -149,10 +176,10 @@ params! {
         width: f64 = 8.0, "m", [4.0, 50.0];
         /// Obstacles per square metre of field (before keep-outs).
         density: f64 = 0.08, "1/m²", [0.0, 1.0];
-        /// Smallest obstacle radius.
-        radius_min: f64 = 0.15, "m", [0.02, 2.0];
+        /// Smallest obstacle radius (at most radius_max).
+        radius_min: f64 = 0.15, "m", [0.02, 0.5];
         /// Largest obstacle radius.
-        radius_max: f64 = 0.35, "m", [0.02, 2.0];
+        radius_max: f64 = 0.35, "m", [0.15, 2.0];
         /// No obstacle closer than this to the start or goal centre (the formation spans 1.1 m).
         keep_out: f64 = 1.8, "m", [1.3, 10.0];
         /// Smallest free gap between two obstacles.
@@ -161,11 +188,13 @@ params! {
 }
 
 params! {
-    /// `bottleneck`: a room split by a wall with one gap.
+    /// `bottleneck`: a room split by a wall with one gap. The room is 6 m
+    /// wide, wider when the gap needs it (|gap_offset| + gap_width / 2 + 0.1 m
+    /// on each side of the centre line), so every gap in range fits.
     pub struct BottleneckParams {
         /// Width of the gap (the nominal formation is 2.0 m wide).
         gap_width: f64 = 1.2, "m", [0.2, 5.5];
-        /// Lateral offset of the gap's centre from the start–goal line.
+        /// Lateral offset of the gap's centre from the start–goal line (the 6 m room widens when the gap would leave it).
         gap_offset: f64 = 0.0, "m", [-2.0, 2.0];
         /// Distance from the start to the wall.
         wall_distance: f64 = 5.0, "m", [2.5, 20.0];
@@ -187,10 +216,70 @@ pub struct Generator {
     pub description: &'static str,
     /// The parameters.
     pub params: &'static [ParamDoc],
+    /// Rules between parameters (empty when every combination in range works).
+    pub rules: &'static [Rule],
     build: BuildFn,
 }
 
+/// RNG stream of [`Generator::random_params`] (the start jitter uses
+/// stream 1, the forest's obstacles stream 7).
+pub const RANDOMIZE_STREAM: u64 = 11;
+
+/// Rounds a drawn value to 0.1 mm (or 0.0001 of the unit) inside `[lo, hi]`,
+/// so drawn parameters print short and parse back to the same number.
+fn round_in(x: f64, lo: f64, hi: f64) -> f64 {
+    ((x * 1e4).round() / 1e4).clamp(lo, hi) + 0.0
+}
+
 impl Generator {
+    /// Every parameter drawn uniformly within its documented range from
+    /// `seed` (RNG stream [`RANDOMIZE_STREAM`]); whole-number parameters
+    /// uniformly among the integers of their range. Returned in the order
+    /// of [`Generator::params`], as (NAME, VALUE) for [`Generator::generate`].
+    pub fn random_params(&self, seed: u64) -> Vec<(String, String)> {
+        self.random_params_fixing(seed, &[])
+    }
+
+    /// [`Generator::random_params`] with the parameters in `fixed` (NAME,
+    /// VALUE; `-` for `_` allowed, the last of a name wins) kept as given.
+    /// Every parameter is drawn either way, so fixing one leaves the draws
+    /// of the others unchanged. Names that are not parameters are passed
+    /// through at the end (so that generating reports them).
+    pub fn random_params_fixing(
+        &self,
+        seed: u64,
+        fixed: &[(String, String)],
+    ) -> Vec<(String, String)> {
+        let mut rng = Rng::stream(seed, RANDOMIZE_STREAM);
+        let key = |k: &str| k.trim().replace('-', "_");
+        let mut out: Vec<(String, String)> = self
+            .params
+            .iter()
+            .map(|d| {
+                let drawn = if d.integer {
+                    let (lo, hi) = (d.lo.ceil() as i64, d.hi.floor() as i64);
+                    let n = (hi - lo + 1).max(1) as f64;
+                    let k = ((rng.unit() * n).floor() as i64).min(hi - lo);
+                    (lo + k).to_string()
+                } else {
+                    round_in(rng.range(d.lo, d.hi), d.lo, d.hi).to_string()
+                };
+                let value = fixed
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| key(k) == d.name)
+                    .map_or(drawn, |(_, v)| v.clone());
+                (d.name.to_string(), value)
+            })
+            .collect();
+        for (k, v) in fixed {
+            if !self.params.iter().any(|d| d.name == key(k)) {
+                out.push((k.clone(), v.clone()));
+            }
+        }
+        out
+    }
+
     /// Generates the scenario with `params` (NAME, VALUE) applied to the
     /// defaults, random content from `seed`, and validates it.
     pub fn generate(
@@ -258,36 +347,84 @@ fn run<P: GenParams>(params: &[(String, String)], seed: u64) -> Result<Scenario,
     Ok(sc)
 }
 
+/// Rules of `tunnel`.
+const TUNNEL_RULES: &[Rule] = &[Rule {
+    params: ["notch", "bay_length"],
+    text: "the notch fits in the bay: notch <= bay_length (a smaller notch or a longer bay)",
+}];
+/// Rules of `u-gap`.
+const UGAP_RULES: &[Rule] = &[
+    Rule {
+        params: ["cup_wall", "cup_width"],
+        text: "the cup has an inside: 2 * cup_wall < cup_width (thinner walls or a wider cup)",
+    },
+    Rule {
+        params: ["cup_wall", "cup_depth"],
+        text: "the cup has an inside: cup_wall < cup_depth (thinner walls or a deeper cup)",
+    },
+    Rule {
+        params: ["cup_width", "width"],
+        text: "the cup leaves 0.5 m free on each side: cup_width + 1.0 <= width (a narrower cup or a wider corridor)",
+    },
+    Rule {
+        params: ["side_offset", "exit_length"],
+        text: "the side corridor opens before the clearance: side_offset - side_width / 2 <= cup_depth + exit_length - 0.3 (a smaller side_offset or a longer exit); it is cut off where it would reach behind the start chamber or into the clearance",
+    },
+];
+/// Rules of `zigzag`.
+const ZIGZAG_RULES: &[Rule] = &[];
+/// Rules of `forest`.
+const FOREST_RULES: &[Rule] = &[Rule {
+    params: ["radius_min", "radius_max"],
+    text: "radius_min <= radius_max",
+}];
+/// Rules of `bottleneck`.
+const BOTTLENECK_RULES: &[Rule] = &[];
+
+/// A refusal under `rule`: (first parameter, reason naming both and the fix).
+fn broken(rule: &Rule, detail: String) -> (&'static str, String) {
+    let [a, b] = rule.params;
+    (
+        a,
+        format!("{detail}: `{a}` and `{b}` break the rule \"{}\"", rule.text),
+    )
+}
+
 /// The generators, in listing order (the first is the default scenario).
 pub const GENERATORS: &[Generator] = &[
     Generator {
         name: "tunnel",
         description: "the paper's ≈10 m tunnel: 3 m chamber, taper to 1.5 m, 45° bend, 2.8 m bay with a notch, 1.6 m constriction, 4 x 4 m clearance",
         params: TunnelParams::PARAMS,
+        rules: TUNNEL_RULES,
         build: run::<TunnelParams>,
     },
     Generator {
         name: "u-gap",
         description: "a 3 m corridor with a 0.8 x 0.8 m U-shaped cup on its centre line and a 1.2 x 1.5 m dead-end side corridor",
         params: UGapParams::PARAMS,
+        rules: UGAP_RULES,
         build: run::<UGapParams>,
     },
     Generator {
         name: "zigzag",
         description: "a 1.6 m corridor with alternating 40° bends between a start chamber and a clearance",
         params: ZigzagParams::PARAMS,
+        rules: ZIGZAG_RULES,
         build: run::<ZigzagParams>,
     },
     Generator {
         name: "forest",
         description: "an 8 m wide field with random circular obstacles drawn from the seed",
         params: ForestParams::PARAMS,
+        rules: FOREST_RULES,
         build: run::<ForestParams>,
     },
     Generator {
         name: "bottleneck",
         description: "a room split by a wall with a 1.2 m gap, narrower than the formation",
         params: BottleneckParams::PARAMS,
+        rules: BOTTLENECK_RULES,
         build: run::<BottleneckParams>,
     },
 ];
@@ -438,20 +575,26 @@ impl Tube {
 
     /// The free outline, counter-clockwise (right wall forward, then the
     /// left wall back), and the index of the right wall's last point.
+    ///
+    /// Each wall is the polyline through its stations' offsets, mitred at
+    /// bends, with its loops cut off ([`untangle`]): at the inside of a
+    /// sharp bend the offsets of stations closer to the bend than the
+    /// mitre's setback would run backwards; the wall there is where the
+    /// two legs' walls meet.
     fn outline(&self) -> (Vec<Vec2>, usize) {
-        let right = dedup(
+        let right = untangle(dedup(
             self.stations
                 .iter()
                 .map(|&(s, _, r)| self.offset(s, -r))
                 .collect(),
-        );
-        let left = dedup(
+        ));
+        let left = untangle(dedup(
             self.stations
                 .iter()
                 .rev()
                 .map(|&(s, l, _)| self.offset(s, l))
                 .collect(),
-        );
+        ));
         let cut = right.len() - 1;
         (right.into_iter().chain(left).collect(), cut)
     }
@@ -475,6 +618,36 @@ fn dedup(pts: Vec<Vec2>) -> Vec<Vec2> {
         out.pop();
     }
     out
+}
+
+/// Where the segments `a–b` and `c–d` cross (strictly inside both).
+fn crossing(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> Option<Vec2> {
+    let orient = |p: Vec2, q: Vec2, r: Vec2| crate::math::cross(q - p, r - p);
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    (d1 * d2 < 0.0 && d3 * d4 < 0.0).then(|| a + (b - a) * (d1 / (d1 - d2)))
+}
+
+/// Cuts the loops off an open polyline: whenever a segment crosses a later,
+/// non-adjacent one, the points between are replaced by the crossing. An
+/// offset polyline loops where its offset is larger than the segments it
+/// offsets (the inside of a sharp bend, a short edge at a concave corner);
+/// without its loops it is the true offset curve. A polyline without
+/// crossings is returned unchanged. Crossings are rounded as printed
+/// ([`round`]), so printing does not bring a loop back.
+fn untangle(mut pts: Vec<Vec2>) -> Vec<Vec2> {
+    let mut i = 0;
+    while i + 3 < pts.len() {
+        let hit = (i + 2..pts.len() - 1)
+            .find_map(|j| crossing(pts[i], pts[i + 1], pts[j], pts[j + 1]).map(|x| (j, x)));
+        match hit {
+            Some((j, x)) => {
+                pts.splice(i + 1..=j, [v2(round(x.x), round(x.y))]);
+            }
+            None => i += 1,
+        }
+    }
+    pts
 }
 
 /// Offsets an open polyline by `d` to its right, mitred.
@@ -513,13 +686,19 @@ fn ring_bands(pts: &[Vec2], cut: usize, t: f64) -> Vec<ObstacleSpec> {
     [a, b].into_iter().map(|side| band(&side, t)).collect()
 }
 
-/// A solid polygon: the polyline and its offset by `t` to the right.
+/// A solid polygon: the polyline and its offset by `t` to the right, both
+/// rounded as printed and without loops.
 fn band(inner: &[Vec2], t: f64) -> ObstacleSpec {
-    let mut outer = offset_right(inner, t);
+    let rounded = |pts: Vec<Vec2>| {
+        pts.into_iter()
+            .map(|p| v2(round(p.x), round(p.y)))
+            .collect()
+    };
+    let mut outer = untangle(rounded(offset_right(inner, t)));
     outer.reverse();
-    let pts: Vec<Vec2> = inner.iter().copied().chain(outer).collect();
+    let inner = untangle(rounded(inner.to_vec()));
     ObstacleSpec::Polygon {
-        points: pts.iter().map(|p| [round(p.x), round(p.y)]).collect(),
+        points: inner.into_iter().chain(outer).map(|p| [p.x, p.y]).collect(),
     }
 }
 
@@ -645,6 +824,19 @@ impl GenParams for TunnelParams {
     const NAME: &'static str = "tunnel";
     const PARAMS: &'static [ParamDoc] = TunnelParams::PARAMS;
 
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        if self.notch > self.bay_length {
+            return Err(broken(
+                &TUNNEL_RULES[0],
+                format!(
+                    "a {} m notch does not fit in a {} m bay",
+                    self.notch, self.bay_length
+                ),
+            ));
+        }
+        Ok(())
+    }
+
     fn scenario(&self, _seed: u64) -> Scenario {
         tunnel(self)
     }
@@ -721,21 +913,44 @@ impl GenParams for UGapParams {
     const PARAMS: &'static [ParamDoc] = UGapParams::PARAMS;
 
     fn check(&self) -> Result<(), (&'static str, String)> {
-        if self.side == 0 {
-            return Err(("side", "must be 1 (left) or -1 (right)".into()));
+        let r = UGAP_RULES;
+        if 2.0 * self.cup_wall >= self.cup_width {
+            return Err(broken(
+                &r[0],
+                format!(
+                    "cup walls {} m thick leave no inside in a {} m wide cup",
+                    self.cup_wall, self.cup_width
+                ),
+            ));
         }
-        if 3.0 * self.cup_wall > self.cup_width.min(self.cup_depth) {
-            return Err((
-                "cup_wall",
-                "the cup walls leave no cup: keep cup_wall below a third of cup_width and cup_depth".into(),
+        if self.cup_wall >= self.cup_depth {
+            return Err(broken(
+                &r[1],
+                format!(
+                    "cup walls {} m thick leave no inside in a {} m deep cup",
+                    self.cup_wall, self.cup_depth
+                ),
             ));
         }
         if self.cup_width + 2.0 * 0.5 > self.width {
-            return Err((
-                "cup_width",
+            return Err(broken(
+                &r[2],
                 format!(
-                    "the cup leaves less than 0.5 m on each side of a {} m corridor",
-                    self.width
+                    "a {} m cup leaves less than 0.5 m on each side of a {} m corridor",
+                    self.cup_width, self.width
+                ),
+            ));
+        }
+        if self.side != 0
+            && self.side_width > 0.0
+            && self.side_offset - self.side_width / 2.0 > self.cup_depth + self.exit_length - 0.3
+        {
+            return Err(broken(
+                &r[3],
+                format!(
+                    "the side corridor would open {} m past the cup's mouth, beyond the corridor's end at {} m",
+                    round(self.side_offset - self.side_width / 2.0),
+                    round(self.cup_depth + self.exit_length)
                 ),
             ));
         }
@@ -757,7 +972,7 @@ pub fn u_gap(p: &UGapParams) -> Scenario {
     let s_end = s_out + clearance;
     let mut t = Tube::new(v2(-BEHIND, 0.0), 0.0, &[(s_end, 0.0)]);
     t.station(0.0, h, h);
-    if p.side_width > 0.0 {
+    if p.side_width > 0.0 && p.side != 0 {
         let s0 = (s_cup + p.side_offset - p.side_width / 2.0).max(BEHIND + AHEAD);
         let s1 = (s0 + p.side_width).min(s_out - 0.2);
         let (dl, dr) = if p.side > 0 {
@@ -856,13 +1071,13 @@ impl GenParams for ForestParams {
 
     fn check(&self) -> Result<(), (&'static str, String)> {
         if self.radius_min > self.radius_max {
-            return Err((
-                "radius_min",
-                format!("exceeds radius_max = {}", self.radius_max),
+            return Err(broken(
+                &FOREST_RULES[0],
+                format!(
+                    "radius_min = {} exceeds radius_max = {}",
+                    self.radius_min, self.radius_max
+                ),
             ));
-        }
-        if self.width < 2.0 * 1.3 {
-            return Err(("width", "too narrow for the formation".into()));
         }
         Ok(())
     }
@@ -935,22 +1150,17 @@ impl GenParams for BottleneckParams {
     const NAME: &'static str = "bottleneck";
     const PARAMS: &'static [ParamDoc] = BottleneckParams::PARAMS;
 
-    fn check(&self) -> Result<(), (&'static str, String)> {
-        if self.gap_offset.abs() + self.gap_width / 2.0 > 2.9 {
-            return Err(("gap_offset", "the gap would leave the 6 m wide room".into()));
-        }
-        Ok(())
-    }
-
     fn scenario(&self, _seed: u64) -> Scenario {
         bottleneck(self)
     }
 }
 
 /// The `bottleneck` scenario: a 6 m wide room, the wall across it at
-/// `wall_distance` with a gap of exactly `gap_width`.
+/// `wall_distance` with a gap of exactly `gap_width`. The room widens
+/// (symmetrically) when the gap with its offset would leave less than
+/// 0.1 m of wall on one side.
 pub fn bottleneck(p: &BottleneckParams) -> Scenario {
-    let half = 3.0;
+    let half = 3.0_f64.max(round(p.gap_offset.abs() + p.gap_width / 2.0 + 0.1));
     let x = p.wall_distance;
     let len = x + p.goal_distance;
     let (g0, g1) = (
@@ -966,8 +1176,19 @@ pub fn bottleneck(p: &BottleneckParams) -> Scenario {
     scenario(
         "bottleneck",
         format!(
-            "bottleneck: a wall {} m ahead with a {} m gap, narrower than the 2.0 m formation",
-            p.wall_distance, p.gap_width
+            "bottleneck: a wall {} m ahead with a {} m gap, {} the 2.0 m formation{}",
+            p.wall_distance,
+            p.gap_width,
+            if p.gap_width < 2.0 {
+                "narrower than"
+            } else {
+                "at least as wide as"
+            },
+            if half > 3.0 {
+                format!(", in a room widened to {} m", round(2.0 * half))
+            } else {
+                String::new()
+            }
         ),
         time_limit(len),
         [-2.0, -half],

@@ -64,6 +64,8 @@ pub struct BuiltinInfo {
     pub description: String,
     /// Generator parameters (empty for scenario files).
     pub params: &'static [generators::ParamDoc],
+    /// Rules between generator parameters (empty for scenario files).
+    pub rules: &'static [generators::Rule],
 }
 
 /// Every built-in scenario in listing order; the first is the default.
@@ -74,6 +76,7 @@ pub fn catalog() -> Vec<BuiltinInfo> {
             name: g.name,
             description: g.description.into(),
             params: g.params,
+            rules: g.rules,
         })
         .collect();
     for b in BUILTINS {
@@ -84,6 +87,7 @@ pub fn catalog() -> Vec<BuiltinInfo> {
             name: b.name,
             description,
             params: &[],
+            rules: &[],
         });
     }
     v
