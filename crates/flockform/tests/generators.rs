@@ -399,3 +399,101 @@ fn random_parameters_in_range_validate_or_name_a_rule() {
     eprintln!("{}", report.join("\n"));
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
+
+/// `perturb`: generated scenes move their widths and obstacle vertices by
+/// up to S from the seed; the same seed gives the same scene bit for bit,
+/// another seed another scene.
+#[test]
+fn perturbed_scenes_follow_the_seed() {
+    let s = 0.1;
+    for g in generators::GENERATORS {
+        let plain = g.generate(&[], 1).unwrap();
+        let a = g
+            .generate_perturbed(&[], 1, s)
+            .unwrap_or_else(|e| panic!("{}: {e}", g.name));
+        let again = g.generate_perturbed(&[], 1, s).unwrap();
+        let b = g
+            .generate_perturbed(&[], 2, s)
+            .unwrap_or_else(|e| panic!("{}: {e}", g.name));
+        assert_eq!(a, again, "{}", g.name);
+        assert_eq!(a.to_toml(), again.to_toml(), "{}", g.name);
+        assert_ne!(a.world.obstacles, plain.world.obstacles, "{}", g.name);
+        let b1 = g.generate(&[], 2).unwrap();
+        assert_ne!(a.world.obstacles, b.world.obstacles, "{}", g.name);
+        assert_ne!(b.world.obstacles, b1.world.obstacles, "{}", g.name);
+        assert!(
+            a.description.contains("perturbed by up to 0.1 m"),
+            "{}",
+            g.name
+        );
+        assert_eq!(a.perturb, 0.0, "applied, not pending");
+        assert!(scenario::validate(&a).is_empty());
+        // Widths move by at most S, other parameters not at all.
+        let moved = g.perturbed_params(&[], s, 1);
+        for (d, (k, v)) in g.params.iter().zip(&moved) {
+            assert_eq!(d.name, k);
+            let (x, x0): (f64, f64) = (v.parse().unwrap(), d.default.parse().unwrap());
+            if generators::is_width(k) && x0 != 0.0 {
+                assert!((x - x0).abs() <= s + 1e-9, "{}: {k}", g.name);
+            } else {
+                assert_eq!(x, x0, "{}: {k}", g.name);
+            }
+        }
+    }
+    // A zero perturbation is the plain scene.
+    let g = generators::generator("tunnel").unwrap();
+    assert_eq!(
+        g.generate_perturbed(&[], 1, 0.0).unwrap(),
+        g.generate(&[], 1).unwrap()
+    );
+    assert!(g.generate_perturbed(&[], 1, 0.6).is_err());
+}
+
+/// A file's `perturb` moves every obstacle vertex by at most S (in a
+/// disc), shared corners together, from the scenario's seed.
+#[test]
+fn perturb_field_of_a_file() {
+    let (mut sc, _) = scenario::load("corridor").unwrap();
+    assert_eq!(sc.perturb, 0.0);
+    assert_eq!(sc.perturbed(), sc);
+    sc.perturb = 0.2;
+    assert!(
+        scenario::validate(&sc).is_empty(),
+        "{:?}",
+        scenario::validate(&sc)
+    );
+    let a = sc.perturbed();
+    assert_eq!(a, sc.perturbed());
+    assert_ne!(a.world.obstacles, sc.world.obstacles);
+    let mut other = sc.clone();
+    other.seed += 1;
+    assert_ne!(other.perturbed().world.obstacles, a.world.obstacles);
+    let pts = |o: &scenario::ObstacleSpec| match o {
+        scenario::ObstacleSpec::Polygon { points }
+        | scenario::ObstacleSpec::Wall { points, .. } => points.clone(),
+        scenario::ObstacleSpec::Circle { center, .. }
+        | scenario::ObstacleSpec::Rectangle { center, .. } => vec![*center],
+    };
+    for (o, q) in sc.world.obstacles.iter().zip(&a.world.obstacles) {
+        for (p0, p1) in pts(o).iter().zip(pts(q)) {
+            let d = ((p1[0] - p0[0]).powi(2) + (p1[1] - p0[1]).powi(2)).sqrt();
+            assert!(d <= 0.2 + 1e-3, "{p0:?} moved {d} m");
+        }
+    }
+    // The same point moves the same way wherever it appears.
+    assert_eq!(
+        scenario::displace([1.0, 2.0], 0.3, 5),
+        scenario::displace([1.0, 2.0], 0.3, 5)
+    );
+    // build_world applies a pending perturbation; the field survives TOML.
+    assert_eq!(build_world(&sc).bounds(), build_world(&a).bounds());
+    let back = scenario::parse(&sc.to_toml(), "perturbed").unwrap();
+    assert_eq!(back, sc);
+    assert!(
+        !a.to_toml().contains("perturb ="),
+        "applied scenes do not write it"
+    );
+    sc.perturb = 0.7;
+    let problems = scenario::validate(&sc);
+    assert!(problems.iter().any(|p| p.path == "perturb"), "{problems:?}");
+}

@@ -9,8 +9,9 @@
 //! every method.
 
 use super::{
-    FormationSpec, GoalSpec, JitterSpec, MethodSpec, ObstacleSpec, PoseSpec, Scenario,
-    ScenarioError, WorldSpec, validate,
+    FormationSpec, GoalSpec, JitterSpec, MAX_PERTURB, MethodSpec, ObstacleSpec, PoseSpec, Problem,
+    Scenario, ScenarioError, WorldSpec, displace, displace_obstacles, perturbed_description,
+    validate,
 };
 use crate::geometry::polygon_area;
 use crate::math::{Vec2, rotate, v2};
@@ -205,8 +206,43 @@ params! {
     }
 }
 
-/// A generator function: (NAME, VALUE) pairs and the seed to a scenario.
-type BuildFn = fn(&[(String, String)], u64) -> Result<Scenario, ScenarioError>;
+/// A generator function: (NAME, VALUE) pairs, the seed and the vertex
+/// perturbation to a scenario.
+type BuildFn = fn(&[(String, String)], u64, Perturb) -> Result<Scenario, ScenarioError>;
+
+/// Displacement of obstacle vertices: up to `s` m, drawn from `seed`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Perturb {
+    s: f64,
+    seed: u64,
+}
+
+impl Perturb {
+    const NONE: Perturb = Perturb { s: 0.0, seed: 0 };
+    fn point(self, p: Vec2) -> Vec2 {
+        if self.s > 0.0 {
+            let q = displace([p.x, p.y], self.s, self.seed);
+            v2(q[0], q[1])
+        } else {
+            p
+        }
+    }
+    fn obstacles(self, obs: &mut [ObstacleSpec]) {
+        if self.s > 0.0 {
+            displace_obstacles(obs, self.s, self.seed);
+        }
+    }
+}
+
+/// RNG stream of the width perturbation of [`Generator::perturbed_params`].
+pub const PERTURB_PARAMS_STREAM: u64 = 14;
+
+/// Whether a parameter is a width that `--perturb` varies: its name has
+/// "width" in it, or it is the tunnel's `clearance` (the side of the goal's
+/// square clearance).
+pub fn is_width(name: &str) -> bool {
+    name.contains("width") || name == "clearance"
+}
 
 /// One generator: name, description, parameters and its function.
 pub struct Generator {
@@ -287,14 +323,139 @@ impl Generator {
         params: &[(String, String)],
         seed: u64,
     ) -> Result<Scenario, ScenarioError> {
-        let sc = (self.build)(params, seed)?;
+        self.generate_perturbed(params, seed, 0.0)
+    }
+
+    /// Checks `params` (NAME, VALUE) one by one: known names, numbers of
+    /// the right kind, inside their ranges (not the rules between them).
+    pub fn check_params(&self, params: &[(String, String)]) -> Result<(), ScenarioError> {
+        for (k, v) in params {
+            let key = k.trim().replace('-', "_");
+            let Some(d) = self.params.iter().find(|d| d.name == key) else {
+                return Err(ScenarioError::UnknownParam {
+                    scenario: self.name.into(),
+                    name: k.clone(),
+                    valid: self
+                        .params
+                        .iter()
+                        .map(|d| d.name)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            };
+            let bad = |reason: String| ScenarioError::BadParam {
+                scenario: self.name.into(),
+                name: key.clone(),
+                value: v.clone(),
+                reason,
+            };
+            let x = if d.integer {
+                v.trim()
+                    .parse::<i64>()
+                    .map(|n| n as f64)
+                    .map_err(|_| bad(format!("expected a whole number ({})", d.unit)))?
+            } else {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(format!("expected a finite number ({})", d.unit)))?
+            };
+            if !(d.lo..=d.hi).contains(&x) {
+                return Err(bad(format!(
+                    "out of range; valid range is [{}, {}] {}",
+                    d.lo, d.hi, d.unit
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every parameter's value (`params` applied to the defaults) with
+    /// each width ([`is_width`]) moved by up to ±`s` m, uniformly, drawn
+    /// from `seed` (stream [`PERTURB_PARAMS_STREAM`]) and kept in its
+    /// range; a width of 0 (none) stays 0. Values that do not parse and
+    /// unknown names are passed through for [`Generator::generate`] to report.
+    pub fn perturbed_params(
+        &self,
+        params: &[(String, String)],
+        s: f64,
+        seed: u64,
+    ) -> Vec<(String, String)> {
+        let mut rng = Rng::stream(seed, PERTURB_PARAMS_STREAM);
+        let key = |k: &str| k.trim().replace('-', "_");
+        let mut out: Vec<(String, String)> = self
+            .params
+            .iter()
+            .map(|d| {
+                let u = rng.unit();
+                let given = params.iter().rev().find(|(k, _)| key(k) == d.name);
+                let text = given.map_or(d.default, |(_, v)| v.as_str());
+                let value = match text.trim().parse::<f64>() {
+                    Ok(x) if is_width(d.name) && x != 0.0 && !d.integer && s > 0.0 => {
+                        round_in(x + s * (2.0 * u - 1.0), d.lo, d.hi).to_string()
+                    }
+                    _ => text.to_string(),
+                };
+                (d.name.to_string(), value)
+            })
+            .collect();
+        for (k, v) in params {
+            if !self.params.iter().any(|d| d.name == key(k)) {
+                out.push((k.clone(), v.clone()));
+            }
+        }
+        out
+    }
+
+    /// [`Generator::generate`] on a perturbed scene: the widths moved by
+    /// [`Generator::perturbed_params`], then every obstacle vertex displaced
+    /// by up to `s` m ([`super::displace`]; for tunnels, the free outline's
+    /// corners, with the wall bands built around the displaced outline so
+    /// they stay solid). `s` is in [0, 0.5] m; 0 is [`Generator::generate`].
+    /// The same seed gives the same scene bit for bit. A perturbed scene
+    /// that fails validation is an error that says it was perturbed (there
+    /// is no redraw).
+    pub fn generate_perturbed(
+        &self,
+        params: &[(String, String)],
+        seed: u64,
+        s: f64,
+    ) -> Result<Scenario, ScenarioError> {
+        if !(0.0..=MAX_PERTURB).contains(&s) {
+            return Err(ScenarioError::Invalid {
+                file: format!("builtin:{}", self.name),
+                problems: vec![Problem {
+                    path: "perturb".into(),
+                    line: None,
+                    message: format!("{s} is out of range"),
+                    hint: format!("valid range is [0, {MAX_PERTURB}] m"),
+                }],
+            });
+        }
+        let (params, pert) = if s > 0.0 {
+            (self.perturbed_params(params, s, seed), Perturb { s, seed })
+        } else {
+            (params.to_vec(), Perturb::NONE)
+        };
+        let mut sc = (self.build)(&params, seed, pert)?;
+        if s > 0.0 {
+            sc.description = perturbed_description(&sc.description, s, seed);
+        }
         let problems = validate(&sc);
         if !problems.is_empty() {
+            let how = if s > 0.0 {
+                format!(
+                    ", perturbed by up to {s} m from seed {seed}: lower --perturb or use another seed"
+                )
+            } else {
+                String::new()
+            };
             return Err(ScenarioError::Invalid {
                 file: format!(
-                    "builtin:{} (generated with {})",
+                    "builtin:{} (generated with {}{how})",
                     self.name,
-                    describe(params)
+                    describe(&params)
                 ),
                 problems,
             });
@@ -323,10 +484,14 @@ trait GenParams: Serialize + DeserializeOwned + Default {
     fn check(&self) -> Result<(), (&'static str, String)> {
         Ok(())
     }
-    fn scenario(&self, seed: u64) -> Scenario;
+    fn scenario(&self, seed: u64, pert: Perturb) -> Scenario;
 }
 
-fn run<P: GenParams>(params: &[(String, String)], seed: u64) -> Result<Scenario, ScenarioError> {
+fn run<P: GenParams>(
+    params: &[(String, String)],
+    seed: u64,
+    pert: Perturb,
+) -> Result<Scenario, ScenarioError> {
     let p: P = apply(P::NAME, P::PARAMS, params)?;
     if let Err((name, reason)) = p.check() {
         let value = params
@@ -342,7 +507,7 @@ fn run<P: GenParams>(params: &[(String, String)], seed: u64) -> Result<Scenario,
             reason,
         });
     }
-    let mut sc = p.scenario(seed);
+    let mut sc = p.scenario(seed, pert);
     sc.seed = seed;
     Ok(sc)
 }
@@ -516,6 +681,8 @@ struct Tube {
     arc: Vec<f64>,
     /// Stations: (arc length, half width left, half width right).
     stations: Vec<(f64, f64, f64)>,
+    /// Displacement of the outline's corners.
+    pert: Perturb,
 }
 
 impl Tube {
@@ -538,6 +705,7 @@ impl Tube {
             verts,
             arc,
             stations: Vec::new(),
+            pert: Perturb::NONE,
         }
     }
 
@@ -585,14 +753,14 @@ impl Tube {
         let right = untangle(dedup(
             self.stations
                 .iter()
-                .map(|&(s, _, r)| self.offset(s, -r))
+                .map(|&(s, _, r)| self.pert.point(self.offset(s, -r)))
                 .collect(),
         ));
         let left = untangle(dedup(
             self.stations
                 .iter()
                 .rev()
-                .map(|&(s, l, _)| self.offset(s, l))
+                .map(|&(s, l, _)| self.pert.point(self.offset(s, l)))
                 .collect(),
         ));
         let cut = right.len() - 1;
@@ -763,6 +931,7 @@ fn scenario(
         dt: 0.05,
         time_limit,
         agents: 15,
+        perturb: 0.0,
         world: WorldSpec {
             min,
             max,
@@ -795,6 +964,8 @@ fn tube_scenario(
     obstacles: Vec<ObstacleSpec>,
 ) -> Scenario {
     let mut obs = tube.walls();
+    let mut obstacles = obstacles;
+    tube.pert.obstacles(&mut obstacles);
     obs.extend(obstacles);
     let (min, max) = bounds_of(&obstacle_points(&obs), 0.1);
     let (start, d0, _) = tube.at(start_s);
@@ -837,13 +1008,17 @@ impl GenParams for TunnelParams {
         Ok(())
     }
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        tunnel(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        tunnel_in(self, pert)
     }
 }
 
 /// The `tunnel` scenario.
 pub fn tunnel(p: &TunnelParams) -> Scenario {
+    tunnel_in(p, Perturb::NONE)
+}
+
+fn tunnel_in(p: &TunnelParams, pert: Perturb) -> Scenario {
     let bend = p.bend_deg.to_radians();
     // Transition lengths between sections.
     let tr = 0.6;
@@ -858,6 +1033,7 @@ pub fn tunnel(p: &TunnelParams) -> Scenario {
         0.0,
         &[(s_bend, bend), (s_end - s_bend, 0.0)],
     );
+    t.pert = pert;
     let (hc, hn, hb, hk, hx) = (
         p.chamber_width / 2.0,
         p.narrow_width / 2.0,
@@ -957,13 +1133,17 @@ impl GenParams for UGapParams {
         Ok(())
     }
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        u_gap(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        u_gap_in(self, pert)
     }
 }
 
 /// The `u-gap` scenario.
 pub fn u_gap(p: &UGapParams) -> Scenario {
+    u_gap_in(p, Perturb::NONE)
+}
+
+fn u_gap_in(p: &UGapParams, pert: Perturb) -> Scenario {
     let h = p.width / 2.0;
     let s_cup = BEHIND + p.cup_distance;
     let s_back = s_cup + p.cup_depth;
@@ -971,6 +1151,7 @@ pub fn u_gap(p: &UGapParams) -> Scenario {
     let clearance = 4.0_f64.max(p.width + 1.0);
     let s_end = s_out + clearance;
     let mut t = Tube::new(v2(-BEHIND, 0.0), 0.0, &[(s_end, 0.0)]);
+    t.pert = pert;
     t.station(0.0, h, h);
     if p.side_width > 0.0 && p.side != 0 {
         let s0 = (s_cup + p.side_offset - p.side_width / 2.0).max(BEHIND + AHEAD);
@@ -1015,13 +1196,17 @@ impl GenParams for ZigzagParams {
     const NAME: &'static str = "zigzag";
     const PARAMS: &'static [ParamDoc] = ZigzagParams::PARAMS;
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        zigzag(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        zigzag_in(self, pert)
     }
 }
 
 /// The `zigzag` scenario.
 pub fn zigzag(p: &ZigzagParams) -> Scenario {
+    zigzag_in(p, Perturb::NONE)
+}
+
+fn zigzag_in(p: &ZigzagParams, pert: Perturb) -> Scenario {
     let h = p.width / 2.0;
     let hc = 1.5;
     let taper = 1.0;
@@ -1042,6 +1227,7 @@ pub fn zigzag(p: &ZigzagParams) -> Scenario {
     }
     legs.push((clearance, 0.0));
     let mut t = Tube::new(v2(-BEHIND, 0.0), 0.0, &legs);
+    t.pert = pert;
     let s_out = s0 + (n as f64 + 1.0) * p.segment_length;
     t.station(0.0, hc, hc)
         .station(BEHIND + AHEAD, hc, hc)
@@ -1082,8 +1268,10 @@ impl GenParams for ForestParams {
         Ok(())
     }
 
-    fn scenario(&self, seed: u64) -> Scenario {
-        forest(self, seed)
+    fn scenario(&self, seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = forest(self, seed);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
     }
 }
 
@@ -1150,8 +1338,10 @@ impl GenParams for BottleneckParams {
     const NAME: &'static str = "bottleneck";
     const PARAMS: &'static [ParamDoc] = BottleneckParams::PARAMS;
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        bottleneck(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = bottleneck(self);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
     }
 }
 

@@ -195,6 +195,33 @@ pub fn load_with(
     }
 }
 
+/// [`load_with`] with a scene perturbation: `perturb` (m, in [0, 0.5])
+/// overrides a file's own `perturb`; a generator also moves its widths
+/// ([`generators::Generator::generate_perturbed`]) and returns the scene
+/// already perturbed. A file's perturbation is applied with its final
+/// seed, after overrides: see [`Scenario::perturbed`] (validation and
+/// [`build_world`] apply it too).
+pub fn load_perturbed(
+    arg: &str,
+    params: &[(String, String)],
+    seed: Option<u64>,
+    perturb: Option<f64>,
+) -> Result<(Scenario, String), ScenarioError> {
+    let s = perturb.unwrap_or(0.0);
+    if !Path::new(arg).exists()
+        && s != 0.0
+        && let Some(g) = generators::generator(arg)
+    {
+        let sc = g.generate_perturbed(params, seed.unwrap_or(1), s)?;
+        return Ok((sc, format!("builtin:{arg}")));
+    }
+    let (mut sc, label) = load_with(arg, params, seed)?;
+    if let Some(s) = perturb {
+        sc.perturb = s;
+    }
+    Ok((sc, label))
+}
+
 /// Parses and validates scenario text; `label` names it in messages.
 pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
@@ -296,8 +323,71 @@ fn vec(p: [f64; 2]) -> Vec2 {
     v2(p[0], p[1])
 }
 
-/// Semantic validation: every problem at once.
+/// Largest scene perturbation, m.
+pub const MAX_PERTURB: f64 = 0.5;
+
+/// RNG stream of the scene perturbation (the start jitter uses 1, the
+/// forest 7, parameter randomisation 11).
+pub const PERTURB_STREAM: u64 = 13;
+
+/// `p` displaced uniformly in a disc of radius `s`, from `seed` and the
+/// point itself: the same point always moves the same way, so corners
+/// shared by two obstacles stay shared. Rounded to 0.1 mm.
+pub fn displace(p: [f64; 2], s: f64, seed: u64) -> [f64; 2] {
+    let mut h = crate::math::Fnv1a::default();
+    h.write_real(p[0]);
+    h.write_real(p[1]);
+    let mut rng = Rng::stream(seed ^ h.0, PERTURB_STREAM);
+    let r = s * rng.unit().sqrt();
+    let a = rng.range(0.0, crate::math::TAU);
+    let q = |x: f64| (x * 1e4).round() / 1e4 + 0.0;
+    [q(p[0] + r * a.cos()), q(p[1] + r * a.sin())]
+}
+
+/// Every obstacle vertex of `obstacles` displaced by [`displace`].
+pub fn displace_obstacles(obstacles: &mut [ObstacleSpec], s: f64, seed: u64) {
+    for o in obstacles {
+        match o {
+            ObstacleSpec::Polygon { points } | ObstacleSpec::Wall { points, .. } => {
+                for p in points {
+                    *p = displace(*p, s, seed);
+                }
+            }
+            ObstacleSpec::Circle { center, .. } | ObstacleSpec::Rectangle { center, .. } => {
+                *center = displace(*center, s, seed)
+            }
+        }
+    }
+}
+
+/// Semantic validation: every problem at once. A scenario with `perturb`
+/// is checked as written and, when that is sound, as perturbed
+/// ([`Scenario::perturbed`]); problems of the perturbed scene say so.
 pub fn validate(sc: &Scenario) -> Vec<Problem> {
+    let mut c = Checker(Vec::new());
+    if !c.range("perturb", sc.perturb, 0.0, MAX_PERTURB, true) || sc.perturb == 0.0 {
+        c.0.extend(validate_geometry(sc));
+        return c.0;
+    }
+    let base = validate_geometry(&Scenario {
+        perturb: 0.0,
+        ..sc.clone()
+    });
+    if !base.is_empty() {
+        return base;
+    }
+    let mut problems = validate_geometry(&sc.perturbed());
+    for p in &mut problems {
+        p.message = format!(
+            "after perturbing the obstacles by up to {} m (seed {}): {}",
+            sc.perturb, sc.seed, p.message
+        );
+        p.hint = format!("{}; or lower `perturb` or use another seed", p.hint);
+    }
+    problems
+}
+
+fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     let mut c = Checker(Vec::new());
     c.range("dt", sc.dt, 0.0, 1.0, false);
     c.range("time_limit", sc.time_limit, 0.0, 1e6, false);
@@ -800,8 +890,12 @@ fn pose_of(p: &[f64; 2], heading_deg: f64) -> Pose {
     Pose::new(vec(*p), heading_deg.to_radians())
 }
 
-/// Builds the static world of a (validated) scenario.
+/// Builds the static world of a (validated) scenario, perturbed when it
+/// says so.
 pub fn build_world(sc: &Scenario) -> World {
+    if sc.perturb > 0.0 {
+        return build_world(&sc.perturbed());
+    }
     let obstacles: Vec<Obstacle> = sc
         .world
         .obstacles
@@ -835,6 +929,12 @@ pub fn build_world(sc: &Scenario) -> World {
     )
 }
 
+/// A description with the perturbation that made the scene.
+pub(crate) fn perturbed_description(d: &str, s: f64, seed: u64) -> String {
+    let sep = if d.is_empty() { "" } else { "; " };
+    format!("{d}{sep}perturbed by up to {s} m (seed {seed})")
+}
+
 /// Command-line style overrides of a scenario.
 #[derive(Clone, Debug, Default)]
 pub struct Overrides {
@@ -864,6 +964,20 @@ impl Scenario {
             self.agents = n;
         }
         self
+    }
+
+    /// The scene with its perturbation applied: every obstacle vertex
+    /// displaced by up to `perturb` m from `seed` ([`displace`]), `perturb`
+    /// reset to 0 and the description saying so. Without a perturbation, a
+    /// copy. Deterministic: the same seed gives the same scene bit for bit.
+    pub fn perturbed(&self) -> Scenario {
+        let mut sc = self.clone();
+        if self.perturb > 0.0 {
+            displace_obstacles(&mut sc.world.obstacles, self.perturb, self.seed);
+            sc.perturb = 0.0;
+            sc.description = perturbed_description(&self.description, self.perturb, self.seed);
+        }
+        sc
     }
 
     /// The scenario as TOML text.

@@ -32,6 +32,13 @@ pub struct Scenario {
     /// Number of agents. Default 15; range 1–100000.
     #[serde(default = "default_agents")]
     pub agents: usize,
+    /// Scene perturbation, m: every obstacle vertex (polygon and wall
+    /// points, circle and rectangle centres) is displaced uniformly in a
+    /// disc of this radius, drawn from `seed` (identical points move
+    /// together, so walls that share a corner stay joined). Default 0 (none,
+    /// not written); range [0, 0.5].
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub perturb: f64,
     /// The static world.
     pub world: WorldSpec,
     /// Formation start pose.
@@ -69,6 +76,9 @@ fn default_time_limit() -> f64 {
 }
 fn default_agents() -> usize {
     15
+}
+fn is_zero(x: &f64) -> bool {
+    *x == 0.0
 }
 
 /// The world: a rectangular boundary and obstacles inside it.
