@@ -9,15 +9,33 @@ use flockform::render;
 use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::Path;
 
+/// How each seed's scene is made.
+pub struct Scenes<'a> {
+    /// `--param` values (fixed under `--randomize`).
+    pub params: &'a [(String, String)],
+    /// Draw the generator's parameters from each seed.
+    pub randomize: bool,
+    /// Perturb each scene by up to this many metres.
+    pub perturb: Option<f64>,
+}
+
+/// A seed whose scene was refused: the parameters used and why.
+struct Refused {
+    seed: u64,
+    params: Vec<(String, String)>,
+    reason: String,
+}
+
 /// Runs the comparison and writes its files into `out`.
 pub fn compare(
     arg: &str,
-    params: &[(String, String)],
+    scenes: &Scenes,
     methods: &[String],
     seeds: u64,
     first_seed: u64,
     out: &Path,
 ) -> anyhow::Result<()> {
+    let params = scenes.params;
     let bad = |m: String| anyhow::Error::new(BadInput(m));
     if methods.is_empty() {
         return Err(bad(format!(
@@ -45,30 +63,95 @@ pub fn compare(
     if seeds == 0 || seeds > 100_000 {
         return Err(bad("--seeds must be between 1 and 100000".into()));
     }
-    let seed_list: Vec<u64> = (0..seeds).map(|k| first_seed.wrapping_add(k)).collect();
+    let all_seeds: Vec<u64> = (0..seeds).map(|k| first_seed.wrapping_add(k)).collect();
+    let generator = scenario::generators::generator(arg).filter(|_| !Path::new(arg).exists());
+    if scenes.randomize && generator.is_none() {
+        return Err(bad(format!(
+            "--randomize draws a generator's parameters, and `{arg}` is not a generator\n  hint: use one of: {}; to vary a scenario file, use --perturb",
+            scenario::generators::GENERATORS
+                .iter()
+                .map(|g| g.name)
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
+    if let Some(s) = scenes.perturb
+        && !(s.is_finite() && (0.0..=scenario::MAX_PERTURB).contains(&s))
+    {
+        return Err(bad(format!(
+            "--perturb {s} is out of range\n  hint: valid range is [0, {}] m",
+            scenario::MAX_PERTURB
+        )));
+    }
+    if let Some(g) = generator {
+        // The parameters given are checked alone, so a typo is bad input
+        // rather than a refused draw.
+        g.check_params(params).map_err(|e| bad(e.to_string()))?;
+    }
+    let perturbing = scenes.perturb.is_some_and(|s| s > 0.0);
+    // Draws that fail are recorded, not fatal, when scenes vary by seed.
+    let tolerant = scenes.randomize || perturbing;
     // Build and validate every scenario up front so bad input fails before
     // any run. A generator redraws its random content from each seed, the
     // same for every method.
-    let mut bases = Vec::with_capacity(seed_list.len());
-    for &seed in &seed_list {
-        let (sc, label) =
-            scenario::load_with(arg, params, Some(seed)).map_err(|e| bad(e.to_string()))?;
-        for m in methods {
-            let s = sc.clone().with(&Overrides {
-                method: Some(m.clone()),
-                seed: Some(seed),
-                agents: None,
-            });
-            let problems = scenario::validate(&s);
-            if !problems.is_empty() {
-                let e = ScenarioError::Invalid {
-                    file: format!("{label} (method {m}, seed {seed})"),
-                    problems,
-                };
-                return Err(bad(e.to_string()));
+    let mut bases = Vec::with_capacity(all_seeds.len());
+    let mut seed_list = Vec::with_capacity(all_seeds.len());
+    let mut used_params: Vec<Vec<(String, String)>> = Vec::new();
+    let mut refused: Vec<Refused> = Vec::new();
+    for &seed in &all_seeds {
+        let drawn = match generator {
+            Some(g) if scenes.randomize => g.random_params_fixing(seed, params),
+            _ => params.to_vec(),
+        };
+        // The parameters the scene is made with (widths moved when perturbing).
+        let used = match (generator, scenes.perturb) {
+            (Some(g), Some(s)) if s > 0.0 => g.perturbed_params(&drawn, s, seed),
+            _ => drawn.clone(),
+        };
+        let built = scenario::load_perturbed(arg, &drawn, Some(seed), scenes.perturb).and_then(
+            |(sc, label)| {
+                let sc = sc.with(&Overrides {
+                    method: None,
+                    seed: Some(seed),
+                    agents: None,
+                });
+                for m in methods {
+                    let s = sc.clone().with(&Overrides {
+                        method: Some(m.clone()),
+                        seed: Some(seed),
+                        agents: None,
+                    });
+                    let problems = scenario::validate(&s);
+                    if !problems.is_empty() {
+                        return Err(ScenarioError::Invalid {
+                            file: format!("{label} (method {m}, seed {seed})"),
+                            problems,
+                        });
+                    }
+                }
+                Ok(sc.perturbed())
+            },
+        );
+        match built {
+            Ok(sc) => {
+                bases.push(sc);
+                seed_list.push(seed);
+                used_params.push(used);
             }
+            Err(e) if tolerant => refused.push(Refused {
+                seed,
+                params: used,
+                reason: e.to_string(),
+            }),
+            Err(e) => return Err(bad(e.to_string())),
         }
-        bases.push(sc);
+    }
+    if bases.is_empty() {
+        return Err(bad(format!(
+            "every one of the {} scenes was refused; the first: {}\n  hint: see `flockform scenarios` for the ranges and rules",
+            all_seeds.len(),
+            refused.first().map_or("", |r| r.reason.as_str())
+        )));
     }
     let base = bases[0].clone();
     let make = |method: &str, seed: u64| {
@@ -88,12 +171,49 @@ pub fn compare(
     let wall = clock.elapsed().as_secs_f64();
     let table = experiment::aggregate(methods, &runs);
 
+    let mut scenes_note = String::new();
+    if scenes.randomize {
+        scenes_note.push_str(&format!(
+            "Scenes: every {} parameter drawn uniformly within its range from each seed (--randomize{}). ",
+            base.name,
+            if params.is_empty() {
+                String::new()
+            } else {
+                format!(
+                    "; fixed: {}",
+                    params
+                        .iter()
+                        .map(|(k, v)| format!("{k}={v}"))
+                        .collect::<Vec<_>>()
+                        .join(" ")
+                )
+            }
+        ));
+    }
+    if perturbing {
+        scenes_note.push_str(&format!(
+            "Scenes perturbed by up to {} m from each seed (--perturb). ",
+            scenes.perturb.unwrap_or(0.0)
+        ));
+    }
+    if tolerant {
+        scenes_note.push_str(&format!(
+            "{} of {} draws refused{}.\n\n",
+            refused.len(),
+            all_seeds.len(),
+            if refused.is_empty() {
+                ""
+            } else {
+                " (runs.csv lists them with the reason); the table is over the others"
+            }
+        ));
+    }
     let md = format!(
-        "{} — {} seeds ({}–{}), {} runs in {:.1} s\n\n{}",
+        "{} — {} seeds ({}–{}), {} runs in {:.1} s\n\n{scenes_note}{}",
         base.name,
         seeds,
-        seed_list[0],
-        seed_list[seed_list.len() - 1],
+        all_seeds[0],
+        all_seeds[all_seeds.len() - 1],
         runs.len(),
         wall,
         table.to_markdown()
@@ -104,11 +224,29 @@ pub fn compare(
         &out.join("summary.json"),
         &serde_json::to_string_pretty(&table)?,
     )?;
-    write(
-        &out.join("runs.json"),
-        &serde_json::to_string_pretty(&runs)?,
-    )?;
-    write(&out.join("runs.csv"), &runs_csv(&runs)?)?;
+    if tolerant {
+        let names: Vec<String> = generator.map_or_else(Vec::new, |g| {
+            g.params.iter().map(|d| d.name.to_string()).collect()
+        });
+        let params_of = |seed: u64| {
+            let k = seed_list.iter().position(|&s| s == seed).unwrap_or(0);
+            used_params[k].clone()
+        };
+        write(
+            &out.join("runs.json"),
+            &serde_json::to_string_pretty(&runs_json(&runs, &refused, params_of)?)?,
+        )?;
+        write(
+            &out.join("runs.csv"),
+            &runs_csv_scenes(&runs, &refused, &names, params_of)?,
+        )?;
+    } else {
+        write(
+            &out.join("runs.json"),
+            &serde_json::to_string_pretty(&runs)?,
+        )?;
+        write(&out.join("runs.csv"), &runs_csv(&runs)?)?;
+    }
     for (key, label, stats) in &table.rows {
         if stats.iter().all(|s| s.n == 0) {
             continue;
@@ -157,6 +295,90 @@ fn runs_csv(runs: &[RunRecord]) -> anyhow::Result<String> {
             s.push_str(&cell);
         }
         s.push('\n');
+    }
+    Ok(s)
+}
+
+/// The value of `name` in (NAME, VALUE) pairs (the last wins).
+fn value_of<'a>(params: &'a [(String, String)], name: &str) -> &'a str {
+    params
+        .iter()
+        .rev()
+        .find(|(k, _)| k.trim().replace('-', "_") == name)
+        .map_or("", |(_, v)| v.as_str())
+}
+
+/// Runs and refused draws as JSON: each run with `status = "ok"` and the
+/// parameters of its scene, each refused draw with its reason.
+fn runs_json<P: Fn(u64) -> Vec<(String, String)>>(
+    runs: &[RunRecord],
+    refused: &[Refused],
+    params_of: P,
+) -> anyhow::Result<serde_json::Value> {
+    let obj = |params: &[(String, String)]| {
+        serde_json::Value::Object(
+            params
+                .iter()
+                .map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone())))
+                .collect(),
+        )
+    };
+    let mut v = Vec::new();
+    for r in runs {
+        let mut j = serde_json::to_value(r)?;
+        j["status"] = "ok".into();
+        j["params"] = obj(&params_of(r.seed));
+        v.push(j);
+    }
+    for r in refused {
+        v.push(serde_json::json!({
+            "seed": r.seed,
+            "status": "refused",
+            "reason": r.reason,
+            "params": obj(&r.params),
+        }));
+    }
+    Ok(serde_json::Value::Array(v))
+}
+
+/// [`runs_csv`] with a `status` column, one `param.NAME` column per
+/// generator parameter and a `reason` column; refused draws are rows with
+/// status `refused`, no method and no metrics.
+fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
+    runs: &[RunRecord],
+    refused: &[Refused],
+    names: &[String],
+    params_of: P,
+) -> anyhow::Result<String> {
+    let plain = runs_csv(runs)?;
+    let mut lines = plain.lines();
+    let header = lines.next().unwrap_or_default();
+    let metric_keys: Vec<&str> = header.split(',').skip(3).collect();
+    let param_cols: String = names.iter().map(|n| format!(",param.{n}")).collect();
+    let mut s = format!(
+        "method,seed,status,state_hash{param_cols},{},reason\n",
+        metric_keys.join(",")
+    );
+    for (r, line) in runs.iter().zip(lines) {
+        let rest = line.splitn(4, ',').nth(3).unwrap_or_default();
+        let p = params_of(r.seed);
+        let vals: String = names
+            .iter()
+            .map(|n| format!(",{}", value_of(&p, n)))
+            .collect();
+        s.push_str(&format!(
+            "{},{},ok,{}{vals},{rest},\n",
+            r.method, r.seed, r.state_hash
+        ));
+    }
+    let empty = ",".repeat(metric_keys.len());
+    for r in refused {
+        let vals: String = names
+            .iter()
+            .map(|n| format!(",{}", value_of(&r.params, n)))
+            .collect();
+        let reason = r.reason.replace('"', "'").replace('\n', " | ");
+        s.push_str(&format!(",{},refused,{vals}{empty},\"{reason}\"\n", r.seed));
     }
     Ok(s)
 }

@@ -58,6 +58,11 @@ enum Command {
         /// Number of agents (overrides the scenario's `agents`).
         #[arg(long)]
         agents: Option<usize>,
+        /// Perturb the scene: move every obstacle vertex by up to S m (and a
+        /// generator's widths by up to ±S m), drawn from the seed; S in [0, 0.5].
+        /// A perturbed scene that is not valid is bad input (exit 2).
+        #[arg(long, value_name = "S")]
+        perturb: Option<f64>,
         /// Output folder (default: out/<scenario>-<method>-seed<seed>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -101,9 +106,20 @@ enum Command {
         /// First seed.
         #[arg(long, default_value_t = 1)]
         first_seed: u64,
-        /// Generator parameter NAME=VALUE (repeatable; see `flockform scenarios`).
+        /// Generator parameter NAME=VALUE (repeatable; see `flockform scenarios`);
+        /// with --randomize, the parameters given are fixed and the rest drawn.
         #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
         params: Vec<(String, String)>,
+        /// Draw every generator parameter uniformly within its documented range
+        /// from each seed (a generator only). Draws the generator refuses are
+        /// recorded as refused in runs.csv/json and counted in table.md.
+        #[arg(long)]
+        randomize: bool,
+        /// Perturb each seed's scene: obstacle vertices by up to S m, a
+        /// generator's widths by up to ±S m; S in [0, 0.5]. Perturbed scenes
+        /// that are not valid are recorded as refused.
+        #[arg(long, value_name = "S")]
+        perturb: Option<f64>,
         /// Output folder (default: out/compare-<scenario>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -228,12 +244,14 @@ fn load_checked(
     arg: &str,
     params: &[(String, String)],
     o: Overrides,
+    perturb: Option<f64>,
 ) -> anyhow::Result<scenario::Scenario> {
-    let (sc, label) = scenario::load_with(arg, params, o.seed).map_err(bad)?;
+    let (sc, label) = scenario::load_perturbed(arg, params, o.seed, perturb).map_err(bad)?;
     let sc = sc.with(&o);
     let problems = scenario::validate(&sc);
     if problems.is_empty() {
-        Ok(sc)
+        // The files written hold the scene that ran, perturbation applied.
+        Ok(sc.perturbed())
     } else {
         Err(bad(ScenarioError::Invalid {
             file: format!("{label} (with command-line overrides)"),
@@ -254,6 +272,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             method,
             seed,
             agents,
+            perturb,
             out,
             threads,
             record_every,
@@ -270,6 +289,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     seed,
                     agents,
                 },
+                perturb,
             )?;
             let drawing = render || !no_render;
             if drawing {
@@ -295,6 +315,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             seeds,
             first_seed,
             params,
+            randomize,
+            perturb,
             out,
             threads,
         } => {
@@ -303,7 +325,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 .file_stem()
                 .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{stem}")));
-            compare::compare(&scenario, &params, &methods, seeds, first_seed, &out)
+            let scenes = compare::Scenes {
+                params: &params,
+                randomize,
+                perturb,
+            };
+            compare::compare(&scenario, &scenes, &methods, seeds, first_seed, &out)
         }
         Command::Bench {
             scenario,
@@ -321,6 +348,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     seed: None,
                     agents,
                 },
+                None,
             )?;
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads =

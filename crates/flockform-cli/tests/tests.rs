@@ -680,3 +680,118 @@ fn replay_of_a_real_run_matches_its_trajectory_in_chromium() {
         );
     }
 }
+
+/// `compare --randomize` draws the generator's parameters from each seed
+/// (fixing those given with --param), records them per run, and records a
+/// draw the generator refuses instead of aborting; on a file it is bad input.
+#[test]
+fn compare_randomize_records_draws_and_refusals() {
+    use flockform::scenario::generators;
+    // Refused exactly when the drawn cup_width is not above 2 * cup_wall.
+    let fixed: Vec<(String, String)> = [
+        ("cup_wall", "0.3"),
+        ("cup_depth", "2"),
+        ("width", "8"),
+        ("side_width", "0"),
+        ("cup_distance", "2"),
+        ("exit_length", "1"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    let g = generators::generator("u-gap").unwrap();
+    let refused = |seed: u64| {
+        g.generate(&g.random_params_fixing(seed, &fixed), seed)
+            .is_err()
+    };
+    let first = (1..200u64)
+        .find(|&s| refused(s) && !refused(s + 1))
+        .expect("a refused draw followed by an accepted one");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rnd");
+    let mut args: Vec<String> = [
+        "compare",
+        "u-gap",
+        "--randomize",
+        "--methods",
+        "frf",
+        "--seeds",
+        "2",
+        "--first-seed",
+        &first.to_string(),
+        "--out",
+        out.to_str().unwrap(),
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    for (k, v) in &fixed {
+        args.push("--param".into());
+        args.push(format!("{k}={v}"));
+    }
+    let o = bin().args(&args).current_dir(repo()).output().unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(md.contains("1 of 2 draws refused"), "{md}");
+    let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(&header[..4], ["method", "seed", "status", "state_hash"]);
+    assert!(header.contains(&"param.cup_width") && header.contains(&"param.side"));
+    assert_eq!(header.last(), Some(&"reason"));
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), 2, "{csv}");
+    assert!(
+        rows[0].starts_with(&format!("frf,{},ok,", first + 1)),
+        "{csv}"
+    );
+    assert!(rows[1].starts_with(&format!(",{first},refused,")), "{csv}");
+    assert!(rows[1].contains("`cup_wall` and `cup_width`"), "{csv}");
+    let col = header.iter().position(|h| *h == "param.cup_wall").unwrap();
+    assert_eq!(rows[0].split(',').nth(col), Some("0.3"));
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
+    let runs = runs.as_array().unwrap();
+    assert_eq!(runs[0]["status"], "ok");
+    assert_eq!(runs[0]["params"]["width"], "8");
+    assert_eq!(runs[1]["status"], "refused");
+
+    // A scenario file has no parameters to draw.
+    let o = run(&["compare", "corridor", "--randomize", "--seeds", "1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("not a generator"), "{}", stderr(&o));
+    // A bad fixed parameter is bad input, not a refused draw.
+    let o = run(&["compare", "u-gap", "--randomize", "--param", "width=99"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("out of range"), "{}", stderr(&o));
+}
+
+/// `run --perturb` writes the perturbed scene it ran; out of range is bad input.
+#[test]
+fn run_perturb_writes_the_perturbed_scene() {
+    let dir = tempfile::tempdir().unwrap();
+    let scene = |args: &[&str], name: &str| {
+        let out = dir.path().join(name);
+        let mut a = vec!["run", "corridor", "--seed", "3", "--no-render", "--out"];
+        a.push(out.to_str().unwrap());
+        a.extend_from_slice(args);
+        let o = run(&a);
+        assert!(o.status.success(), "{}", stderr(&o));
+        std::fs::read_to_string(out.join("scenario.toml")).unwrap()
+    };
+    let plain = scene(&[], "plain");
+    let p = scene(&["--perturb", "0.1"], "p");
+    assert_ne!(plain, p);
+    assert!(p.contains("perturbed by up to 0.1 m (seed 3)"), "{p}");
+    assert!(
+        !p.contains("\nperturb ="),
+        "the written scene is already perturbed"
+    );
+    for bad in ["0.9", "-0.1"] {
+        for sc in ["corridor", "tunnel"] {
+            let o = run(&["run", sc, &format!("--perturb={bad}"), "--no-render"]);
+            assert_eq!(o.status.code(), Some(2), "{sc} {bad}");
+            assert!(stderr(&o).contains("perturb"), "{}", stderr(&o));
+        }
+    }
+}
