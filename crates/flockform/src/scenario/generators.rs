@@ -9,8 +9,9 @@
 //! every method.
 
 use super::{
-    FormationSpec, GoalSpec, JitterSpec, MethodSpec, ObstacleSpec, PoseSpec, Scenario,
-    ScenarioError, WorldSpec, validate,
+    FormationSpec, GoalSpec, JitterSpec, MAX_PERTURB, MethodSpec, ObstacleSpec, PoseSpec, Problem,
+    Scenario, ScenarioError, WorldSpec, displace, displace_obstacles, perturbed_description,
+    validate,
 };
 use crate::geometry::polygon_area;
 use crate::math::{Vec2, rotate, v2};
@@ -33,6 +34,33 @@ pub struct ParamDoc {
     pub lo: f64,
     /// Largest valid value.
     pub hi: f64,
+    /// Whole numbers only (drawn among the integers of the range).
+    pub integer: bool,
+}
+
+/// Whether a parameter type takes whole numbers.
+trait ParamKind {
+    const INTEGER: bool;
+}
+impl ParamKind for f64 {
+    const INTEGER: bool = false;
+}
+impl ParamKind for i64 {
+    const INTEGER: bool = true;
+}
+impl ParamKind for u32 {
+    const INTEGER: bool = true;
+}
+
+/// A rule between two parameters that the ranges alone do not express.
+/// Every refusal of a generator names the two parameters of one of its
+/// rules; `flockform scenarios` prints the rules under the parameters.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Rule {
+    /// The two parameters the rule ties together.
+    pub params: [&'static str; 2],
+    /// The rule in words, with the fix.
+    pub text: &'static str,
 }
 
 /// Declares a parameter struct (serde, `deny_unknown_fields`, defaults), its
@@ -60,7 +88,7 @@ macro_rules! params {
         impl $name {
             /// Documentation of every parameter, in declaration order.
             pub const PARAMS: &'static [ParamDoc] = &[
-                $( ParamDoc { name: stringify!($field), doc: $d, unit: $unit, default: stringify!($def), lo: $lo as f64, hi: $hi as f64 }, )*
+                $( ParamDoc { name: stringify!($field), doc: $d, unit: $unit, default: stringify!($def), lo: $lo as f64, hi: $hi as f64, integer: <$ty as ParamKind>::INTEGER }, )*
             ];
         }
     };
@@ -79,7 +107,7 @@ params! {
         narrow_width: f64 = 1.5, "m", [0.4, 6.0];
         /// Length of the narrow leg before the bend.
         narrow_length: f64 = 1.5, "m", [0.3, 10.0];
-        /// Bend angle (positive turns left), which is also the goal heading.
+        /// Bend angle (positive turns left), which is also the goal heading; where sections before and after a sharp bend overlap, they merge (the wall between them is cut off).
         bend_deg: f64 = 45.0, "deg", [-90.0, 90.0];
         /// Length of the narrow leg after the bend.
         post_bend_length: f64 = 0.8, "m", [0.3, 10.0];
@@ -118,7 +146,7 @@ params! {
         side_depth: f64 = 1.5, "m", [0.2, 5.0];
         /// Centre of the side corridor's mouth along the corridor, relative to the cup's mouth.
         side_offset: f64 = 0.4, "m", [-2.0, 4.0];
-        /// Side of the dead end: 1 = left, -1 = right.
+        /// Side of the dead end: 1 = left, -1 = right, 0 = none (as side_width = 0).
         side: i64 = 1, "sign", [-1, 1];
         /// Corridor length from the cup's back to the clearance.
         exit_length: f64 = 2.0, "m", [1.0, 20.0];
@@ -132,7 +160,7 @@ params! {
         width: f64 = 1.6, "m", [0.4, 6.0];
         /// Length of each straight segment (there are `bends` + 1).
         segment_length: f64 = 2.5, "m", [1.0, 20.0];
-        /// Turn at each bend (alternately left and right).
+        /// Turn at each bend (alternately left and right); at the inside of a sharp bend the walls meet where they cross.
         bend_deg: f64 = 40.0, "deg", [0.0, 80.0];
         /// Number of bends.
         bends: u32 = 3, "count", [0, 12];
@@ -149,10 +177,10 @@ params! {
         width: f64 = 8.0, "m", [4.0, 50.0];
         /// Obstacles per square metre of field (before keep-outs).
         density: f64 = 0.08, "1/m²", [0.0, 1.0];
-        /// Smallest obstacle radius.
-        radius_min: f64 = 0.15, "m", [0.02, 2.0];
+        /// Smallest obstacle radius (at most radius_max).
+        radius_min: f64 = 0.15, "m", [0.02, 0.5];
         /// Largest obstacle radius.
-        radius_max: f64 = 0.35, "m", [0.02, 2.0];
+        radius_max: f64 = 0.35, "m", [0.15, 2.0];
         /// No obstacle closer than this to the start or goal centre (the formation spans 1.1 m).
         keep_out: f64 = 1.8, "m", [1.3, 10.0];
         /// Smallest free gap between two obstacles.
@@ -161,11 +189,13 @@ params! {
 }
 
 params! {
-    /// `bottleneck`: a room split by a wall with one gap.
+    /// `bottleneck`: a room split by a wall with one gap. The room is 6 m
+    /// wide, wider when the gap needs it (|gap_offset| + gap_width / 2 + 0.1 m
+    /// on each side of the centre line), so every gap in range fits.
     pub struct BottleneckParams {
         /// Width of the gap (the nominal formation is 2.0 m wide).
         gap_width: f64 = 1.2, "m", [0.2, 5.5];
-        /// Lateral offset of the gap's centre from the start–goal line.
+        /// Lateral offset of the gap's centre from the start–goal line (the 6 m room widens when the gap would leave it).
         gap_offset: f64 = 0.0, "m", [-2.0, 2.0];
         /// Distance from the start to the wall.
         wall_distance: f64 = 5.0, "m", [2.5, 20.0];
@@ -176,8 +206,43 @@ params! {
     }
 }
 
-/// A generator function: (NAME, VALUE) pairs and the seed to a scenario.
-type BuildFn = fn(&[(String, String)], u64) -> Result<Scenario, ScenarioError>;
+/// A generator function: (NAME, VALUE) pairs, the seed and the vertex
+/// perturbation to a scenario.
+type BuildFn = fn(&[(String, String)], u64, Perturb) -> Result<Scenario, ScenarioError>;
+
+/// Displacement of obstacle vertices: up to `s` m, drawn from `seed`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Perturb {
+    s: f64,
+    seed: u64,
+}
+
+impl Perturb {
+    const NONE: Perturb = Perturb { s: 0.0, seed: 0 };
+    fn point(self, p: Vec2) -> Vec2 {
+        if self.s > 0.0 {
+            let q = displace([p.x, p.y], self.s, self.seed);
+            v2(q[0], q[1])
+        } else {
+            p
+        }
+    }
+    fn obstacles(self, obs: &mut [ObstacleSpec]) {
+        if self.s > 0.0 {
+            displace_obstacles(obs, self.s, self.seed);
+        }
+    }
+}
+
+/// RNG stream of the width perturbation of [`Generator::perturbed_params`].
+pub const PERTURB_PARAMS_STREAM: u64 = 14;
+
+/// Whether a parameter is a width that `--perturb` varies: its name has
+/// "width" in it, or it is the tunnel's `clearance` (the side of the goal's
+/// square clearance).
+pub fn is_width(name: &str) -> bool {
+    name.contains("width") || name == "clearance"
+}
 
 /// One generator: name, description, parameters and its function.
 pub struct Generator {
@@ -187,10 +252,70 @@ pub struct Generator {
     pub description: &'static str,
     /// The parameters.
     pub params: &'static [ParamDoc],
+    /// Rules between parameters (empty when every combination in range works).
+    pub rules: &'static [Rule],
     build: BuildFn,
 }
 
+/// RNG stream of [`Generator::random_params`] (the start jitter uses
+/// stream 1, the forest's obstacles stream 7).
+pub const RANDOMIZE_STREAM: u64 = 11;
+
+/// Rounds a drawn value to 0.1 mm (or 0.0001 of the unit) inside `[lo, hi]`,
+/// so drawn parameters print short and parse back to the same number.
+fn round_in(x: f64, lo: f64, hi: f64) -> f64 {
+    ((x * 1e4).round() / 1e4).clamp(lo, hi) + 0.0
+}
+
 impl Generator {
+    /// Every parameter drawn uniformly within its documented range from
+    /// `seed` (RNG stream [`RANDOMIZE_STREAM`]); whole-number parameters
+    /// uniformly among the integers of their range. Returned in the order
+    /// of [`Generator::params`], as (NAME, VALUE) for [`Generator::generate`].
+    pub fn random_params(&self, seed: u64) -> Vec<(String, String)> {
+        self.random_params_fixing(seed, &[])
+    }
+
+    /// [`Generator::random_params`] with the parameters in `fixed` (NAME,
+    /// VALUE; `-` for `_` allowed, the last of a name wins) kept as given.
+    /// Every parameter is drawn either way, so fixing one leaves the draws
+    /// of the others unchanged. Names that are not parameters are passed
+    /// through at the end (so that generating reports them).
+    pub fn random_params_fixing(
+        &self,
+        seed: u64,
+        fixed: &[(String, String)],
+    ) -> Vec<(String, String)> {
+        let mut rng = Rng::stream(seed, RANDOMIZE_STREAM);
+        let key = |k: &str| k.trim().replace('-', "_");
+        let mut out: Vec<(String, String)> = self
+            .params
+            .iter()
+            .map(|d| {
+                let drawn = if d.integer {
+                    let (lo, hi) = (d.lo.ceil() as i64, d.hi.floor() as i64);
+                    let n = (hi - lo + 1).max(1) as f64;
+                    let k = ((rng.unit() * n).floor() as i64).min(hi - lo);
+                    (lo + k).to_string()
+                } else {
+                    round_in(rng.range(d.lo, d.hi), d.lo, d.hi).to_string()
+                };
+                let value = fixed
+                    .iter()
+                    .rev()
+                    .find(|(k, _)| key(k) == d.name)
+                    .map_or(drawn, |(_, v)| v.clone());
+                (d.name.to_string(), value)
+            })
+            .collect();
+        for (k, v) in fixed {
+            if !self.params.iter().any(|d| d.name == key(k)) {
+                out.push((k.clone(), v.clone()));
+            }
+        }
+        out
+    }
+
     /// Generates the scenario with `params` (NAME, VALUE) applied to the
     /// defaults, random content from `seed`, and validates it.
     pub fn generate(
@@ -198,14 +323,139 @@ impl Generator {
         params: &[(String, String)],
         seed: u64,
     ) -> Result<Scenario, ScenarioError> {
-        let sc = (self.build)(params, seed)?;
+        self.generate_perturbed(params, seed, 0.0)
+    }
+
+    /// Checks `params` (NAME, VALUE) one by one: known names, numbers of
+    /// the right kind, inside their ranges (not the rules between them).
+    pub fn check_params(&self, params: &[(String, String)]) -> Result<(), ScenarioError> {
+        for (k, v) in params {
+            let key = k.trim().replace('-', "_");
+            let Some(d) = self.params.iter().find(|d| d.name == key) else {
+                return Err(ScenarioError::UnknownParam {
+                    scenario: self.name.into(),
+                    name: k.clone(),
+                    valid: self
+                        .params
+                        .iter()
+                        .map(|d| d.name)
+                        .collect::<Vec<_>>()
+                        .join(", "),
+                });
+            };
+            let bad = |reason: String| ScenarioError::BadParam {
+                scenario: self.name.into(),
+                name: key.clone(),
+                value: v.clone(),
+                reason,
+            };
+            let x = if d.integer {
+                v.trim()
+                    .parse::<i64>()
+                    .map(|n| n as f64)
+                    .map_err(|_| bad(format!("expected a whole number ({})", d.unit)))?
+            } else {
+                v.trim()
+                    .parse::<f64>()
+                    .ok()
+                    .filter(|x| x.is_finite())
+                    .ok_or_else(|| bad(format!("expected a finite number ({})", d.unit)))?
+            };
+            if !(d.lo..=d.hi).contains(&x) {
+                return Err(bad(format!(
+                    "out of range; valid range is [{}, {}] {}",
+                    d.lo, d.hi, d.unit
+                )));
+            }
+        }
+        Ok(())
+    }
+
+    /// Every parameter's value (`params` applied to the defaults) with
+    /// each width ([`is_width`]) moved by up to ±`s` m, uniformly, drawn
+    /// from `seed` (stream [`PERTURB_PARAMS_STREAM`]) and kept in its
+    /// range; a width of 0 (none) stays 0. Values that do not parse and
+    /// unknown names are passed through for [`Generator::generate`] to report.
+    pub fn perturbed_params(
+        &self,
+        params: &[(String, String)],
+        s: f64,
+        seed: u64,
+    ) -> Vec<(String, String)> {
+        let mut rng = Rng::stream(seed, PERTURB_PARAMS_STREAM);
+        let key = |k: &str| k.trim().replace('-', "_");
+        let mut out: Vec<(String, String)> = self
+            .params
+            .iter()
+            .map(|d| {
+                let u = rng.unit();
+                let given = params.iter().rev().find(|(k, _)| key(k) == d.name);
+                let text = given.map_or(d.default, |(_, v)| v.as_str());
+                let value = match text.trim().parse::<f64>() {
+                    Ok(x) if is_width(d.name) && x != 0.0 && !d.integer && s > 0.0 => {
+                        round_in(x + s * (2.0 * u - 1.0), d.lo, d.hi).to_string()
+                    }
+                    _ => text.to_string(),
+                };
+                (d.name.to_string(), value)
+            })
+            .collect();
+        for (k, v) in params {
+            if !self.params.iter().any(|d| d.name == key(k)) {
+                out.push((k.clone(), v.clone()));
+            }
+        }
+        out
+    }
+
+    /// [`Generator::generate`] on a perturbed scene: the widths moved by
+    /// [`Generator::perturbed_params`], then every obstacle vertex displaced
+    /// by up to `s` m ([`super::displace`]; for tunnels, the free outline's
+    /// corners, with the wall bands built around the displaced outline so
+    /// they stay solid). `s` is in [0, 0.5] m; 0 is [`Generator::generate`].
+    /// The same seed gives the same scene bit for bit. A perturbed scene
+    /// that fails validation is an error that says it was perturbed (there
+    /// is no redraw).
+    pub fn generate_perturbed(
+        &self,
+        params: &[(String, String)],
+        seed: u64,
+        s: f64,
+    ) -> Result<Scenario, ScenarioError> {
+        if !(0.0..=MAX_PERTURB).contains(&s) {
+            return Err(ScenarioError::Invalid {
+                file: format!("builtin:{}", self.name),
+                problems: vec![Problem {
+                    path: "perturb".into(),
+                    line: None,
+                    message: format!("{s} is out of range"),
+                    hint: format!("valid range is [0, {MAX_PERTURB}] m"),
+                }],
+            });
+        }
+        let (params, pert) = if s > 0.0 {
+            (self.perturbed_params(params, s, seed), Perturb { s, seed })
+        } else {
+            (params.to_vec(), Perturb::NONE)
+        };
+        let mut sc = (self.build)(&params, seed, pert)?;
+        if s > 0.0 {
+            sc.description = perturbed_description(&sc.description, s, seed);
+        }
         let problems = validate(&sc);
         if !problems.is_empty() {
+            let how = if s > 0.0 {
+                format!(
+                    ", perturbed by up to {s} m from seed {seed}: lower --perturb or use another seed"
+                )
+            } else {
+                String::new()
+            };
             return Err(ScenarioError::Invalid {
                 file: format!(
-                    "builtin:{} (generated with {})",
+                    "builtin:{} (generated with {}{how})",
                     self.name,
-                    describe(params)
+                    describe(&params)
                 ),
                 problems,
             });
@@ -234,10 +484,14 @@ trait GenParams: Serialize + DeserializeOwned + Default {
     fn check(&self) -> Result<(), (&'static str, String)> {
         Ok(())
     }
-    fn scenario(&self, seed: u64) -> Scenario;
+    fn scenario(&self, seed: u64, pert: Perturb) -> Scenario;
 }
 
-fn run<P: GenParams>(params: &[(String, String)], seed: u64) -> Result<Scenario, ScenarioError> {
+fn run<P: GenParams>(
+    params: &[(String, String)],
+    seed: u64,
+    pert: Perturb,
+) -> Result<Scenario, ScenarioError> {
     let p: P = apply(P::NAME, P::PARAMS, params)?;
     if let Err((name, reason)) = p.check() {
         let value = params
@@ -253,9 +507,52 @@ fn run<P: GenParams>(params: &[(String, String)], seed: u64) -> Result<Scenario,
             reason,
         });
     }
-    let mut sc = p.scenario(seed);
+    let mut sc = p.scenario(seed, pert);
     sc.seed = seed;
     Ok(sc)
+}
+
+/// Rules of `tunnel`.
+const TUNNEL_RULES: &[Rule] = &[Rule {
+    params: ["notch", "bay_length"],
+    text: "the notch fits in the bay: notch <= bay_length (a smaller notch or a longer bay)",
+}];
+/// Rules of `u-gap`.
+const UGAP_RULES: &[Rule] = &[
+    Rule {
+        params: ["cup_wall", "cup_width"],
+        text: "the cup has an inside: 2 * cup_wall < cup_width (thinner walls or a wider cup)",
+    },
+    Rule {
+        params: ["cup_wall", "cup_depth"],
+        text: "the cup has an inside: cup_wall < cup_depth (thinner walls or a deeper cup)",
+    },
+    Rule {
+        params: ["cup_width", "width"],
+        text: "the cup leaves 0.5 m free on each side: cup_width + 1.0 <= width (a narrower cup or a wider corridor)",
+    },
+    Rule {
+        params: ["side_offset", "exit_length"],
+        text: "the side corridor opens before the clearance: side_offset - side_width / 2 <= cup_depth + exit_length - 0.3 (a smaller side_offset or a longer exit); it is cut off where it would reach behind the start chamber or into the clearance",
+    },
+];
+/// Rules of `zigzag`.
+const ZIGZAG_RULES: &[Rule] = &[];
+/// Rules of `forest`.
+const FOREST_RULES: &[Rule] = &[Rule {
+    params: ["radius_min", "radius_max"],
+    text: "radius_min <= radius_max",
+}];
+/// Rules of `bottleneck`.
+const BOTTLENECK_RULES: &[Rule] = &[];
+
+/// A refusal under `rule`: (first parameter, reason naming both and the fix).
+fn broken(rule: &Rule, detail: String) -> (&'static str, String) {
+    let [a, b] = rule.params;
+    (
+        a,
+        format!("{detail}: `{a}` and `{b}` break the rule \"{}\"", rule.text),
+    )
 }
 
 /// The generators, in listing order (the first is the default scenario).
@@ -264,30 +561,35 @@ pub const GENERATORS: &[Generator] = &[
         name: "tunnel",
         description: "the paper's ≈10 m tunnel: 3 m chamber, taper to 1.5 m, 45° bend, 2.8 m bay with a notch, 1.6 m constriction, 4 x 4 m clearance",
         params: TunnelParams::PARAMS,
+        rules: TUNNEL_RULES,
         build: run::<TunnelParams>,
     },
     Generator {
         name: "u-gap",
         description: "a 3 m corridor with a 0.8 x 0.8 m U-shaped cup on its centre line and a 1.2 x 1.5 m dead-end side corridor",
         params: UGapParams::PARAMS,
+        rules: UGAP_RULES,
         build: run::<UGapParams>,
     },
     Generator {
         name: "zigzag",
         description: "a 1.6 m corridor with alternating 40° bends between a start chamber and a clearance",
         params: ZigzagParams::PARAMS,
+        rules: ZIGZAG_RULES,
         build: run::<ZigzagParams>,
     },
     Generator {
         name: "forest",
         description: "an 8 m wide field with random circular obstacles drawn from the seed",
         params: ForestParams::PARAMS,
+        rules: FOREST_RULES,
         build: run::<ForestParams>,
     },
     Generator {
         name: "bottleneck",
         description: "a room split by a wall with a 1.2 m gap, narrower than the formation",
         params: BottleneckParams::PARAMS,
+        rules: BOTTLENECK_RULES,
         build: run::<BottleneckParams>,
     },
 ];
@@ -379,6 +681,8 @@ struct Tube {
     arc: Vec<f64>,
     /// Stations: (arc length, half width left, half width right).
     stations: Vec<(f64, f64, f64)>,
+    /// Displacement of the outline's corners.
+    pert: Perturb,
 }
 
 impl Tube {
@@ -401,6 +705,7 @@ impl Tube {
             verts,
             arc,
             stations: Vec::new(),
+            pert: Perturb::NONE,
         }
     }
 
@@ -438,20 +743,26 @@ impl Tube {
 
     /// The free outline, counter-clockwise (right wall forward, then the
     /// left wall back), and the index of the right wall's last point.
+    ///
+    /// Each wall is the polyline through its stations' offsets, mitred at
+    /// bends, with its loops cut off ([`untangle`]): at the inside of a
+    /// sharp bend the offsets of stations closer to the bend than the
+    /// mitre's setback would run backwards; the wall there is where the
+    /// two legs' walls meet.
     fn outline(&self) -> (Vec<Vec2>, usize) {
-        let right = dedup(
+        let right = untangle(dedup(
             self.stations
                 .iter()
-                .map(|&(s, _, r)| self.offset(s, -r))
+                .map(|&(s, _, r)| self.pert.point(self.offset(s, -r)))
                 .collect(),
-        );
-        let left = dedup(
+        ));
+        let left = untangle(dedup(
             self.stations
                 .iter()
                 .rev()
-                .map(|&(s, l, _)| self.offset(s, l))
+                .map(|&(s, l, _)| self.pert.point(self.offset(s, l)))
                 .collect(),
-        );
+        ));
         let cut = right.len() - 1;
         (right.into_iter().chain(left).collect(), cut)
     }
@@ -475,6 +786,36 @@ fn dedup(pts: Vec<Vec2>) -> Vec<Vec2> {
         out.pop();
     }
     out
+}
+
+/// Where the segments `a–b` and `c–d` cross (strictly inside both).
+fn crossing(a: Vec2, b: Vec2, c: Vec2, d: Vec2) -> Option<Vec2> {
+    let orient = |p: Vec2, q: Vec2, r: Vec2| crate::math::cross(q - p, r - p);
+    let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+    let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+    (d1 * d2 < 0.0 && d3 * d4 < 0.0).then(|| a + (b - a) * (d1 / (d1 - d2)))
+}
+
+/// Cuts the loops off an open polyline: whenever a segment crosses a later,
+/// non-adjacent one, the points between are replaced by the crossing. An
+/// offset polyline loops where its offset is larger than the segments it
+/// offsets (the inside of a sharp bend, a short edge at a concave corner);
+/// without its loops it is the true offset curve. A polyline without
+/// crossings is returned unchanged. Crossings are rounded as printed
+/// ([`round`]), so printing does not bring a loop back.
+fn untangle(mut pts: Vec<Vec2>) -> Vec<Vec2> {
+    let mut i = 0;
+    while i + 3 < pts.len() {
+        let hit = (i + 2..pts.len() - 1)
+            .find_map(|j| crossing(pts[i], pts[i + 1], pts[j], pts[j + 1]).map(|x| (j, x)));
+        match hit {
+            Some((j, x)) => {
+                pts.splice(i + 1..=j, [v2(round(x.x), round(x.y))]);
+            }
+            None => i += 1,
+        }
+    }
+    pts
 }
 
 /// Offsets an open polyline by `d` to its right, mitred.
@@ -513,13 +854,19 @@ fn ring_bands(pts: &[Vec2], cut: usize, t: f64) -> Vec<ObstacleSpec> {
     [a, b].into_iter().map(|side| band(&side, t)).collect()
 }
 
-/// A solid polygon: the polyline and its offset by `t` to the right.
+/// A solid polygon: the polyline and its offset by `t` to the right, both
+/// rounded as printed and without loops.
 fn band(inner: &[Vec2], t: f64) -> ObstacleSpec {
-    let mut outer = offset_right(inner, t);
+    let rounded = |pts: Vec<Vec2>| {
+        pts.into_iter()
+            .map(|p| v2(round(p.x), round(p.y)))
+            .collect()
+    };
+    let mut outer = untangle(rounded(offset_right(inner, t)));
     outer.reverse();
-    let pts: Vec<Vec2> = inner.iter().copied().chain(outer).collect();
+    let inner = untangle(rounded(inner.to_vec()));
     ObstacleSpec::Polygon {
-        points: pts.iter().map(|p| [round(p.x), round(p.y)]).collect(),
+        points: inner.into_iter().chain(outer).map(|p| [p.x, p.y]).collect(),
     }
 }
 
@@ -584,6 +931,7 @@ fn scenario(
         dt: 0.05,
         time_limit,
         agents: 15,
+        perturb: 0.0,
         world: WorldSpec {
             min,
             max,
@@ -617,6 +965,8 @@ fn tube_scenario(
     obstacles: Vec<ObstacleSpec>,
 ) -> Scenario {
     let mut obs = tube.walls();
+    let mut obstacles = obstacles;
+    tube.pert.obstacles(&mut obstacles);
     obs.extend(obstacles);
     let (min, max) = bounds_of(&obstacle_points(&obs), 0.1);
     let (start, d0, _) = tube.at(start_s);
@@ -646,13 +996,30 @@ impl GenParams for TunnelParams {
     const NAME: &'static str = "tunnel";
     const PARAMS: &'static [ParamDoc] = TunnelParams::PARAMS;
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        tunnel(self)
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        if self.notch > self.bay_length {
+            return Err(broken(
+                &TUNNEL_RULES[0],
+                format!(
+                    "a {} m notch does not fit in a {} m bay",
+                    self.notch, self.bay_length
+                ),
+            ));
+        }
+        Ok(())
+    }
+
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        tunnel_in(self, pert)
     }
 }
 
 /// The `tunnel` scenario.
 pub fn tunnel(p: &TunnelParams) -> Scenario {
+    tunnel_in(p, Perturb::NONE)
+}
+
+fn tunnel_in(p: &TunnelParams, pert: Perturb) -> Scenario {
     let bend = p.bend_deg.to_radians();
     // Transition lengths between sections.
     let tr = 0.6;
@@ -667,6 +1034,7 @@ pub fn tunnel(p: &TunnelParams) -> Scenario {
         0.0,
         &[(s_bend, bend), (s_end - s_bend, 0.0)],
     );
+    t.pert = pert;
     let (hc, hn, hb, hk, hx) = (
         p.chamber_width / 2.0,
         p.narrow_width / 2.0,
@@ -722,34 +1090,61 @@ impl GenParams for UGapParams {
     const PARAMS: &'static [ParamDoc] = UGapParams::PARAMS;
 
     fn check(&self) -> Result<(), (&'static str, String)> {
-        if self.side == 0 {
-            return Err(("side", "must be 1 (left) or -1 (right)".into()));
+        let r = UGAP_RULES;
+        if 2.0 * self.cup_wall >= self.cup_width {
+            return Err(broken(
+                &r[0],
+                format!(
+                    "cup walls {} m thick leave no inside in a {} m wide cup",
+                    self.cup_wall, self.cup_width
+                ),
+            ));
         }
-        if 3.0 * self.cup_wall > self.cup_width.min(self.cup_depth) {
-            return Err((
-                "cup_wall",
-                "the cup walls leave no cup: keep cup_wall below a third of cup_width and cup_depth".into(),
+        if self.cup_wall >= self.cup_depth {
+            return Err(broken(
+                &r[1],
+                format!(
+                    "cup walls {} m thick leave no inside in a {} m deep cup",
+                    self.cup_wall, self.cup_depth
+                ),
             ));
         }
         if self.cup_width + 2.0 * 0.5 > self.width {
-            return Err((
-                "cup_width",
+            return Err(broken(
+                &r[2],
                 format!(
-                    "the cup leaves less than 0.5 m on each side of a {} m corridor",
-                    self.width
+                    "a {} m cup leaves less than 0.5 m on each side of a {} m corridor",
+                    self.cup_width, self.width
+                ),
+            ));
+        }
+        if self.side != 0
+            && self.side_width > 0.0
+            && self.side_offset - self.side_width / 2.0 > self.cup_depth + self.exit_length - 0.3
+        {
+            return Err(broken(
+                &r[3],
+                format!(
+                    "the side corridor would open {} m past the cup's mouth, beyond the corridor's end at {} m",
+                    round(self.side_offset - self.side_width / 2.0),
+                    round(self.cup_depth + self.exit_length)
                 ),
             ));
         }
         Ok(())
     }
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        u_gap(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        u_gap_in(self, pert)
     }
 }
 
 /// The `u-gap` scenario.
 pub fn u_gap(p: &UGapParams) -> Scenario {
+    u_gap_in(p, Perturb::NONE)
+}
+
+fn u_gap_in(p: &UGapParams, pert: Perturb) -> Scenario {
     let h = p.width / 2.0;
     let s_cup = BEHIND + p.cup_distance;
     let s_back = s_cup + p.cup_depth;
@@ -757,8 +1152,9 @@ pub fn u_gap(p: &UGapParams) -> Scenario {
     let clearance = 4.0_f64.max(p.width + 1.0);
     let s_end = s_out + clearance;
     let mut t = Tube::new(v2(-BEHIND, 0.0), 0.0, &[(s_end, 0.0)]);
+    t.pert = pert;
     t.station(0.0, h, h);
-    if p.side_width > 0.0 {
+    if p.side_width > 0.0 && p.side != 0 {
         let s0 = (s_cup + p.side_offset - p.side_width / 2.0).max(BEHIND + AHEAD);
         let s1 = (s0 + p.side_width).min(s_out - 0.2);
         let (dl, dr) = if p.side > 0 {
@@ -801,13 +1197,17 @@ impl GenParams for ZigzagParams {
     const NAME: &'static str = "zigzag";
     const PARAMS: &'static [ParamDoc] = ZigzagParams::PARAMS;
 
-    fn scenario(&self, _seed: u64) -> Scenario {
-        zigzag(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        zigzag_in(self, pert)
     }
 }
 
 /// The `zigzag` scenario.
 pub fn zigzag(p: &ZigzagParams) -> Scenario {
+    zigzag_in(p, Perturb::NONE)
+}
+
+fn zigzag_in(p: &ZigzagParams, pert: Perturb) -> Scenario {
     let h = p.width / 2.0;
     let hc = 1.5;
     let taper = 1.0;
@@ -828,6 +1228,7 @@ pub fn zigzag(p: &ZigzagParams) -> Scenario {
     }
     legs.push((clearance, 0.0));
     let mut t = Tube::new(v2(-BEHIND, 0.0), 0.0, &legs);
+    t.pert = pert;
     let s_out = s0 + (n as f64 + 1.0) * p.segment_length;
     t.station(0.0, hc, hc)
         .station(BEHIND + AHEAD, hc, hc)
@@ -857,19 +1258,21 @@ impl GenParams for ForestParams {
 
     fn check(&self) -> Result<(), (&'static str, String)> {
         if self.radius_min > self.radius_max {
-            return Err((
-                "radius_min",
-                format!("exceeds radius_max = {}", self.radius_max),
+            return Err(broken(
+                &FOREST_RULES[0],
+                format!(
+                    "radius_min = {} exceeds radius_max = {}",
+                    self.radius_min, self.radius_max
+                ),
             ));
-        }
-        if self.width < 2.0 * 1.3 {
-            return Err(("width", "too narrow for the formation".into()));
         }
         Ok(())
     }
 
-    fn scenario(&self, seed: u64) -> Scenario {
-        forest(self, seed)
+    fn scenario(&self, seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = forest(self, seed);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
     }
 }
 
@@ -936,22 +1339,19 @@ impl GenParams for BottleneckParams {
     const NAME: &'static str = "bottleneck";
     const PARAMS: &'static [ParamDoc] = BottleneckParams::PARAMS;
 
-    fn check(&self) -> Result<(), (&'static str, String)> {
-        if self.gap_offset.abs() + self.gap_width / 2.0 > 2.9 {
-            return Err(("gap_offset", "the gap would leave the 6 m wide room".into()));
-        }
-        Ok(())
-    }
-
-    fn scenario(&self, _seed: u64) -> Scenario {
-        bottleneck(self)
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = bottleneck(self);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
     }
 }
 
 /// The `bottleneck` scenario: a 6 m wide room, the wall across it at
-/// `wall_distance` with a gap of exactly `gap_width`.
+/// `wall_distance` with a gap of exactly `gap_width`. The room widens
+/// (symmetrically) when the gap with its offset would leave less than
+/// 0.1 m of wall on one side.
 pub fn bottleneck(p: &BottleneckParams) -> Scenario {
-    let half = 3.0;
+    let half = 3.0_f64.max(round(p.gap_offset.abs() + p.gap_width / 2.0 + 0.1));
     let x = p.wall_distance;
     let len = x + p.goal_distance;
     let (g0, g1) = (
@@ -967,8 +1367,19 @@ pub fn bottleneck(p: &BottleneckParams) -> Scenario {
     scenario(
         "bottleneck",
         format!(
-            "bottleneck: a wall {} m ahead with a {} m gap, narrower than the 2.0 m formation",
-            p.wall_distance, p.gap_width
+            "bottleneck: a wall {} m ahead with a {} m gap, {} the 2.0 m formation{}",
+            p.wall_distance,
+            p.gap_width,
+            if p.gap_width < 2.0 {
+                "narrower than"
+            } else {
+                "at least as wide as"
+            },
+            if half > 3.0 {
+                format!(", in a room widened to {} m", round(2.0 * half))
+            } else {
+                String::new()
+            }
         ),
         time_limit(len),
         [-2.0, -half],
