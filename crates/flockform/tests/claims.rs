@@ -1,7 +1,8 @@
 //! The paper's claims (ALGORITHM §8), measured on the built-in scenarios
 //! over several seeds. Each test asserts the direction the paper states;
 //! where a claim does not hold here, the test asserts what does hold and
-//! docs/RESULTS.md says why.
+//! docs/RESULTS.md says why. They run the paper's configuration (no route
+//! guidance, ALGORITHM §2's planner as written), not the project's defaults.
 
 use flockform::experiment::{RunRecord, compare};
 use flockform::scenario;
@@ -21,6 +22,13 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
                 agents: None,
                 guidance: Some(flockform::guidance::GuidanceMode::None),
             });
+            // The paper's configuration: no route, and the agent planner of
+            // ALGORITHM §2 as written (front-sector stop, goal term kept
+            // whole). The project's defaults (route guidance, swept safety,
+            // dropped opposing goal) are measured in docs/RESULTS.md.
+            let mut sc = sc;
+            sc.planner.safety = flockform::planner::Safety::Sector;
+            sc.planner.drop_opposing_goal = false;
             assert!(scenario::validate(&sc).is_empty());
             sc
         },

@@ -398,14 +398,18 @@ pub fn nearest_neighbour_distances(poses: &[Pose], out: &mut Vec<Real>) {
 /// a lower bound on the true body-to-obstacle gap (exact for a round body).
 /// `None` for N = 0.
 pub fn min_clearance(world: &World, poses: &[Pose], body_reach: Real) -> Option<(Real, usize)> {
-    poses
-        .iter()
-        .enumerate()
-        .map(|(i, p)| (world.distance(p.p) - body_reach, i))
-        .fold(None, |best: Option<(Real, usize)>, c| match best {
-            Some(b) if b.0 <= c.0 => Some(b),
-            _ => Some(c),
-        })
+    // Each agent's search stops at the best distance so far: only the first
+    // agent pays for a search as wide as its distance to the nearest wall
+    // (exact: a capped distance is returned only when it cannot win).
+    let mut best: Option<(Real, usize)> = None;
+    for (i, p) in poses.iter().enumerate() {
+        let cap = best.map_or(Real::INFINITY, |b| b.0 + body_reach);
+        let d = world.distance_capped(p.p, cap) - body_reach;
+        if best.is_none_or(|b| d < b.0) {
+            best = Some((d, i));
+        }
+    }
+    best
 }
 
 /// Nearest-neighbour search: brute force for small N, a uniform grid

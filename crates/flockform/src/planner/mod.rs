@@ -39,8 +39,34 @@ pub struct PlannerParams {
     /// Stop (v = ω = 0) within this distance of a reference point that is not moving, m. Default 0.005.
     pub settle_radius: Real,
     /// While sensing an obstacle, drop the part of the goal direction that
-    /// opposes the latched tangent. Default false (measured in docs/RESULTS.md).
+    /// opposes the latched tangent. Default true (measured in
+    /// docs/RESULTS.md: with route guidance in the U-gap, MDRRF-CC arrivals
+    /// 0.80 → 0.97; agents caught in the cup's pocket get out).
     pub drop_opposing_goal: bool,
+    /// The rule that keeps an agent from driving into what it senses:
+    /// `"swept"` (default; our replacement of ALGORITHM §2's stop rule) or
+    /// `"sector"` (§2 as written: stop when a hit within ±`front_sector_deg`
+    /// is closer than the body plus `stop_margin`).
+    pub safety: Safety,
+    /// Extra distance the swept rule keeps beyond `v_a·Δt`, m. Default 0.0;
+    /// range [0, 0.1] (0.01 lowered MDRRF-LS arrivals in the U-gap with a
+    /// route from 0.93 to 0.87, with no collision either way).
+    pub swept_margin: Real,
+}
+
+/// How the planner keeps an agent off what it senses.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[serde(rename_all = "kebab-case")]
+pub enum Safety {
+    /// Speed limit over all rays: the body (a disc of its largest semi-axis)
+    /// swept forward over the step must stay `swept_margin + v_a·Δt` from
+    /// every sensed point (the extra `v_a·Δt` is how far a neighbour may
+    /// come toward it in the same step).
+    #[default]
+    Swept,
+    /// ALGORITHM §2: v = 0 when a front-sector hit is closer than the body
+    /// plus `stop_margin`.
+    Sector,
 }
 
 impl Default for PlannerParams {
@@ -57,7 +83,9 @@ impl Default for PlannerParams {
             front_sector_deg: 30.0,
             stop_margin: 0.01,
             settle_radius: 0.005,
-            drop_opposing_goal: false,
+            drop_opposing_goal: true,
+            safety: Safety::Swept,
+            swept_margin: 0.0,
         }
     }
 }
@@ -146,6 +174,9 @@ pub fn plan(
     let (mut wsum, mut c_o, mut hits, mut intr) = (0.0, Vec2::ZERO, 0usize, 0.0 as Real);
     let mut front_block = false;
     let sector = p.front_sector_deg.to_radians();
+    // Swept safety: the farthest the body may advance this step, m.
+    let (radius, keep) = (robot.body_reach(), p.swept_margin + v_a * dt);
+    let mut advance = Real::INFINITY;
     for (k, &d) in dist.iter().enumerate() {
         let beta = robot.ray_angle(k);
         let r = robot.sense_radius(beta);
@@ -157,8 +188,24 @@ pub fn plan(
             wsum += w;
             hits += 1;
             intr = intr.max(eta);
-            if wrap_angle(beta).abs() <= sector && d < robot.body_radius(beta) + p.stop_margin {
-                front_block = true;
+            match p.safety {
+                Safety::Sector => {
+                    if wrap_angle(beta).abs() <= sector
+                        && d < robot.body_radius(beta) + p.stop_margin
+                    {
+                        front_block = true;
+                    }
+                }
+                Safety::Swept => {
+                    // The hit point at (d cos β, d sin β) in the body frame
+                    // meets the disc swept along +x once it has advanced
+                    // d cos β − √(R'² − (d sin β)²), R' = R + keep.
+                    let (sb, cb) = beta.sin_cos();
+                    let (ahead, lat, r) = (d * cb, (d * sb).abs(), radius + keep);
+                    if ahead > 0.0 && lat < r {
+                        advance = advance.min(ahead - (r * r - lat * lat).sqrt());
+                    }
+                }
             }
         }
     }
@@ -206,6 +253,7 @@ pub fn plan(
     } else {
         (v_a.min(p.k_v * ref_dist + ref_speed)).max(0.0) * e.cos().max(0.0) * (1.0 - p.c_i * intr)
     };
+    let v = v.min(advance.max(0.0) / dt);
     Command {
         v,
         omega,

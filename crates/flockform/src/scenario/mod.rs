@@ -572,6 +572,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         true,
     );
     c.range("planner.stop_margin", p.stop_margin, 0.0, 0.1, true);
+    c.range("planner.swept_margin", p.swept_margin, 0.0, 0.1, true);
     c.range("planner.settle_radius", p.settle_radius, 0.0, 0.1, true);
     let m = &sc.method;
     if !METHOD_NAMES.contains(&m.name.as_str()) {

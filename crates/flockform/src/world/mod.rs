@@ -249,6 +249,13 @@ impl World {
     /// Searches the grid in growing squares around `p` (exact: a primitive
     /// within r of `p` is binned in a cell the square of half-side r meets).
     pub fn distance(&self, p: Vec2) -> Real {
+        self.distance_capped(p, Real::INFINITY)
+    }
+
+    /// [`World::distance`], but the search stops once it is sure the
+    /// distance is at least `cap` (m), and then returns `cap`: the exact
+    /// distance when it is below `cap`, `cap` otherwise.
+    pub fn distance_capped(&self, p: Vec2, cap: Real) -> Real {
         if self.inside_obstacle(p) {
             return 0.0;
         }
@@ -269,7 +276,10 @@ impl World {
                 )
                 .fold(Real::INFINITY, Real::min);
             if d <= r || r > span {
-                return d;
+                return d.min(cap);
+            }
+            if r >= cap {
+                return cap;
             }
             r *= 2.0;
         }

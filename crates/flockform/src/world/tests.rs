@@ -627,3 +627,25 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn capped_distance_is_exact_below_the_cap_and_the_cap_above() {
+    // A 40 × 40 m box with one post: far from everything at the centre.
+    let post = Obstacle::Circle {
+        center: v2(10.0, 0.0),
+        radius: 0.5,
+    };
+    let w = World::new(
+        Aabb::from_corners(v2(-20.0, -20.0), v2(20.0, 20.0)),
+        &[post],
+    );
+    for p in [v2(0.0, 0.0), v2(9.0, 0.0), v2(-19.0, 3.0), v2(5.0, 5.0)] {
+        let d = w.distance(p);
+        assert_eq!(w.distance_capped(p, d + 0.1), d, "{p}");
+        assert_eq!(w.distance_capped(p, Real::INFINITY), d, "{p}");
+        if d > 0.5 {
+            assert_eq!(w.distance_capped(p, 0.5), 0.5, "{p}");
+        }
+    }
+    assert!((w.distance(v2(0.0, 0.0)) - 9.5).abs() < 1e-12);
+}
