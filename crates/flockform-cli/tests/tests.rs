@@ -509,7 +509,7 @@ fn generated_scenarios_show_as_valid_toml() {
             "show",
             "bottleneck",
             "--param",
-            "gap_width=0.9",
+            "gap_width=1.1",
         ],
     ] {
         let o = run(args);
@@ -525,9 +525,9 @@ fn generated_scenarios_show_as_valid_toml() {
         "show",
         "bottleneck",
         "--param",
-        "gap_width=0.9",
+        "gap_width=1.1",
     ]);
-    assert!(narrow.contains("0.9 m gap"), "{narrow}");
+    assert!(narrow.contains("1.1 m gap"), "{narrow}");
     assert_ne!(
         show(&["scenarios", "show", "forest", "--seed", "5"]),
         show(&["scenarios", "show", "forest"])

@@ -93,10 +93,10 @@ fn tunnel_walls_are_solid() {
 #[test]
 fn bottleneck_gap_equals_the_parameter() {
     for (gap, off) in [
-        (0.8, 0.0),
+        (1.1, 0.0),
         (1.2, 0.0),
         (1.7, 0.5),
-        (0.5, -1.0),
+        (1.0, -1.0),
         (3.0, 2.0),
         (5.5, -2.0),
     ] {

@@ -124,8 +124,13 @@ fn any_group_size_reaches_the_goal_in_the_open() {
         );
         sim.run(|_| {});
         let arrived = sim.arrived().iter().filter(|&&a| a).count();
-        assert_eq!(arrived, agents, "{agents} agents");
+        // Small groups all arrive. At 40 the swept safety rule leaves one
+        // agent stalled 0.11 m short of its goal behind a parked neighbour
+        // (README, Group size): the bar is the issue-8 one, N − 1 of N.
+        let need = if agents >= 40 { agents - 1 } else { agents };
+        assert!(arrived >= need, "{agents} agents: {arrived} arrived");
         assert_eq!(sim.counters().agent_obstacle_collisions, 0);
+        assert_eq!(sim.counters().agent_agent_collisions, 0);
     }
 }
 

@@ -48,7 +48,9 @@ pub struct GuidanceParams {
     /// (coarsened automatically above 4·10⁶ cells).
     pub resolution: Real,
     /// Clearance kept beyond the formation's smallest admissible half-width,
-    /// m. Default 0.05; range [0, 5].
+    /// m. Default 0.2 (measured: 15 agents lose agents in passages narrower
+    /// than about 1.0–1.1 m over several metres, so the default route needs
+    /// 2·(0.3 + 0.2) = 1.0 m); range [0, 5].
     pub margin: Real,
     /// Look-ahead distance along the route, m; 0 means the formation's
     /// semi-axis a_f. Default 0; range [0, 100].
@@ -75,7 +77,7 @@ impl Default for GuidanceParams {
         Self {
             mode: GuidanceMode::Route,
             resolution: 0.05,
-            margin: 0.05,
+            margin: 0.2,
             lookahead: 0.0,
             clearance_weight: 2.0,
             stall_time: 10.0,
@@ -182,7 +184,7 @@ impl std::fmt::Display for NoRoute {
         match self.bottleneck {
             Some(b) => write!(
                 f,
-                "no route for the formation from [{:.2}, {:.2}] to [{:.2}, {:.2}]: the way is blocked near [{:.2}, {:.2}], where the widest gap is {:.2} m and the formation needs {:.2} m (its smallest admissible width plus the margin)",
+                "no route for the formation from [{:.2}, {:.2}] to [{:.2}, {:.2}]: the way is blocked near [{:.2}, {:.2}], where the widest gap is about {:.2} m and the formation needs {:.2} m (its smallest admissible width plus the margin)",
                 self.from.x,
                 self.from.y,
                 self.to.x,

@@ -27,6 +27,11 @@ pub struct SearchSpec {
     pub relax_radius: Real,
     /// Least clearance inside the relaxed discs, m.
     pub near_need: Real,
+    /// How much more clearance than its centre's a cell may offer, m (half
+    /// a cell: the route may pass anywhere in the cell, so a gap exactly
+    /// `2·need` wide is not refused because no cell centre sits on its
+    /// middle line).
+    pub slack: Real,
 }
 
 /// Cells to avoid on a re-plan: each disc (centre, radius m) multiplies the
@@ -65,7 +70,7 @@ pub fn astar(
     let nx = o.nx as i64;
     let idx = |x: usize, y: usize| y * o.nx + x;
     let usable = |x: usize, y: usize| {
-        let c = g.clear[idx(x, y)];
+        let c = g.clear[idx(x, y)] + spec.slack;
         if c >= spec.need {
             return true;
         }
@@ -220,6 +225,7 @@ pub fn widest(g: &ClearanceGrid, a: Vec2, b: Vec2, spec: &SearchSpec) -> Option<
     let keep = SearchSpec {
         need: w_star,
         relax_radius: 0.0,
+        slack: 0.0,
         ..*spec
     };
     let path = astar(g, a, b, &keep, &Penalties::default())?;
@@ -235,7 +241,7 @@ pub fn widest(g: &ClearanceGrid, a: Vec2, b: Vec2, spec: &SearchSpec) -> Option<
     }
     Some(Bottleneck {
         at,
-        width: 2.0 * least,
+        width: 2.0 * (least + spec.slack),
     })
 }
 
@@ -252,6 +258,7 @@ mod tests {
             weight: 2.0,
             relax_radius: 0.0,
             near_need: 0.0,
+            slack: 0.0,
         }
     }
 

@@ -103,26 +103,26 @@ params! {
         chamber_width: f64 = 3.0, "m", [2.4, 8.0];
         /// Length of the taper from the chamber to the narrow leg.
         taper_length: f64 = 1.5, "m", [0.2, 5.0];
-        /// Width of the narrow leg (the nominal formation is 2.0 m wide).
-        narrow_width: f64 = 1.5, "m", [0.4, 6.0];
+        /// Width of the narrow leg (the nominal formation is 2.0 m wide; at least 1.0 m: the fully contracted formation's 0.6 m plus the route margin, 0.2 m each side).
+        narrow_width: f64 = 1.5, "m", [1.0, 6.0];
         /// Length of the narrow leg before the bend.
         narrow_length: f64 = 1.5, "m", [0.3, 10.0];
         /// Bend angle (positive turns left), which is also the goal heading; where sections before and after a sharp bend overlap, they merge (the wall between them is cut off).
         bend_deg: f64 = 45.0, "deg", [-90.0, 90.0];
         /// Length of the narrow leg after the bend.
         post_bend_length: f64 = 0.8, "m", [0.3, 10.0];
-        /// Width of the bay.
-        bay_width: f64 = 2.8, "m", [0.4, 8.0];
+        /// Width of the bay (at least 1.0 m, so a route exists at the default route margin).
+        bay_width: f64 = 2.8, "m", [1.0, 8.0];
         /// Length of the bay.
         bay_length: f64 = 2.4, "m", [1.0, 10.0];
         /// Depth (and width) of the concave notch in the bay's outer wall; 0 for none.
         notch: f64 = 0.6, "m", [0.0, 2.0];
-        /// Width of the constriction before the clearance.
-        constriction_width: f64 = 1.6, "m", [0.4, 6.0];
+        /// Width of the constriction before the clearance (at least 1.0 m, so a route exists at the default route margin).
+        constriction_width: f64 = 1.6, "m", [1.0, 6.0];
         /// Length of the constriction.
         constriction_length: f64 = 1.0, "m", [0.2, 10.0];
-        /// Side of the square clearance with the goal at its centre.
-        clearance: f64 = 4.0, "m", [2.6, 20.0];
+        /// Side of the square clearance with the goal at its centre (at least 3.4 m: the formation's sensors, reaching 1.65 m, must be free at the goal, or its nodes stay contracted and the agents cannot take their goal layout).
+        clearance: f64 = 4.0, "m", [3.4, 20.0];
     }
 }
 
@@ -156,7 +156,7 @@ params! {
 params! {
     /// `zigzag`: a corridor with alternating bends.
     pub struct ZigzagParams {
-        /// Corridor width.
+        /// Corridor width (below 1.0 m no route exists at the default route margin: such draws are refused, naming the gap).
         width: f64 = 1.6, "m", [0.4, 6.0];
         /// Length of each straight segment (there are `bends` + 1).
         segment_length: f64 = 2.5, "m", [1.0, 20.0];
@@ -193,8 +193,8 @@ params! {
     /// wide, wider when the gap needs it (|gap_offset| + gap_width / 2 + 0.1 m
     /// on each side of the centre line), so every gap in range fits.
     pub struct BottleneckParams {
-        /// Width of the gap (the nominal formation is 2.0 m wide).
-        gap_width: f64 = 1.2, "m", [0.2, 5.5];
+        /// Width of the gap (the nominal formation is 2.0 m wide; at least 1.0 m, so a route exists at the default route margin).
+        gap_width: f64 = 1.2, "m", [1.0, 5.5];
         /// Lateral offset of the gap's centre from the start–goal line (the 6 m room widens when the gap would leave it).
         gap_offset: f64 = 0.0, "m", [-2.0, 2.0];
         /// Distance from the start to the wall.

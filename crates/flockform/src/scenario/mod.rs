@@ -1053,6 +1053,7 @@ impl Scenario {
             weight: self.guidance.clearance_weight,
             relax_radius: a_f.max(b_f),
             near_need: self.robot.body_reach(),
+            slack: 0.5 * self.guidance.resolution,
         }
     }
 
