@@ -118,14 +118,14 @@ impl Route {
     }
     /// The point at arc length `s` (clamped to the route), m.
     pub fn point_at(&self, s: Real) -> Vec2 {
+        if self.pts.len() < 2 {
+            return self.pts[0];
+        }
         let s = s.clamp(0.0, self.length());
         let k = self
             .cum
             .partition_point(|&c| c <= s)
-            .clamp(1, self.pts.len().max(2) - 1);
-        if self.pts.len() < 2 {
-            return self.pts[0];
-        }
+            .clamp(1, self.pts.len() - 1);
         let (a, b) = (self.pts[k - 1], self.pts[k]);
         let l = self.cum[k] - self.cum[k - 1];
         if l <= 0.0 {
@@ -261,7 +261,6 @@ pub struct RouteGuide {
     p: GuidanceParams,
     lookahead: Real,
     corridor: Real,
-    stall_radius: Real,
     via: Vec<Vec2>,
     goal: Vec2,
     route: Route,
@@ -298,7 +297,6 @@ impl RouteGuide {
             spec,
             lookahead,
             corridor,
-            stall_radius: corridor,
             via,
             goal,
             log: vec![(0.0, route.points().to_vec())],
@@ -347,7 +345,8 @@ impl RouteGuide {
             } else if t - self.checkpoint.0 >= self.p.stall_time {
                 if self.s - self.checkpoint.1 < self.p.stall_progress {
                     self.stats.replans_stalled += 1;
-                    self.pen.discs.push((center, self.stall_radius));
+                    // The stall spot costs more within the corridor's radius.
+                    self.pen.discs.push((center, self.corridor));
                     self.replan(center, t);
                 }
                 self.checkpoint = (t, self.s);
