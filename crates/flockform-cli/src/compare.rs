@@ -22,6 +22,49 @@ pub struct Scenes<'a> {
     pub perturb: Option<f64>,
 }
 
+/// The speeds every method runs at (`--speeds`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Speeds {
+    /// Each method at its own speeds (the scenario's, else the method's
+    /// defaults: MDRRF-LS 0.11/0.117 m/s, the others 0.07/0.075 m/s).
+    PerMethod,
+    /// Every method at the speed pair in force for the first method listed.
+    Matched,
+    /// Every method at this (v_f, v_a), m/s.
+    Pair(f64, f64),
+}
+
+/// Parses `--speeds`: `method`, `matched`, or `VF,VA` in m/s.
+pub fn parse_speeds(s: &str) -> Result<Speeds, String> {
+    match s.trim() {
+        "method" => Ok(Speeds::PerMethod),
+        "matched" => Ok(Speeds::Matched),
+        t => {
+            let parts: Vec<&str> = t.split(',').map(str::trim).collect();
+            let num = |x: &str| x.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0);
+            match parts.as_slice() {
+                [a, b] => match (num(a), num(b)) {
+                    (Some(vf), Some(va)) => Ok(Speeds::Pair(vf, va)),
+                    _ => Err(format!(
+                        "`{t}` is not two positive speeds\n  hint: write VF,VA in m/s, e.g. 0.07,0.075"
+                    )),
+                },
+                _ => Err(format!(
+                    "`{t}` is not a speed setting\n  hint: use `method` (each method's own speeds), `matched` (the first method's pair for all) or VF,VA in m/s"
+                )),
+            }
+        }
+    }
+}
+
+/// How every run is driven.
+pub struct Settings {
+    /// Route guidance for every run (`None`: the scenario's).
+    pub guidance: Option<GuidanceMode>,
+    /// Speeds of every method.
+    pub speeds: Speeds,
+}
+
 /// A seed whose scene was refused: the parameters used and why.
 struct Refused {
     seed: u64,
@@ -36,10 +79,11 @@ pub fn compare(
     methods: &[String],
     seeds: u64,
     first_seed: u64,
-    guidance: Option<GuidanceMode>,
+    settings: &Settings,
     out: &Path,
 ) -> anyhow::Result<()> {
     let params = scenes.params;
+    let guidance = settings.guidance;
     let bad = |m: String| anyhow::Error::new(BadInput(m));
     if methods.is_empty() {
         return Err(bad(format!(
@@ -115,17 +159,17 @@ pub fn compare(
         let built = scenario::load_perturbed(arg, &drawn, Some(seed), scenes.perturb).and_then(
             |(sc, label)| {
                 let sc = sc.with(&Overrides {
-                    method: None,
                     seed: Some(seed),
-                    agents: None,
                     guidance,
+                    ..Overrides::default()
                 });
+                let speeds = pair_of(settings.speeds, &sc, &methods[0]);
                 for m in methods {
                     let s = sc.clone().with(&Overrides {
                         method: Some(m.clone()),
                         seed: Some(seed),
-                        agents: None,
-                        guidance: None,
+                        speeds,
+                        ..Overrides::default()
                     });
                     let problems = scenario::check(&s);
                     if !problems.is_empty() {
@@ -160,13 +204,15 @@ pub fn compare(
         )));
     }
     let base = bases[0].clone();
+    let speeds = pair_of(settings.speeds, &base, &methods[0]);
     let make = |method: &str, seed: u64| {
         let k = seed_list.iter().position(|&s| s == seed).unwrap_or(0);
         bases[k].clone().with(&Overrides {
             method: Some(method.into()),
             seed: Some(seed),
-            agents: None,
             guidance,
+            speeds,
+            ..Overrides::default()
         })
     };
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
@@ -198,6 +244,11 @@ pub fn compare(
             }
         ));
     }
+    if let Some((vf, va)) = speeds {
+        scenes_note.push_str(&format!(
+            "Speeds: every method at v_f = {vf} m/s, v_a = {va} m/s (--speeds). "
+        ));
+    }
     if perturbing {
         scenes_note.push_str(&format!(
             "Scenes perturbed by up to {} m from each seed (--perturb). ",
@@ -215,6 +266,9 @@ pub fn compare(
                 " (runs.csv lists them with the reason); the table is over the others"
             }
         ));
+    }
+    if !scenes_note.is_empty() && !scenes_note.ends_with('\n') {
+        scenes_note.push_str("\n\n");
     }
     let mut md = format!(
         "{} — {} seeds ({}–{}), {} runs in {:.1} s\n\n{scenes_note}{}",
@@ -289,6 +343,19 @@ pub fn compare(
         out.display()
     );
     Ok(())
+}
+
+/// The speed pair every method runs at, if one is imposed: `Matched` takes
+/// the pair in force for `first` on `sc` (the scenario's, else its defaults).
+fn pair_of(speeds: Speeds, sc: &scenario::Scenario, first: &str) -> Option<(f64, f64)> {
+    match speeds {
+        Speeds::PerMethod => None,
+        Speeds::Pair(vf, va) => Some((vf, va)),
+        Speeds::Matched => Some(scenario::speeds(&sc.clone().with(&Overrides {
+            method: Some(first.into()),
+            ..Overrides::default()
+        }))),
+    }
 }
 
 /// One row per run: method, seed, hash, then every numeric metric.

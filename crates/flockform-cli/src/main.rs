@@ -128,6 +128,11 @@ enum Command {
         /// that are not valid are recorded as refused.
         #[arg(long, value_name = "S")]
         perturb: Option<f64>,
+        /// Speeds: `method` (each method's own: MDRRF-LS 0.11/0.117 m/s, the
+        /// others 0.07/0.075 m/s, unless the scenario sets them), `matched`
+        /// (every method at the first method's pair) or VF,VA in m/s.
+        #[arg(long, value_name = "SPEEDS", default_value = "method", value_parser = compare::parse_speeds)]
+        speeds: compare::Speeds,
         /// Output folder (default: out/compare-<scenario>).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -308,6 +313,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     seed,
                     agents,
                     guidance,
+                    speeds: None,
                 },
                 perturb,
             )?;
@@ -338,6 +344,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             guidance,
             randomize,
             perturb,
+            speeds,
             out,
             threads,
         } => {
@@ -351,8 +358,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 randomize,
                 perturb,
             };
+            let settings = compare::Settings { guidance, speeds };
             compare::compare(
-                &scenario, &scenes, &methods, seeds, first_seed, guidance, &out,
+                &scenario, &scenes, &methods, seeds, first_seed, &settings, &out,
             )
         }
         Command::Bench {
@@ -371,6 +379,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     seed: None,
                     agents,
                     guidance: None,
+                    speeds: None,
                 },
                 None,
             )?;

@@ -436,6 +436,77 @@ fn compare_tabulates_methods_over_seeds() {
     assert!(stderr(&o).contains("unknown method `teleport`"));
 }
 
+/// `compare --speeds matched` runs every method at the first method's
+/// speeds: FRF's run is the run of a scenario that sets FRF to those speeds.
+#[test]
+fn compare_speeds_matched_runs_every_method_at_one_pair() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let o = run(&[
+        "compare",
+        "corridor",
+        "--methods",
+        "mdrrf-ls,frf",
+        "--seeds",
+        "1",
+        "--speeds",
+        "matched",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let md = String::from_utf8_lossy(&o.stdout);
+    assert!(md.contains("v_f = 0.11 m/s, v_a = 0.117 m/s"), "{md}");
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
+    let frf = runs
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|r| r["method"] == "frf")
+        .unwrap()
+        .clone();
+    let o = run(&["scenarios", "show", "corridor"]);
+    let text = String::from_utf8_lossy(&o.stdout).replace(
+        "[method]\nname = \"mdrrf-ls\"",
+        "[method]\nname = \"frf\"\nformation_speed = 0.11\nagent_speed = 0.117",
+    );
+    assert!(text.contains("formation_speed = 0.11"));
+    let file = dir.path().join("frf-fast.toml");
+    std::fs::write(&file, text).unwrap();
+    let single = dir.path().join("single");
+    let o = run(&[
+        "run",
+        file.to_str().unwrap(),
+        "--seed",
+        "1",
+        "--no-render",
+        "--out",
+        single.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(frf["state_hash"], summary(&single)["state_hash"]);
+    // Each method's own speeds differ from that run.
+    let out2 = dir.path().join("cmp2");
+    let o = run(&[
+        "compare",
+        "corridor",
+        "--methods",
+        "frf",
+        "--seeds",
+        "1",
+        "--out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let own: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out2.join("runs.json")).unwrap()).unwrap();
+    assert_ne!(own[0]["state_hash"], frf["state_hash"]);
+    let o = run(&["compare", "corridor", "--speeds", "fast"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("VF,VA"), "{}", stderr(&o));
+}
+
 fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }

@@ -19,7 +19,7 @@ fn sim_for(name: &str, method: &str, agents: Option<usize>) -> flockform::sim::S
         method: Some(method.into()),
         seed: Some(1),
         agents,
-        guidance: None,
+        ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
     let mut sim = sc.build();

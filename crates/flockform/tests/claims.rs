@@ -19,16 +19,18 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
             let sc = sc.with(&scenario::Overrides {
                 method: Some(m.into()),
                 seed: Some(seed),
-                agents: None,
                 guidance: Some(flockform::guidance::GuidanceMode::None),
+                ..scenario::Overrides::default()
             });
             // The paper's configuration: no route, and the agent planner of
             // ALGORITHM §2 as written (front-sector stop, goal term kept
-            // whole). The project's defaults (route guidance, swept safety,
-            // dropped opposing goal) are measured in docs/RESULTS.md.
+            // whole, no turn hysteresis). The project's defaults (route
+            // guidance, swept safety, dropped opposing goal, turn
+            // hysteresis) are measured in docs/RESULTS.md.
             let mut sc = sc;
             sc.planner.safety = flockform::planner::Safety::Sector;
             sc.planner.drop_opposing_goal = false;
+            sc.planner.turn_hysteresis = false;
             assert!(scenario::validate(&sc).is_empty());
             sc
         },

@@ -31,9 +31,9 @@ fn golden_pose_hash_after_400_steps() {
     }
 }
 const GOLDEN: &[(&str, &str)] = &[
-    ("frf", "006b61613081285b"),
-    ("mdrrf-ls", "3ab67c191288f6ce"),
-    ("mdrrf-cc", "f88eb5aea71edbc8"),
+    ("frf", "9ca79f09b92f3905"),
+    ("mdrrf-ls", "3cb324fa27545574"),
+    ("mdrrf-cc", "f61d84a189451789"),
 ];
 
 #[test]

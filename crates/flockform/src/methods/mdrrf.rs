@@ -68,6 +68,12 @@ pub struct MdrrfParams {
     pub waypoints: Vec<[Real; 2]>,
     /// A waypoint counts as passed within this distance, m. Default 0.5; range (0, 100].
     pub waypoint_radius: Real,
+    /// Ground-speed limit of the reference points (ALGORITHM §5, "General
+    /// rule"), in units of the agent speed v_a: a reference point moves at
+    /// most `ref_speed_cap`·v_a·dt per step, unless the limited point would
+    /// lie outside the boundary. 0 switches the limit off. Default 1.0;
+    /// range 0 or [0.5, 10].
+    pub ref_speed_cap: Real,
 }
 
 impl Default for MdrrfParams {
@@ -89,6 +95,7 @@ impl Default for MdrrfParams {
             no_shift_radius: 0.3,
             waypoints: Vec::new(),
             waypoint_radius: 0.5,
+            ref_speed_cap: 1.0,
         }
     }
 }
@@ -458,14 +465,15 @@ impl GroupMethod for Mdrrf {
         self.fit_boundary();
         self.prev_refs.clone_from(&self.refs);
         self.place_refs();
-        // Reference points never move faster than v_a over the ground
-        // (ALGORITHM §3), unless that would leave them outside the boundary.
-        let max_step = self.v_a * ctx.dt;
+        // Reference points never move faster than ref_speed_cap·v_a over the
+        // ground (ALGORITHM §5), unless that would leave them outside the
+        // boundary; a cap of 0 switches the limit off.
+        let max_step = self.p.ref_speed_cap * self.v_a * ctx.dt;
         for (i, g) in guidance.iter_mut().enumerate() {
             let prev = self.prev_refs[i];
             let mut r = self.refs[i];
             let step = r - prev;
-            if step.length() > max_step {
+            if max_step > 0.0 && step.length() > max_step {
                 // Staying inside the boundary has priority over the speed limit.
                 let limited = prev + step * (max_step / step.length());
                 if self.inside(limited) {

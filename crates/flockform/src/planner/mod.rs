@@ -7,7 +7,7 @@
 //! agent away from what it senses; a tangential gain κ_t with a latched side
 //! (held for T_h after contact ends) gets it around concave obstacles.
 
-use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, wrap_angle};
+use crate::math::{PI, Pose, Real, Vec2, angle_of, normalize_or, perp, wrap_angle};
 use crate::robot::RobotParams;
 use serde::{Deserialize, Serialize};
 
@@ -52,6 +52,17 @@ pub struct PlannerParams {
     /// range [0, 0.1] (0.01 lowered MDRRF-LS arrivals in the U-gap with a
     /// route from 0.93 to 0.87, with no collision either way).
     pub swept_margin: Real,
+    /// Whether the swept rule limits speed only by what is solid (walls and
+    /// other robots), not by the LS boundary sensed as a virtual obstacle.
+    /// The virtual boundary still steers the agent through the obstacle
+    /// estimate. Default true (measured in docs/RESULTS.md: with `false`,
+    /// MDRRF-LS agents pinned between a neighbour and the boundary near the
+    /// goal stall for good).
+    pub swept_solid_only: bool,
+    /// Keep turning the same way while the heading error is beyond ±3π/4,
+    /// so a saturated turn cannot chatter across ±π. Default true (our
+    /// addition; measured in docs/RESULTS.md).
+    pub turn_hysteresis: bool,
 }
 
 /// How the planner keeps an agent off what it senses.
@@ -86,6 +97,8 @@ impl Default for PlannerParams {
             drop_opposing_goal: true,
             safety: Safety::Swept,
             swept_margin: 0.0,
+            swept_solid_only: true,
+            turn_hysteresis: true,
         }
     }
 }
@@ -126,6 +139,9 @@ pub struct AgentMemory {
     pub side: i8,
     /// Time since the hit set was last non-empty, s.
     pub clear_time: Real,
+    /// Direction of the last turn (+1 left, −1 right, 0 none), kept while the
+    /// heading error is near ±π so a saturated turn does not flip sides.
+    pub turn: i8,
 }
 
 /// A unicycle command.
@@ -140,12 +156,15 @@ pub struct Command {
 }
 
 /// Plans one agent. `dist[k]` is the distance ray k measured (its reach
-/// r_E(β_k) when free); `v_a` the agent's reference speed (m/s).
+/// r_E(β_k) when free), the virtual boundary included; `solid[k]`, when
+/// given, the distance to walls and robots only; `v_a` the agent's
+/// reference speed (m/s).
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     pose: &Pose,
     guidance: Guidance,
     dist: &[Real],
+    solid: Option<&[Real]>,
     robot: &RobotParams,
     p: &PlannerParams,
     v_a: Real,
@@ -197,6 +216,10 @@ pub fn plan(
                     }
                 }
                 Safety::Swept => {
+                    let d = match solid {
+                        Some(s) if p.swept_solid_only => s[k],
+                        _ => d,
+                    };
                     // The hit point at (d cos β, d sin β) in the body frame
                     // meets the disc swept along +x once it has advanced
                     // d cos β − √(R'² − (d sin β)²), R' = R + keep.
@@ -246,8 +269,24 @@ pub fn plan(
     if let Some(s) = shaping {
         force += s.extra_force(pose.p, steer_point, escape);
     }
-    let e = wrap_angle(angle_of(force) - pose.theta);
+    let mut e = wrap_angle(angle_of(force) - pose.theta);
+    // Beyond ±3π/4 the turn is saturated (k_ω·3π/4 > ω_max for the default
+    // gains) and one step of it can carry the error across ±π, flipping its
+    // sign: the agent then turns left and right on alternate steps and never
+    // comes round (measured: MDRRF-CC agents facing away from their goal
+    // slots in the U-gap's goal room, still for 100 s). Keep the last turn's
+    // direction there; the angle is the same, only the way round.
+    if p.turn_hysteresis && e.abs() > 0.75 * PI && mem.turn != 0 && e.signum() as i8 != mem.turn {
+        e -= e.signum() * 2.0 * PI;
+    }
     let omega = (p.k_omega * e).clamp(-robot.omega_max, robot.omega_max);
+    mem.turn = if omega > 0.0 {
+        1
+    } else if omega < 0.0 {
+        -1
+    } else {
+        0
+    };
     let v = if front_block {
         0.0
     } else {
@@ -285,6 +324,7 @@ mod tests {
             &pose,
             g,
             &free(&robot),
+            None,
             &robot,
             &PlannerParams::default(),
             0.075,
@@ -303,6 +343,7 @@ mod tests {
             &pose,
             g,
             &free(&robot),
+            None,
             &robot,
             &PlannerParams::default(),
             0.075,
@@ -327,6 +368,7 @@ mod tests {
             &pose,
             g,
             &free(&robot),
+            None,
             &robot,
             &PlannerParams::default(),
             0.075,
@@ -357,7 +399,9 @@ mod tests {
             p: v2(2.0, 0.1),
             v: Vec2::ZERO,
         };
-        let c = plan(&pose, g, &dist, &robot, &pp, 0.075, None, &mut mem, 0.05);
+        let c = plan(
+            &pose, g, &dist, None, &robot, &pp, 0.075, None, &mut mem, 0.05,
+        );
         assert!(c.intrusion > 0.4);
         // Escape normal n = −x; t = s·R(90°)n must point to the goal's side (+y), so s = −1.
         assert_eq!(
@@ -368,11 +412,15 @@ mod tests {
         // Clear for less than T_h keeps the side; longer releases it.
         let fd = free(&robot);
         for _ in 0..((pp.t_h / 0.05) as usize - 2) {
-            plan(&pose, g, &fd, &robot, &pp, 0.075, None, &mut mem, 0.05);
+            plan(
+                &pose, g, &fd, None, &robot, &pp, 0.075, None, &mut mem, 0.05,
+            );
         }
         assert_eq!(mem.side, -1);
         for _ in 0..4 {
-            plan(&pose, g, &fd, &robot, &pp, 0.075, None, &mut mem, 0.05);
+            plan(
+                &pose, g, &fd, None, &robot, &pp, 0.075, None, &mut mem, 0.05,
+            );
         }
         assert_eq!(mem.side, 0);
     }
@@ -405,9 +453,12 @@ mod tests {
             };
             let mut mem = AgentMemory {
                 side: -1,
-                clear_time: 0.0,
+                ..AgentMemory::default()
             };
-            plan(&pose, g, &dist, &robot, &pp, 0.075, None, &mut mem, 0.05).omega
+            plan(
+                &pose, g, &dist, None, &robot, &pp, 0.075, None, &mut mem, 0.05,
+            )
+            .omega
         };
         let (plain, dropped) = (turn(false), turn(true));
         assert!(
@@ -431,6 +482,7 @@ mod tests {
             &pose,
             g,
             &dist,
+            None,
             &robot,
             &PlannerParams::default(),
             0.075,
@@ -445,6 +497,7 @@ mod tests {
             &pose,
             g,
             &dist,
+            None,
             &robot,
             &PlannerParams::default(),
             0.075,
@@ -454,5 +507,79 @@ mod tests {
         );
         assert!(c.v > 0.0);
         let _ = PI;
+    }
+
+    /// Near ±π the last turn's direction is kept (no chatter across ±π);
+    /// elsewhere, and with the option off, the shorter way is taken.
+    #[test]
+    fn saturated_turn_keeps_its_direction_near_pi() {
+        let robot = RobotParams::default();
+        let free = free(&robot);
+        let omega = |target: Real, hysteresis: bool| {
+            let pp = PlannerParams {
+                turn_hysteresis: hysteresis,
+                ..PlannerParams::default()
+            };
+            let mut mem = AgentMemory {
+                turn: 1,
+                ..AgentMemory::default()
+            };
+            let pose = Pose::new(Vec2::ZERO, 0.0);
+            let g = Guidance::Reference {
+                p: crate::math::unit(target),
+                v: Vec2::ZERO,
+            };
+            let c = plan(
+                &pose, g, &free, None, &robot, &pp, 0.075, None, &mut mem, 0.05,
+            );
+            (c.omega, mem.turn)
+        };
+        // Target 3.0 rad to the right (just past ±π from the left turn).
+        assert_eq!(omega(-3.0, true), (robot.omega_max, 1));
+        assert_eq!(omega(-3.0, false), (-robot.omega_max, -1));
+        // 2.0 rad to the right is well inside ±3π/4: turn right.
+        assert!(omega(-2.0, true).0 < 0.0);
+    }
+
+    /// A virtual-boundary hit ahead (in `dist`, not in `solid`) does not stop
+    /// the agent under `swept_solid_only`; with it off, it does; a solid hit
+    /// stops it either way.
+    #[test]
+    fn swept_rule_stops_for_solid_hits_only_when_asked() {
+        let robot = RobotParams::default();
+        let g = Guidance::Reference {
+            p: v2(1.0, 0.0),
+            v: Vec2::ZERO,
+        };
+        let mut dist = free(&robot);
+        dist[0] = 0.03;
+        let solid = free(&robot);
+        let speed = |dist: &[Real], solid: &[Real], only: bool| {
+            // Obstacle steering and slow-down off: only the safety rule acts.
+            let pp = PlannerParams {
+                swept_solid_only: only,
+                kappa_o: 1e-9,
+                c_i: 0.0,
+                ..PlannerParams::default()
+            };
+            let mut mem = AgentMemory::default();
+            let pose = Pose::new(Vec2::ZERO, 0.0);
+            plan(
+                &pose,
+                g,
+                dist,
+                Some(solid),
+                &robot,
+                &pp,
+                0.075,
+                None,
+                &mut mem,
+                0.05,
+            )
+            .v
+        };
+        assert!(speed(&dist, &solid, true) > 0.0);
+        assert_eq!(speed(&dist, &solid, false), 0.0);
+        assert_eq!(speed(&dist, &dist, true), 0.0);
     }
 }

@@ -693,6 +693,15 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         100.0,
         false,
     );
+    if md.ref_speed_cap != 0.0 {
+        c.range(
+            "method.mdrrf.ref_speed_cap",
+            md.ref_speed_cap,
+            0.5,
+            10.0,
+            true,
+        );
+    }
     for (k, w) in md.waypoints.iter().enumerate() {
         let path = format!("method.mdrrf.waypoints[{k}]");
         if c.point(&path, *w) && world_ok && !bounds.contains(vec(*w)) {
@@ -1014,6 +1023,9 @@ pub struct Overrides {
     pub agents: Option<usize>,
     /// Route guidance mode.
     pub guidance: Option<GuidanceMode>,
+    /// Formation and agent speeds (v_f, v_a), m/s, replacing the method's
+    /// (e.g. `compare --speeds matched`). Applied after `method`.
+    pub speeds: Option<(f64, f64)>,
 }
 
 impl Scenario {
@@ -1035,6 +1047,10 @@ impl Scenario {
         }
         if let Some(g) = o.guidance {
             self.guidance.mode = g;
+        }
+        if let Some((vf, va)) = o.speeds {
+            self.method.formation_speed = Some(vf);
+            self.method.agent_speed = Some(va);
         }
         self
     }

@@ -91,6 +91,7 @@ pub struct Counters {
 struct Scratch {
     cand: Candidates,
     dist: Vec<Real>,
+    solid: Vec<Real>,
     near: Vec<u32>,
 }
 
@@ -257,6 +258,7 @@ impl Simulation {
                 &poses[i],
                 guidance[i],
                 &s.dist,
+                Some(&s.solid),
                 robot,
                 planner,
                 g.method.agent_speed(),
@@ -543,6 +545,13 @@ impl Simulation {
     }
 }
 
-fn s_parts(s: &mut Scratch) -> (&mut Candidates, &mut Vec<Real>, &mut Vec<u32>) {
-    (&mut s.cand, &mut s.dist, &mut s.near)
+type SenseParts<'a> = (
+    &'a mut Candidates,
+    &'a mut Vec<Real>,
+    &'a mut Vec<Real>,
+    &'a mut Vec<u32>,
+);
+
+fn s_parts(s: &mut Scratch) -> SenseParts<'_> {
+    (&mut s.cand, &mut s.dist, &mut s.solid, &mut s.near)
 }

@@ -77,7 +77,9 @@ impl AgentIndex {
 }
 
 /// Fills `dist` with the distance each of agent `i`'s rays measured (its
-/// reach r_E(β_k) when nothing is hit).
+/// reach r_E(β_k) when nothing is hit), the LS boundary sensed as a virtual
+/// obstacle included, and `solid` with the distance to walls and robots
+/// only.
 pub fn sense_agent(
     world: &World,
     index: &AgentIndex,
@@ -85,7 +87,12 @@ pub fn sense_agent(
     robot: &RobotParams,
     i: usize,
     shaping: Option<&dyn Shaping>,
-    (cand, dist, near): (&mut Candidates, &mut Vec<Real>, &mut Vec<u32>),
+    (cand, dist, solid, near): (
+        &mut Candidates,
+        &mut Vec<Real>,
+        &mut Vec<Real>,
+        &mut Vec<u32>,
+    ),
 ) {
     let pose = poses[i];
     let reach = robot.sense_a.max(robot.sense_b);
@@ -99,6 +106,7 @@ pub fn sense_agent(
     let implicit = shaping.filter(|s| s.implicit(pose.p).is_some_and(|f| f < 0.0));
     let blocked = world.origin_blocked(cand, pose.p);
     dist.clear();
+    solid.clear();
     for k in 0..robot.rays {
         let beta = robot.ray_angle(k);
         let r = robot.sense_radius(beta);
@@ -115,6 +123,7 @@ pub fn sense_agent(
                 d = t;
             }
         }
+        solid.push(d);
         if let Some(s) = implicit {
             d = d.min(boundary_hit(s, pose.p, dir, d));
         }
