@@ -221,6 +221,9 @@ fn open_field_run_arrives_and_is_reproducible() {
         summary["max_outside_at_once"].as_u64().is_some(),
         "{summary}"
     );
+    // Boundary exits (docs/METRICS.md); LS has no samples to slip between.
+    assert!(summary["metrics"]["boundary_exits"].as_u64().is_some());
+    assert!(summary["metrics"]["exits_between_samples"].is_null());
     assert_eq!(summary["arrived"], 15, "{summary}");
     assert_eq!(summary["agent_agent_collisions"], 0, "{summary}");
     assert_eq!(summary["agent_obstacle_collisions"], 0, "{summary}");

@@ -104,6 +104,22 @@ fn check_consistent(sim: &Simulation, m: &RunMetrics, ts: &TimeSeries) {
         outside.iter().copied().max().unwrap_or(0),
         c.max_outside_at_once
     );
+    // Boundary exits: split into two causes, the spline classes a subset;
+    // each exit is followed by at least one step outside, all within the
+    // counters' time outside.
+    assert_eq!(
+        m.boundary_exits,
+        m.exits_boundary_moved + m.exits_walked_out
+    );
+    assert!(
+        m.exits_between_samples
+            .is_none_or(|e| e <= m.boundary_exits)
+    );
+    assert!(m.exits_force_gap.is_none_or(|e| e <= m.boundary_exits));
+    let dt = sim.time() / sim.steps() as f64;
+    let outside_s = c.agent_steps_outside_boundary as f64 * dt;
+    assert!(m.outside_travelling_agent_s <= outside_s + 1e-9);
+    assert!(m.boundary_exits as f64 * dt <= m.outside_travelling_agent_s + 1e-9);
     // Alignment, spacing, area, timing.
     for r in &ts.rows {
         assert!(r.order.is_none_or(|o| (0.0..=1.0).contains(&o)));
@@ -164,6 +180,48 @@ fn corridor_mdrrf_ls_metrics_match_the_simulation() {
     eprintln!("{}", serde_json::to_string_pretty(&m).unwrap());
 }
 
+/// The tunnel with its narrow leg and constriction at the 1.0 m minimum
+/// and a 1.0 m notch squeezes the formation until agents leave it.
+#[test]
+fn squeezed_tunnel_boundary_exits_are_counted_and_classified() {
+    let params: Vec<(String, String)> = [
+        ("constriction_width", "1.0"),
+        ("narrow_width", "1.0"),
+        ("notch", "1.0"),
+    ]
+    .iter()
+    .map(|(k, v)| (k.to_string(), v.to_string()))
+    .collect();
+    for method in ["mdrrf-cc", "mdrrf-ls"] {
+        let sc = scenario::generate("tunnel", &params, 1)
+            .unwrap()
+            .with(&Overrides {
+                method: Some(method.into()),
+                ..Overrides::default()
+            });
+        let mut sim = sc.build();
+        let mut collector = MetricsCollector::default();
+        sim.run(|s| collector.observe(s));
+        let m = collector.finish(&sim);
+        let ts = collector.series().clone();
+        check_consistent(&sim, &m, &ts);
+        assert!(m.boundary_exits > 0, "{method}");
+        assert!(m.outside_travelling_agent_s > 0.0, "{method}");
+        // Only the spline has samples to slip between.
+        assert_eq!(m.exits_between_samples.is_some(), method == "mdrrf-cc");
+        assert_eq!(m.exits_force_gap.is_some(), method == "mdrrf-cc");
+        eprintln!(
+            "{method}: exits {} (moved {}, walked {}), between samples {:?}, force gap {:?}, {:.1} agent-s outside",
+            m.boundary_exits,
+            m.exits_boundary_moved,
+            m.exits_walked_out,
+            m.exits_between_samples,
+            m.exits_force_gap,
+            m.outside_travelling_agent_s
+        );
+    }
+}
+
 #[test]
 fn frf_has_no_crossings_and_a_sparse_series_keeps_the_last_row() {
     let params = MetricsParams {
@@ -172,6 +230,7 @@ fn frf_has_no_crossings_and_a_sparse_series_keeps_the_last_row() {
     };
     let (sim, m, ts) = run("open-field", "frf", params);
     assert_eq!(m.crossing_front_max_m, None);
+    assert_eq!((m.boundary_exits, m.exits_between_samples), (0, None));
     assert_eq!(m.crossing_missing, 0);
     assert_eq!(m.time_to_goal_s, sim.all_arrived_at());
     let obs = m.observations;

@@ -7,6 +7,7 @@
 //! that come within `δL` of it are pushed toward the formation centre by
 //! the bounding force of eq. (6), except toward a wall they sense.
 
+use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Real, Vec2, normalize_or};
 
 /// Cardinal spline parameters (ALGORITHM.md §4.1).
@@ -82,6 +83,55 @@ pub fn spline_points(nodes: &[Vec2; 8], params: &SplineParams, out: &mut Vec<Vec
                 j as Real / k as Real,
             ));
         }
+    }
+}
+
+/// How a boundary exit relates to the spline polygon's sampling (for
+/// metrics only; see `docs/METRICS.md`, "Boundary exits").
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct SplineExit {
+    /// The agent is outside the sampled polygon but inside the same spline
+    /// sampled `refine`× finer: it crossed a chord between two sample points
+    /// where the curve lies outside the chord (it slipped out between
+    /// samples, the paper's mechanism). False: outside the fine curve too,
+    /// so polygon and curve agree where it crossed.
+    pub between_samples: bool,
+    /// No border point lay within `δL` of the agent's previous position:
+    /// the bounding force of eq. (6), which sees only the discrete points,
+    /// was off on the step that took it out (a gap in the charges).
+    pub force_gap: bool,
+}
+
+/// Classifies a boundary exit (for metrics only, on exit events; allocates
+/// the fine polygon, `8·(per_pair + 1)·refine` points).
+///
+/// - `nodes`: the control nodes the border was fitted through, m (the
+///   border's frame).
+/// - `params`: tension and sampling the border was fitted with.
+/// - `border`: the sampled border ([`spline_points`] of `nodes`), m.
+/// - `delta_l`: the bounding-force threshold `δL`, m.
+/// - `refine`: fine samples per border edge, ≥ 1 (1 gives the border
+///   itself, so `between_samples` is false).
+/// - `p`: the agent's position, outside `border`, m.
+/// - `before`: its position one step earlier, m.
+pub fn spline_exit(
+    nodes: &[Vec2; 8],
+    params: &SplineParams,
+    border: &[Vec2],
+    delta_l: Real,
+    refine: usize,
+    p: Vec2,
+    before: Vec2,
+) -> SplineExit {
+    let fine_params = SplineParams {
+        per_pair: (params.per_pair + 1) * refine.max(1) - 1,
+        ..*params
+    };
+    let mut fine = Polygon { pts: Vec::new() };
+    spline_points(nodes, &fine_params, &mut fine.pts);
+    SplineExit {
+        between_samples: point_in_polygon(p, &fine),
+        force_gap: border_distance(before, border) >= delta_l,
     }
 }
 
@@ -269,6 +319,57 @@ mod tests {
             mid.length() > chord_mid.length() + 0.01,
             "{mid} {chord_mid}"
         );
+    }
+
+    /// Chord k of the default border (points k, k+1 of piece 0), its
+    /// midpoint and the spline's point at the middle of that parameter span.
+    fn chord_and_curve(nodes: &[Vec2; 8], p: &SplineParams, k: usize) -> (Vec2, Vec2) {
+        let mut border = Vec::new();
+        spline_points(nodes, p, &mut border);
+        let mid = 0.5 * (border[k] + border[k + 1]);
+        let s = (k as Real + 0.5) / (p.per_pair + 1) as Real;
+        let curve = cardinal_point(nodes[7], nodes[0], nodes[1], nodes[2], p.tension, s);
+        (mid, curve)
+    }
+
+    #[test]
+    fn spline_exit_tells_chords_from_curve() {
+        let n = nominal_nodes(1.10, 1.00);
+        let p = SplineParams::default();
+        let mut border = Vec::new();
+        spline_points(&n, &p, &mut border);
+        let poly = Polygon {
+            pts: border.clone(),
+        };
+        let (mid, curve) = chord_and_curve(&n, &p, 2);
+        let bulge = curve - mid;
+        // On the nominal ellipse the spline bulges past its chords (by ~2 mm).
+        assert!(bulge.length() > 5e-4 && bulge.dot(mid) > 0.0, "{bulge}");
+        let delta_l = BoundParams::default().delta_l;
+        let exit = |q: Vec2, refine: usize| spline_exit(&n, &p, &border, delta_l, refine, q, mid);
+        // Halfway into the lens between chord and curve: outside the
+        // polygon, between samples.
+        let lens = mid + 0.5 * bulge;
+        assert!(!point_in_polygon(lens, &poly));
+        assert!(exit(lens, 10).between_samples);
+        // Twice the bulge out: outside the curve too.
+        let beyond = mid + 2.0 * bulge;
+        assert!(!exit(beyond, 10).between_samples);
+        // Refining once is the border itself: never between samples.
+        assert!(!exit(lens, 1).between_samples);
+        // The chord's midpoint is 7 cm from its ends, within δL = 10 cm.
+        assert!(!exit(lens, 10).force_gap);
+        // One point per knot pair: chords of ~40 cm, midpoints 20 cm from
+        // the nearest point, so the bounding force is off there.
+        let sparse = SplineParams {
+            per_pair: 1,
+            ..SplineParams::default()
+        };
+        spline_points(&n, &sparse, &mut border);
+        let (mid, curve) = chord_and_curve(&n, &sparse, 0);
+        let lens = mid + 0.5 * (curve - mid);
+        let e = spline_exit(&n, &sparse, &border, delta_l, 10, lens, mid);
+        assert!(e.force_gap && e.between_samples, "{e:?}");
     }
 
     #[test]

@@ -13,8 +13,9 @@
 use super::drive::{DriveParams, turn_rate};
 use super::{GroupContext, GroupMethod};
 use crate::formation::{
-    BoundParams, LsBoundary, MorphParams, PolylineBoundary, SplineParams, bounding_force,
-    morph_step, nominal_nodes, pivot_counts, reference_points, sensor_reach, spline_points,
+    BoundParams, LsBoundary, MorphParams, PolylineBoundary, SplineExit, SplineParams,
+    bounding_force, morph_step, nominal_nodes, pivot_counts, reference_points, sensor_reach,
+    spline_exit, spline_points,
 };
 use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_angle};
@@ -493,6 +494,20 @@ impl GroupMethod for Mdrrf {
     }
     fn crossing_offsets(&self) -> Option<(Real, Real)> {
         Mdrrf::crossing_offsets(self)
+    }
+    fn spline_exit(&self, p: Vec2, before: Vec2, refine: usize) -> Option<SplineExit> {
+        match &self.fitted {
+            Fitted::Spline { border, .. } => Some(spline_exit(
+                &self.world_nodes(),
+                &self.p.spline,
+                border,
+                self.p.bound.delta_l,
+                refine,
+                p,
+                before,
+            )),
+            Fitted::Ls(_) => None,
+        }
     }
     fn sample(&self, out: &mut GroupSample) {
         out.center = self.frame.p;

@@ -10,6 +10,7 @@ pub mod frf;
 pub mod mdrrf;
 pub mod olfati_saber;
 
+use crate::formation::SplineExit;
 use crate::guidance::RouteGuide;
 use crate::math::{Pose, Real, Vec2};
 use crate::planner::{Guidance, Shaping};
@@ -74,6 +75,14 @@ pub trait GroupMethod: Send + Sync {
     /// LS mode only; `Real::INFINITY` when the curves do not cross near a
     /// node). For metrics only.
     fn crossing_offsets(&self) -> Option<(Real, Real)> {
+        None
+    }
+    /// Classifies a boundary exit against a boundary sampled from a curve:
+    /// the agent is at `p`, outside the boundary, and was at `before` one
+    /// step earlier, m; `refine` fine samples per border edge (`None` for
+    /// boundaries that are not sampled from a curve; MDRRF CC mode only).
+    /// For metrics only, on exit events.
+    fn spline_exit(&self, _p: Vec2, _before: Vec2, _refine: usize) -> Option<SplineExit> {
         None
     }
 }

@@ -29,8 +29,8 @@
 mod tests;
 
 use crate::math::{Aabb, Pose, Real, Vec2, rotate, unit};
-use crate::sim::record::GroupSample;
-use crate::sim::{AgentIndex, Simulation};
+use crate::sim::record::{BoundaryKind, GroupSample};
+use crate::sim::{AgentIndex, Group, Simulation};
 use crate::world::World;
 use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
@@ -74,6 +74,10 @@ pub struct MetricsParams {
     pub loss_stall_s: Real,
     /// Loss causes: the stall radius ε, m. Default 0.02; range (0, ∞).
     pub loss_stall_radius_m: Real,
+    /// Boundary exits: the spline is sampled this many times finer than the
+    /// MDRRF-CC border to tell an exit between samples (see
+    /// [`ExitTracker`]). Default 10; range ≥ 1.
+    pub exit_refine: usize,
 }
 
 impl Default for MetricsParams {
@@ -89,6 +93,7 @@ impl Default for MetricsParams {
             loss_pocket_rays: 17,
             loss_stall_s: 10.0,
             loss_stall_radius_m: 0.02,
+            exit_refine: 10,
         }
     }
 }
@@ -183,6 +188,32 @@ pub struct RunMetrics {
     pub agent_steps_outside_boundary: u64,
     /// Most agents outside the boundary at once (from the counters).
     pub max_outside_at_once: u64,
+    /// Boundary exits: onsets of a *travelling* agent (not on its goal
+    /// circle, its formation not settled) outside its formation's boundary
+    /// after being inside it at the previous observation (see
+    /// [`ExitTracker`]). `exits_boundary_moved + exits_walked_out`.
+    pub boundary_exits: u64,
+    /// Exits where the boundary moved over the agent: its previous position
+    /// is already outside the boundary fitted this step, the one it planned
+    /// the step against.
+    pub exits_boundary_moved: u64,
+    /// Exits where the agent walked out: its previous position is inside the
+    /// boundary fitted this step, its new one outside.
+    pub exits_walked_out: u64,
+    /// MDRRF-CC: exits between samples, outside the spline polygon but
+    /// inside the spline sampled `exit_refine`× finer
+    /// ([`SplineExit::between_samples`](crate::formation::SplineExit)).
+    /// `None` without a spline boundary.
+    pub exits_between_samples: Option<u64>,
+    /// MDRRF-CC: exits from a position with no border point within δL, so
+    /// the bounding force was off
+    /// ([`SplineExit::force_gap`](crate::formation::SplineExit)). `None`
+    /// without a spline boundary.
+    pub exits_force_gap: Option<u64>,
+    /// Agent-seconds outside the boundary while travelling: Σ over
+    /// observations after the first of (time since the previous one) ×
+    /// travelling agents outside, s.
+    pub outside_travelling_agent_s: Real,
 
     /// Travel-phase order parameter: time mean of φ over the *travelling*
     /// agents (moving and not on their goal circle, see
@@ -623,6 +654,120 @@ impl EntrapmentTracker {
     }
 }
 
+/// Boundary exits, counted per run. At each observation (after the first)
+/// an agent is *travelling* when it is not on its goal circle and its
+/// formation is not settled. A travelling agent at p_k outside its
+/// formation's boundary B_k ([`GroupMethod::outside`]) that was inside the
+/// boundary at the previous observation makes one *exit*, classified with
+/// its previous position p_{k−1} (B_k is fitted from the step's starting
+/// poses, before the agents plan against it):
+/// - *boundary moved* when p_{k−1} is already outside B_k (the refit put
+///   the agent outside before it moved), else *walked out* (its own step
+///   crossed B_k);
+/// - for a spline boundary, [`GroupMethod::spline_exit`]: *between samples*
+///   (outside the sampled polygon, inside the spline sampled `refine`×
+///   finer) and *force gap* (no border point within δL of p_{k−1}).
+///
+/// Costs two `outside` calls per agent and observation; the spline is
+/// refined on exit events only.
+///
+/// [`GroupMethod::outside`]: crate::methods::GroupMethod::outside
+/// [`GroupMethod::spline_exit`]: crate::methods::GroupMethod::spline_exit
+#[derive(Clone, Debug, Default)]
+pub struct ExitTracker {
+    refine: usize,
+    prev: Vec<Vec2>,
+    inside: Vec<bool>,
+    t_prev: Option<Real>,
+    counts: ExitCounts,
+}
+
+/// What an [`ExitTracker`] counted.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ExitCounts {
+    /// Exits.
+    pub exits: u64,
+    /// Exits where the boundary moved over the agent.
+    pub boundary_moved: u64,
+    /// Exits where the agent walked out.
+    pub walked_out: u64,
+    /// Spline exits between samples.
+    pub between_samples: u64,
+    /// Spline exits in a force gap.
+    pub force_gap: u64,
+    /// Agent-seconds outside while travelling, s.
+    pub outside_agent_s: Real,
+}
+
+impl ExitTracker {
+    /// A tracker refining spline borders `refine`× (≥ 1) to classify exits.
+    pub fn new(refine: usize) -> Self {
+        Self {
+            refine: refine.max(1),
+            ..Self::default()
+        }
+    }
+
+    /// Records one observation at time `t` (s): the groups with their
+    /// current boundaries, every agent's pose by id and whether it is on its
+    /// goal circle. Returns how many of the groups' agents are inside their
+    /// boundary (agents of groups without one count as inside).
+    pub fn observe(
+        &mut self,
+        t: Real,
+        groups: &[Group],
+        poses: &[Pose],
+        on_goal: &[bool],
+    ) -> usize {
+        let n = poses.len();
+        let dt = match self.t_prev {
+            Some(t0) if self.prev.len() == n => Some(t - t0),
+            _ => None,
+        };
+        self.prev.resize(n, Vec2::ZERO);
+        self.inside.resize(n, true);
+        let c = &mut self.counts;
+        let mut inside = 0;
+        for g in groups {
+            let travelling_group = !g.method.settled();
+            for a in g.agents.clone() {
+                let p = poses[a].p;
+                let out = g.method.outside(p) == Some(true);
+                inside += usize::from(!out);
+                if let Some(dt) = dt
+                    && out
+                    && travelling_group
+                    && !on_goal[a]
+                {
+                    c.outside_agent_s += dt;
+                    if self.inside[a] {
+                        let before = self.prev[a];
+                        c.exits += 1;
+                        if g.method.outside(before) == Some(true) {
+                            c.boundary_moved += 1;
+                        } else {
+                            c.walked_out += 1;
+                        }
+                        if let Some(e) = g.method.spline_exit(p, before, self.refine) {
+                            c.between_samples += u64::from(e.between_samples);
+                            c.force_gap += u64::from(e.force_gap);
+                        }
+                    }
+                }
+                self.inside[a] = !out;
+                self.prev[a] = p;
+            }
+        }
+        self.t_prev = Some(t);
+        inside
+    }
+
+    /// The counts so far.
+    pub fn counts(&self) -> ExitCounts {
+        self.counts
+    }
+}
+
 /// Why an agent did not arrive: the first of these that holds at the end,
 /// in this order (see [`loss_cause`]).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
@@ -781,6 +926,7 @@ pub struct MetricsCollector {
     nn_travel: Vec<Real>,
     dist_goal: Vec<Real>,
     anchors: Vec<(Vec2, Real)>,
+    exits: ExitTracker,
     lost: Vec<LostAgent>,
     samples: Vec<GroupSample>,
     observations: u64,
@@ -814,6 +960,7 @@ impl MetricsCollector {
                 params.entrapment_progress_m,
                 params.entrapment_sample_s,
             ),
+            exits: ExitTracker::new(params.exit_refine),
             params,
             arrivals: ArrivalTracker::default(),
             neighbours: None,
@@ -923,12 +1070,9 @@ impl MetricsCollector {
 
         let groups = sim.groups();
         self.samples.resize_with(groups.len(), GroupSample::default);
-        let mut inside = 0;
+        let inside = self.exits.observe(t, groups, poses, arrived);
         let mut area_ratio = Vec::with_capacity(groups.len());
         for (g, s) in groups.iter().zip(self.samples.iter_mut()) {
-            for a in g.agents.clone() {
-                inside += usize::from(!g.method.outside(poses[a].p).unwrap_or(false));
-            }
             g.method.sample(s);
             self.area.add(s.area_ratio);
             area_ratio.push(s.area_ratio);
@@ -1040,6 +1184,11 @@ impl MetricsCollector {
             arrival_time_stats(self.arrivals.arrival_times());
         self.lost = self.classify_lost(sim);
         let count = |c: LossCause| self.lost.iter().filter(|l| l.cause == c).count();
+        let exits = self.exits.counts();
+        let spline = self
+            .samples
+            .iter()
+            .any(|s| s.boundary_kind == BoundaryKind::Spline);
         RunMetrics {
             agents: n,
             sim_time_s: sim.time(),
@@ -1078,6 +1227,12 @@ impl MetricsCollector {
                 .any(|g| g.method.outside(Vec2::ZERO).is_some()),
             agent_steps_outside_boundary: c.agent_steps_outside_boundary,
             max_outside_at_once: c.max_outside_at_once,
+            boundary_exits: exits.exits,
+            exits_boundary_moved: exits.boundary_moved,
+            exits_walked_out: exits.walked_out,
+            exits_between_samples: spline.then_some(exits.between_samples),
+            exits_force_gap: spline.then_some(exits.force_gap),
+            outside_travelling_agent_s: exits.outside_agent_s,
             order_mean: self.order.mean(),
             spacing_cv_mean: self.spacing.mean(),
             order_all_mean: self.order_all.mean(),

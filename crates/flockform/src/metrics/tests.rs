@@ -408,3 +408,112 @@ fn lost_agents_get_their_cause() {
     let (c, s) = loss_cause(&w, v2(5.0, 6.0), v2(8.0, 6.0), None, 0.0, &p);
     assert_eq!((c, s), (LossCause::BehindWall, Some(0.0)));
 }
+
+/// A one-agent MDRRF group with its frame at `(x, 0)`, heading +x, nominal
+/// nodes (semi-axes 1.1 × 1.0 m).
+fn mdrrf_group(mode: crate::methods::BoundaryMode, x: Real) -> Group {
+    use crate::methods::{Mdrrf, MdrrfParams, drive::DriveParams};
+    let m = Mdrrf::new(
+        mode,
+        1,
+        1.10,
+        1.00,
+        pose(x, 0.0, 0.0),
+        pose(20.0, 0.0, 0.0),
+        0.07,
+        0.075,
+        DriveParams::default(),
+        MdrrfParams::default(),
+    );
+    Group {
+        method: Box::new(m),
+        agents: 0..1,
+        guide: None,
+    }
+}
+
+/// A point in the lens between the default CC border's third chord and the
+/// spline, for a frame at the origin heading +x.
+fn lens_point() -> Vec2 {
+    use crate::formation::{SplineParams, cardinal_point, nominal_nodes, spline_points};
+    let n = nominal_nodes(1.10, 1.00);
+    let p = SplineParams::default();
+    let mut border = Vec::new();
+    spline_points(&n, &p, &mut border);
+    let mid = 0.5 * (border[2] + border[3]);
+    let curve = cardinal_point(n[7], n[0], n[1], n[2], p.tension, 2.5 / 6.0);
+    mid + 0.5 * (curve - mid)
+}
+
+#[test]
+fn exits_count_onsets_while_travelling_and_classify_them() {
+    use crate::methods::BoundaryMode;
+    let g = [mdrrf_group(BoundaryMode::Spline, 0.0)];
+    let lens = lens_point();
+    assert_eq!(g[0].method.outside(lens), Some(true));
+    let far = lens * 1.2;
+    let mut ex = ExitTracker::new(10);
+    let obs = |ex: &mut ExitTracker, t: Real, p: Vec2, on_goal: bool| {
+        ex.observe(t, &g, &[pose(p.x, p.y, 0.0)], &[on_goal])
+    };
+    // Inside, twice: nothing.
+    assert_eq!(obs(&mut ex, 0.0, v2(0.2, 0.1), false), 1);
+    assert_eq!(obs(&mut ex, 0.05, lens * 0.99, false), 1);
+    assert_eq!(ex.counts(), ExitCounts::default());
+    // Into the lens: one exit, walked out (the boundary did not move),
+    // between samples, with a border point within δL.
+    assert_eq!(obs(&mut ex, 0.1, lens, false), 0);
+    // Staying outside is no new exit, but adds time outside.
+    obs(&mut ex, 0.15, lens, false);
+    let c = ex.counts();
+    assert_eq!((c.exits, c.walked_out, c.boundary_moved), (1, 1, 0));
+    assert_eq!((c.between_samples, c.force_gap), (1, 0));
+    close(c.outside_agent_s, 0.1);
+    // Back in, 10 cm from the border, then out beyond the curve: an exit,
+    // not between samples, from where no border point was within δL.
+    obs(&mut ex, 0.2, lens * 0.9, false);
+    obs(&mut ex, 0.25, far, false);
+    let c = ex.counts();
+    assert_eq!((c.exits, c.walked_out, c.between_samples), (2, 2, 1));
+    assert_eq!(c.force_gap, 1);
+    // On its goal circle the agent is not travelling: no exit, no time.
+    obs(&mut ex, 0.3, lens * 0.9, false);
+    obs(&mut ex, 0.35, far, true);
+    assert_eq!(ex.counts().exits, 2);
+    close(ex.counts().outside_agent_s, 0.15);
+}
+
+#[test]
+fn exits_tell_a_moving_boundary_from_an_agent_walking_out() {
+    use crate::methods::BoundaryMode;
+    for mode in [BoundaryMode::Spline, BoundaryMode::LsFit] {
+        let here = [mdrrf_group(mode, 0.0)];
+        // The frame jumps 0.5 m ahead: the rear of the old boundary is outside.
+        let ahead = [mdrrf_group(mode, 0.5)];
+        let rear = v2(-0.9, 0.0);
+        assert_eq!(here[0].method.outside(rear), Some(false));
+        assert_eq!(ahead[0].method.outside(rear), Some(true));
+        let agent = |p: Vec2| [pose(p.x, p.y, 0.0)];
+        let mut ex = ExitTracker::new(10);
+        ex.observe(0.0, &here, &agent(rear), &[false]);
+        // The agent even steps forward, inside the old boundary.
+        ex.observe(0.05, &ahead, &agent(rear + v2(0.004, 0.0)), &[false]);
+        let c = ex.counts();
+        assert_eq!(
+            (c.exits, c.boundary_moved, c.walked_out),
+            (1, 1, 0),
+            "{mode:?}"
+        );
+        // LS has no spline: never between samples.
+        if mode == BoundaryMode::LsFit {
+            assert_eq!((c.between_samples, c.force_gap), (0, 0));
+        }
+        // An agent that never leaves the boundary never exits.
+        let mut ex = ExitTracker::new(10);
+        for k in 0..50 {
+            let p = v2(-0.5 + 0.02 * k as Real, 0.3);
+            assert_eq!(ex.observe(0.05 * k as Real, &here, &agent(p), &[false]), 1);
+        }
+        assert_eq!(ex.counts(), ExitCounts::default(), "{mode:?}");
+    }
+}
