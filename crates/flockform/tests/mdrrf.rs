@@ -192,3 +192,32 @@ fn formation_slows_when_the_front_is_blocked() {
     // The frame never crosses the wall.
     assert!(track.iter().all(|(c, _)| c.x < 5.0));
 }
+
+/// `ref_speed_cap` accepts 0 (limit off) and [0.5, 10]; anything else is a
+/// problem naming the field and how to fix it.
+#[test]
+fn ref_speed_cap_is_validated() {
+    let (sc, _) = scenario::load("u-gap").expect("built-in");
+    for (cap, ok) in [
+        (1.0, true),
+        (0.0, true),
+        (1.5, true),
+        (0.2, false),
+        (f64::NAN, false),
+        (11.0, false),
+    ] {
+        let mut s = sc.clone();
+        s.method.mdrrf.ref_speed_cap = cap;
+        let problems = scenario::validate(&s);
+        assert_eq!(problems.is_empty(), ok, "cap {cap}: {problems:?}");
+        if !ok {
+            assert!(
+                problems
+                    .iter()
+                    .any(|p| p.path == "method.mdrrf.ref_speed_cap"
+                        && p.hint.contains("0 to switch")),
+                "cap {cap}: {problems:?}"
+            );
+        }
+    }
+}

@@ -693,13 +693,12 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         100.0,
         false,
     );
-    if md.ref_speed_cap != 0.0 {
-        c.range(
+    let cap = md.ref_speed_cap;
+    if cap != 0.0 && !(cap.is_finite() && (0.5..=10.0).contains(&cap)) {
+        c.push(
             "method.mdrrf.ref_speed_cap",
-            md.ref_speed_cap,
-            0.5,
-            10.0,
-            true,
+            format!("{cap} is out of range"),
+            "write a multiple of the agent speed in [0.5, 10] (default 1.0), or 0 to switch the reference points' speed limit off",
         );
     }
     for (k, w) in md.waypoints.iter().enumerate() {
