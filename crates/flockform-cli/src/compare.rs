@@ -215,7 +215,7 @@ pub fn compare(
             ..Overrides::default()
         })
     };
-    std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
+    crate::output::create_out_dir(out)?;
     let total = (methods.len() * seed_list.len()) as u64;
     let bar = crate::output::progress(total, "runs");
     let clock = std::time::Instant::now();

@@ -176,14 +176,7 @@ const RUN_FILES: &[&str] = &[
 
 /// Creates the output folder, or empties it of an earlier run's files.
 fn prepare_out_dir(out: &Path) -> anyhow::Result<()> {
-    if out.exists() && !out.is_dir() {
-        return Err(anyhow::Error::new(crate::BadInput(format!(
-            "{}: --out names a file, not a folder\n  hint: give a folder (it is created if missing)",
-            out.display()
-        ))));
-    }
-    std::fs::create_dir_all(out)
-        .with_context(|| format!("creating output folder {}", out.display()))?;
+    create_out_dir(out)?;
     for entry in std::fs::read_dir(out).with_context(|| format!("reading {}", out.display()))? {
         let path = entry?.path();
         let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
@@ -263,6 +256,9 @@ impl DrawArgs {
     }
 }
 
+/// Largest `recording.json` `render` reads, bytes (2 GiB).
+const MAX_RECORDING_BYTES: u64 = 2 << 30;
+
 /// Loads a run folder and draws everything into it; names the files.
 pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
     let bad = |m: String| anyhow::Error::new(crate::BadInput(m));
@@ -270,11 +266,11 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
     let sc_path = dir.join("scenario.toml");
     let rec_path = dir.join("recording.json");
     let hint = "hint: give a folder written by `flockform run`";
-    let text = std::fs::read_to_string(&sc_path)
+    let text = scenario::read_text(&sc_path, scenario::MAX_SCENARIO_BYTES)
         .map_err(|e| bad(format!("{}: cannot read: {e}\n  {hint}", sc_path.display())))?;
     let label = sc_path.display().to_string();
     let sc = scenario::parse(&text, &label).map_err(|e| bad(e.to_string()))?;
-    let rec_text = std::fs::read_to_string(&rec_path).map_err(|e| {
+    let rec_text = scenario::read_text(&rec_path, MAX_RECORDING_BYTES).map_err(|e| {
         bad(format!(
             "{}: cannot read: {e}\n  {hint}",
             rec_path.display()
@@ -341,4 +337,21 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
         clock.elapsed().as_secs_f64()
     );
     Ok(())
+}
+
+/// Creates the output folder `out`. What the user can fix (a file where a
+/// folder should be, a folder they cannot write) is bad input, exit 2.
+pub fn create_out_dir(out: &Path) -> anyhow::Result<()> {
+    if out.exists() && !out.is_dir() {
+        return Err(anyhow::Error::new(crate::BadInput(format!(
+            "{}: --out names a file, not a folder\n  hint: give a folder (it is created if missing)",
+            out.display()
+        ))));
+    }
+    std::fs::create_dir_all(out).map_err(|e| {
+        anyhow::Error::new(crate::BadInput(format!(
+            "{}: cannot create the output folder: {e}\n  hint: give --out a folder you can write, whose parents are folders, not files",
+            out.display()
+        )))
+    })
 }

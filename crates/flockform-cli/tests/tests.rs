@@ -897,3 +897,117 @@ fn run_perturb_writes_the_perturbed_scene() {
         }
     }
 }
+
+/// What is not a regular scenario file is refused at once with exit 2 and
+/// the reason: a device that never ends, a FIFO nobody writes, a symlink
+/// loop, a folder, a file over the size limit.
+#[test]
+fn non_regular_and_oversized_inputs_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let big = dir.path().join("big.toml");
+    let f = std::fs::File::create(&big).unwrap();
+    f.set_len(flockform::scenario::MAX_SCENARIO_BYTES + 1)
+        .unwrap();
+    let (a, b) = (dir.path().join("a.toml"), dir.path().join("b.toml"));
+    std::os::unix::fs::symlink(&b, &a).unwrap();
+    std::os::unix::fs::symlink(&a, &b).unwrap();
+    let fifo = dir.path().join("pipe.toml");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .is_ok_and(|s| s.success());
+    let mut cases = vec![
+        ("/dev/zero".to_string(), "not a regular file"),
+        (big.display().to_string(), "limit"),
+        (a.display().to_string(), "symbolic links"),
+        (dir.path().display().to_string(), "folder"),
+    ];
+    if made {
+        cases.push((fifo.display().to_string(), "not a regular file"));
+    }
+    for (path, needle) in cases {
+        for cmd in ["validate", "run"] {
+            let o = run(&[cmd, &path, "--no-render"][..if cmd == "run" { 3 } else { 2 }]);
+            let err = stderr(&o);
+            assert_eq!(o.status.code(), Some(2), "{cmd} {path}: {err}");
+            assert!(
+                err.contains(needle),
+                "{cmd} {path}: expected `{needle}` in {err}"
+            );
+            assert!(err.contains(&path), "{cmd} {path}: {err}");
+        }
+    }
+}
+
+/// Output folders the user can fix are exit 2 with the path and a hint, and
+/// a scenario's name cannot lead its run folder out of `out/`.
+#[test]
+fn unusable_output_folders_and_escaping_names_exit_2() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("afile");
+    std::fs::write(&file, "x").unwrap();
+    let under = file.join("sub");
+    for (args, needle) in [
+        (
+            vec![
+                "run",
+                "corridor",
+                "--no-render",
+                "--out",
+                under.to_str().unwrap(),
+            ],
+            "cannot create the output folder",
+        ),
+        (
+            vec![
+                "compare",
+                "corridor",
+                "--methods",
+                "frf",
+                "--seeds",
+                "1",
+                "--out",
+                under.to_str().unwrap(),
+            ],
+            "cannot create the output folder",
+        ),
+        (
+            vec![
+                "compare",
+                "corridor",
+                "--methods",
+                "frf",
+                "--seeds",
+                "1",
+                "--out",
+                file.to_str().unwrap(),
+            ],
+            "names a file, not a folder",
+        ),
+    ] {
+        let o = run(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle) && err.contains("hint:"),
+            "{args:?}: {err}"
+        );
+    }
+    let text = String::from_utf8(run(&["scenarios", "show", "corridor"]).stdout).unwrap();
+    for bad in ["../../escape", "a/b", ".hidden", "", "back\\\\slash"] {
+        let f = dir.path().join("named.toml");
+        std::fs::write(
+            &f,
+            text.replacen("name = \"corridor\"", &format!("name = \"{bad}\""), 1),
+        )
+        .unwrap();
+        let o = run(&["validate", f.to_str().unwrap()]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "name {bad:?}: {err}");
+        assert!(
+            err.contains("`name`") && err.contains("output folder"),
+            "name {bad:?}: {err}"
+        );
+    }
+    assert!(!dir.path().join("escape").exists());
+}

@@ -158,6 +158,43 @@ fn no_params(scenario: &str, name: &str) -> ScenarioError {
     }
 }
 
+/// Largest scenario file `load` reads, bytes (16 MiB).
+pub const MAX_SCENARIO_BYTES: u64 = 16 << 20;
+
+/// Reads a UTF-8 text file of at most `limit` bytes. Refuses, with a
+/// message saying why, what is not a regular file (a folder, a device such
+/// as /dev/zero, a FIFO, a socket) and files over the limit, so reading
+/// never blocks or grows without bound.
+pub fn read_text(path: &Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let meta = std::fs::metadata(path)?;
+    if meta.is_dir() {
+        return Err(std::io::Error::from(std::io::ErrorKind::IsADirectory));
+    }
+    if !meta.is_file() {
+        return Err(std::io::Error::other(
+            "not a regular file (a device, FIFO or socket); give a file",
+        ));
+    }
+    let too_big = || {
+        std::io::Error::other(format!(
+            "the file is larger than the {} MiB limit",
+            limit >> 20
+        ))
+    };
+    if meta.len() > limit {
+        return Err(too_big());
+    }
+    let mut text = String::new();
+    std::fs::File::open(path)?
+        .take(limit + 1)
+        .read_to_string(&mut text)?;
+    if text.len() as u64 > limit {
+        return Err(too_big());
+    }
+    Ok(text)
+}
+
 /// Loads a scenario from a file path, or a built-in by name when no such
 /// file exists. Returns the scenario and the label used in messages.
 pub fn load(arg: &str) -> Result<(Scenario, String), ScenarioError> {
@@ -173,12 +210,14 @@ pub fn load_with(
     seed: Option<u64>,
 ) -> Result<(Scenario, String), ScenarioError> {
     let path = Path::new(arg);
-    if path.exists() {
+    // `symlink_metadata` so a dangling link or a link loop is reported as
+    // what it is rather than as a missing file.
+    if path.symlink_metadata().is_ok() {
         let label = path.display().to_string();
         if let Some((k, _)) = params.first() {
             return Err(no_params(&label, k));
         }
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Io {
+        let text = read_text(path, MAX_SCENARIO_BYTES).map_err(|e| ScenarioError::Io {
             path: path.into(),
             source: e,
         })?;
@@ -394,6 +433,22 @@ pub fn validate(sc: &Scenario) -> Vec<Problem> {
 
 fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     let mut c = Checker(Vec::new());
+    // The name becomes part of the output folder (`out/NAME-METHOD-seedS`),
+    // so it may not leave `out/` or hide in it.
+    let name_ok = !sc.name.is_empty()
+        && sc.name.len() <= 100
+        && !sc.name.starts_with('.')
+        && sc
+            .name
+            .chars()
+            .all(|ch| ch.is_alphanumeric() || matches!(ch, '-' | '_' | '.' | ' '));
+    if !name_ok {
+        c.push(
+            "name",
+            format!("`{}` cannot name an output folder", sc.name.escape_debug()),
+            "use 1–100 letters, digits, spaces, `-`, `_` or `.`, not starting with `.` (no `/`, `\\` or `..`)",
+        );
+    }
     c.range("dt", sc.dt, 0.0, 1.0, false);
     c.range("time_limit", sc.time_limit, 0.0, 1e6, false);
     if sc.agents == 0 || sc.agents > 100_000 {
