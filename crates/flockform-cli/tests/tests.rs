@@ -947,43 +947,18 @@ fn unusable_output_folders_and_escaping_names_exit_2() {
     let file = dir.path().join("afile");
     std::fs::write(&file, "x").unwrap();
     let under = file.join("sub");
+    let (under, file) = (under.to_str().unwrap(), file.to_str().unwrap());
+    let compare = |out| {
+        let base = ["compare", "corridor", "--methods", "frf", "--seeds", "1"];
+        [&base[..], &["--out", out]].concat()
+    };
     for (args, needle) in [
         (
-            vec![
-                "run",
-                "corridor",
-                "--no-render",
-                "--out",
-                under.to_str().unwrap(),
-            ],
+            vec!["run", "corridor", "--no-render", "--out", under],
             "cannot create the output folder",
         ),
-        (
-            vec![
-                "compare",
-                "corridor",
-                "--methods",
-                "frf",
-                "--seeds",
-                "1",
-                "--out",
-                under.to_str().unwrap(),
-            ],
-            "cannot create the output folder",
-        ),
-        (
-            vec![
-                "compare",
-                "corridor",
-                "--methods",
-                "frf",
-                "--seeds",
-                "1",
-                "--out",
-                file.to_str().unwrap(),
-            ],
-            "names a file, not a folder",
-        ),
+        (compare(under), "cannot create the output folder"),
+        (compare(file), "names a file, not a folder"),
     ] {
         let o = run(&args);
         let err = stderr(&o);
