@@ -225,12 +225,18 @@ fn main() -> ExitCode {
 }
 
 /// Sizes the global worker pool (`None`: every core).
+/// Most steps `bench --steps` may time (a few minutes at 15 agents).
+const MAX_BENCH_STEPS: u64 = 1_000_000;
+
+/// Most worker threads `--threads` may ask for.
+const MAX_THREADS: usize = 1024;
+
 fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
     if let Some(t) = threads {
-        if t == 0 {
-            return Err(BadInput(
-                "--threads must be at least 1\n  hint: omit it to use every core".into(),
-            )
+        if t == 0 || t > MAX_THREADS {
+            return Err(BadInput(format!(
+                "--threads {t} is out of range\n  hint: give 1–{MAX_THREADS}, or omit it to use every core"
+            ))
             .into());
         }
         rayon::ThreadPoolBuilder::new()
@@ -391,10 +397,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     BadInput("--threads: every thread count must be at least 1".into()).into(),
                 );
             }
-            if steps == 0 {
-                return Err(BadInput(
-                    "--steps must be at least 1\n  hint: the default is 400".into(),
-                )
+            if steps == 0 || steps > MAX_BENCH_STEPS {
+                return Err(BadInput(format!(
+                    "--steps {steps} is out of range\n  hint: give 1–{MAX_BENCH_STEPS}; the default is 400"
+                ))
                 .into());
             }
             say!(

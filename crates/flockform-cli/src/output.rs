@@ -218,7 +218,7 @@ pub struct DrawArgs {
     /// GIF frame rate, frames per second.
     #[arg(long, default_value_t = 12.0)]
     pub fps: f32,
-    /// GIF width, px.
+    /// GIF width, px (16–4096).
     #[arg(long, default_value_t = 640)]
     pub gif_width: u32,
     /// Skip the GIF (the slowest picture).
@@ -246,15 +246,27 @@ impl DrawArgs {
                 args.fps
             )));
         }
-        if !(16..=8192).contains(&args.gif_width) {
+        let (lo, hi) = flockform::render::gif::GIF_SIDE;
+        if !(lo..=hi).contains(&args.gif_width) {
             return Err(bad(format!(
-                "--gif-width {} is out of range\n  hint: give a width of 16–8192 px; the default is 640",
+                "--gif-width {} is out of range\n  hint: give a width of {lo}–{hi} px; the default is 640",
                 args.gif_width
+            )));
+        }
+        if let Some(ts) = &args.times
+            && ts.len() > MAX_TIMES
+        {
+            return Err(bad(format!(
+                "--times gives {} times\n  hint: give at most {MAX_TIMES} (one sheet panel each)",
+                ts.len()
             )));
         }
         Ok(())
     }
 }
+
+/// Most `--times` one sheet draws.
+const MAX_TIMES: usize = 48;
 
 /// Largest `recording.json` `render` reads, bytes (2 GiB).
 const MAX_RECORDING_BYTES: u64 = 2 << 30;

@@ -150,6 +150,36 @@ fn bad_command_line_input_exits_2() {
         assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
         assert!(!err.contains("panicked"), "{args:?}: {err}");
     }
+    // Counts a user gives have documented upper bounds, checked before any
+    // work starts.
+    let many: String = (0..49).map(|t| t.to_string()).collect::<Vec<_>>().join(",");
+    for (args, needle) in [
+        (
+            &["run", "corridor", "--threads", "1000000", "--no-render"][..],
+            "1–1024",
+        ),
+        (
+            &["run", "corridor", "--threads", "0", "--no-render"],
+            "1–1024",
+        ),
+        (&["run", "corridor", "--gif-width", "8192"], "16–4096"),
+        (
+            &["render", "out/none", "--times", many.as_str()],
+            "at most 48",
+        ),
+        (
+            &["bench", "corridor", "--steps", "1000000000000"],
+            "1–1000000",
+        ),
+    ] {
+        let o = run(args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(needle),
+            "{args:?}: expected `{needle}` in {err}"
+        );
+    }
 }
 
 #[test]

@@ -17,7 +17,7 @@ use tiny_skia::Pixmap;
 pub struct GifOptions {
     /// Frames per second of the animation.
     pub fps: f32,
-    /// Width, px.
+    /// Width, px. Default 640; clamped to [`GIF_SIDE`].
     pub width: u32,
     /// Height, px (`None`: from the region's aspect ratio).
     pub height: Option<u32>,
@@ -69,14 +69,18 @@ pub fn gif_times(rec: &Recording, opts: &GifOptions) -> Vec<Real> {
     ts
 }
 
+/// Smallest and largest GIF side, px (larger requests are clamped here;
+/// the CLI refuses them).
+pub const GIF_SIDE: (u32, u32) = (16, 4096);
+
 /// Size of the animation, px.
 pub fn gif_size(world: &World, opts: &GifOptions) -> (u16, u16) {
     let region = region_of(world, &opts.style);
-    let w = opts.width.clamp(16, 4096);
+    let w = opts.width.clamp(GIF_SIDE.0, GIF_SIDE.1);
     let h = opts
         .height
         .unwrap_or_else(|| fitted_height(region, w, opts.style.margin))
-        .clamp(16, 4096);
+        .clamp(GIF_SIDE.0, GIF_SIDE.1);
     (w as u16, h as u16)
 }
 
