@@ -82,6 +82,11 @@ fn malformed_scenarios_exit_2_with_place_and_hint() {
             Some(18),
         ),
         ("wall-zero-length.toml", "it has no length", Some(18)),
+        (
+            "three-coordinates.toml",
+            "`world.min`: has 3 numbers",
+            Some(8),
+        ),
     ];
     assert!(cases.len() >= 10);
     for (file, needle, line) in cases {

@@ -266,6 +266,60 @@ pub fn load_perturbed(
     Ok((sc, label))
 }
 
+/// Keys whose value is one point or size `[x, y]`, and keys whose value is
+/// a list of them.
+const PAIR_KEYS: &[&str] = &["min", "max", "position", "center", "size"];
+const PAIR_LIST_KEYS: &[&str] = &["points", "waypoints"];
+
+/// Points and sizes with more than two numbers (serde reads the first two
+/// and would drop the rest silently): one problem per such array.
+fn pair_lengths(text: &str) -> Vec<Problem> {
+    fn walk(v: &toml::Value, path: &str, key: &str, out: &mut Vec<Problem>) {
+        let bad = |path: String, n: usize| Problem {
+            path,
+            line: None,
+            message: format!("has {n} numbers; a point or size is exactly [x, y]"),
+            hint: "write two numbers, [x, y] (the world is planar)".into(),
+        };
+        match v {
+            toml::Value::Table(t) => {
+                for (k, v) in t {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(v, &p, k, out);
+                }
+            }
+            toml::Value::Array(a) if PAIR_KEYS.contains(&key) && a.len() != 2 => {
+                out.push(bad(path.to_string(), a.len()));
+            }
+            toml::Value::Array(_) if PAIR_KEYS.contains(&key) => {}
+            toml::Value::Array(a) if PAIR_LIST_KEYS.contains(&key) => {
+                for (i, q) in a.iter().enumerate() {
+                    if let toml::Value::Array(q) = q
+                        && q.len() != 2
+                    {
+                        out.push(bad(format!("{path}[{i}]"), q.len()));
+                    }
+                }
+            }
+            toml::Value::Array(a) => {
+                for (i, q) in a.iter().enumerate() {
+                    walk(q, &format!("{path}[{i}]"), key, out);
+                }
+            }
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    if let Ok(t) = text.parse::<toml::Table>() {
+        walk(&toml::Value::Table(t), "", "", &mut out);
+    }
+    out
+}
+
 /// Parses and validates scenario text; `label` names it in messages.
 pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
@@ -288,7 +342,10 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
         };
         ScenarioError::Invalid { file: label.into(), problems: vec![Problem { path: String::new(), line, message: msg, hint }] }
     })?;
-    let mut problems = validate(&sc);
+    let mut problems = pair_lengths(text);
+    if problems.is_empty() {
+        problems = validate(&sc);
+    }
     if !problems.is_empty() {
         for p in &mut problems {
             p.line = locate::locate(text, &p.path).map(|o| locate::line_col(text, o));
