@@ -396,28 +396,26 @@ fn run_draws_pictures_and_render_redraws_them() {
     assert!(stderr(&o).contains("recording.json:1:"), "{}", stderr(&o));
 }
 
+/// Runs `compare corridor ARGS --out OUT`, asserts it succeeded, and returns
+/// its printed table and `runs.json`.
+fn compare_corridor(out: &Path, args: &[&str]) -> (String, serde_json::Value) {
+    let out_s = out.to_str().unwrap();
+    let o = run(&[&["compare", "corridor"], args, &["--out", out_s]].concat());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let runs =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
+    (String::from_utf8_lossy(&o.stdout).into_owned(), runs)
+}
+
 /// `compare` runs every method on every seed, prints a Markdown table and
 /// writes CSV/JSON and bar charts; its numbers match single runs.
 #[test]
 fn compare_tabulates_methods_over_seeds() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
-    let o = run(&[
-        "compare",
-        "corridor",
-        "--methods",
-        "frf,mdrrf-ls",
-        "--seeds",
-        "2",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let md = String::from_utf8_lossy(&o.stdout);
+    let (md, runs) = compare_corridor(&out, &["--methods", "frf,mdrrf-ls", "--seeds", "2"]);
     assert!(md.contains("| metric | frf | mdrrf-ls |"), "{md}");
     assert!(md.contains("| arrival fraction |"), "{md}");
-    let runs: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
     let runs = runs.as_array().unwrap();
     assert_eq!(runs.len(), 4);
     let csv = std::fs::read_to_string(out.join("runs.csv")).unwrap();
@@ -480,23 +478,18 @@ fn compare_tabulates_methods_over_seeds() {
 fn compare_speeds_matched_runs_every_method_at_one_pair() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("cmp");
-    let o = run(&[
-        "compare",
-        "corridor",
-        "--methods",
-        "mdrrf-ls,frf",
-        "--seeds",
-        "1",
-        "--speeds",
-        "matched",
-        "--out",
-        out.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let md = String::from_utf8_lossy(&o.stdout);
+    let (md, runs) = compare_corridor(
+        &out,
+        &[
+            "--methods",
+            "mdrrf-ls,frf",
+            "--seeds",
+            "1",
+            "--speeds",
+            "matched",
+        ],
+    );
     assert!(md.contains("v_f = 0.11 m/s, v_a = 0.117 m/s"), "{md}");
-    let runs: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
     let frf = runs
         .as_array()
         .unwrap()
@@ -525,20 +518,10 @@ fn compare_speeds_matched_runs_every_method_at_one_pair() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert_eq!(frf["state_hash"], summary(&single)["state_hash"]);
     // Each method's own speeds differ from that run.
-    let out2 = dir.path().join("cmp2");
-    let o = run(&[
-        "compare",
-        "corridor",
-        "--methods",
-        "frf",
-        "--seeds",
-        "1",
-        "--out",
-        out2.to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let own: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(out2.join("runs.json")).unwrap()).unwrap();
+    let (_, own) = compare_corridor(
+        &dir.path().join("cmp2"),
+        &["--methods", "frf", "--seeds", "1"],
+    );
     assert_ne!(own[0]["state_hash"], frf["state_hash"]);
     let o = run(&["compare", "corridor", "--speeds", "fast"]);
     assert_eq!(o.status.code(), Some(2));
