@@ -252,7 +252,7 @@ fn corridor_frf_metrics_match_the_simulation() {
     let (goals, r_goal) = sim.goals();
     for l in lost {
         assert!(!sim.arrived()[l.agent]);
-        assert!(l.distance_to_goal_m > r_goal);
+        assert!(l.distance_to_goal_m > r_goal[l.agent]);
         let p = sim.poses()[l.agent].p;
         assert_eq!((l.x, l.y), (p.x, p.y));
         assert_eq!(l.distance_to_goal_m, (p - goals[l.agent]).length());

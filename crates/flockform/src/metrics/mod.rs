@@ -1031,7 +1031,7 @@ impl MetricsCollector {
         {
             self.min_sep = Some((s, t));
         }
-        let clear = min_clearance(sim.world(), poses, robot.body_reach()).map(|c| c.0);
+        let clear = min_clearance(sim.world(), poses, sim.bodies().reach).map(|c| c.0);
         if let Some(c) = clear
             && self.min_clear.is_none_or(|m| c < m.0)
         {

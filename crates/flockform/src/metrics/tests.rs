@@ -429,6 +429,9 @@ fn mdrrf_group(mode: crate::methods::BoundaryMode, x: Real) -> Group {
         method: Box::new(m),
         agents: 0..1,
         guide: None,
+        robot: Default::default(),
+        planner: Default::default(),
+        goal_radius: 0.05,
     }
 }
 

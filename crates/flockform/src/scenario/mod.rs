@@ -1268,6 +1268,9 @@ impl Scenario {
             method,
             agents: 0..n,
             guide,
+            robot: self.robot.clone(),
+            planner: self.planner.clone(),
+            goal_radius: self.goal.radius,
         }];
         let cfg = SimConfig {
             dt: self.dt,
@@ -1276,13 +1279,10 @@ impl Scenario {
         };
         Simulation::new(SimSetup {
             world,
-            robot: self.robot.clone(),
-            planner: self.planner.clone(),
             cfg,
             groups,
             poses,
             goals,
-            goal_radius: self.goal.radius,
         })
     }
 

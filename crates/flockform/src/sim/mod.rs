@@ -23,7 +23,7 @@ use serde::Serialize;
 use std::ops::Range;
 use std::sync::Arc;
 
-pub use sense::{AgentIndex, sense_agent};
+pub use sense::{AgentIndex, Bodies, sense_agent};
 
 /// Fixed settings of a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -55,6 +55,12 @@ pub struct Group {
     pub agents: Range<usize>,
     /// Route guidance for the group (`None`: the paper's goal-bearing mode).
     pub guide: Option<RouteGuide>,
+    /// The group's robots (kinematics, body, sensing).
+    pub robot: RobotParams,
+    /// The group's agent planner gains.
+    pub planner: PlannerParams,
+    /// Radius of each of the group's goal circles, m.
+    pub goal_radius: Real,
 }
 
 /// Something that happened during a run.
@@ -99,10 +105,6 @@ struct Scratch {
 pub struct SimSetup {
     /// The static world, shared.
     pub world: Arc<World>,
-    /// Robot parameters (all agents alike).
-    pub robot: RobotParams,
-    /// Agent planner gains.
-    pub planner: PlannerParams,
     /// Step length, time limit, parallelism.
     pub cfg: SimConfig,
     /// Groups and the agent ids each leads.
@@ -111,15 +113,16 @@ pub struct SimSetup {
     pub poses: Vec<Pose>,
     /// Goal point of every agent, by id, m.
     pub goals: Vec<Vec2>,
-    /// Goal circle radius, m.
-    pub goal_radius: Real,
 }
 
 /// A running simulation.
 pub struct Simulation {
     world: Arc<World>,
-    robot: RobotParams,
-    planner: PlannerParams,
+    /// Each group's robot parameters, by group (copied out of `groups` so
+    /// that sensing can read other agents' bodies while methods are borrowed).
+    robots: Vec<RobotParams>,
+    /// Largest body reach of any group's robot, m.
+    body_reach: Real,
     cfg: SimConfig,
     groups: Vec<Group>,
     // Per-agent state (struct of arrays, indexed by agent id).
@@ -129,7 +132,7 @@ pub struct Simulation {
     memory: Vec<AgentMemory>,
     group_of: Vec<u32>,
     goal: Vec<Vec2>,
-    goal_radius: Real,
+    goal_radius: Vec<Real>,
     arrived: Vec<bool>,
     ever_arrived: Vec<bool>,
     in_obstacle: Vec<bool>,
@@ -166,27 +169,31 @@ impl Simulation {
     pub fn new(setup: SimSetup) -> Self {
         let SimSetup {
             world,
-            robot,
-            planner,
             cfg,
             groups,
             poses,
             goals,
-            goal_radius,
         } = setup;
         let n = poses.len();
         let mut group_of = vec![0u32; n];
+        let mut goal_radius = vec![0.0; n];
         for (gi, g) in groups.iter().enumerate() {
             for a in g.agents.clone() {
                 group_of[a] = gi as u32;
+                goal_radius[a] = g.goal_radius;
             }
         }
-        let reach = robot.sense_a.max(robot.sense_b) + robot.body_reach();
+        let robots: Vec<RobotParams> = groups.iter().map(|g| g.robot.clone()).collect();
+        let body_reach = robots.iter().map(|r| r.body_reach()).fold(0.0, Real::max);
+        let sense_reach = robots
+            .iter()
+            .map(|r| r.sense_a.max(r.sense_b))
+            .fold(0.0, Real::max);
         let mut sim = Self {
-            index: AgentIndex::new(reach),
+            index: AgentIndex::new(sense_reach + body_reach),
             world,
-            robot,
-            planner,
+            robots,
+            body_reach,
             cfg,
             groups,
             speed: vec![0.0; n],
@@ -233,7 +240,7 @@ impl Simulation {
                 dt,
                 poses: &self.poses[r.clone()],
                 speeds: &self.speed[r.clone()],
-                robot: &self.robot,
+                robot: &g.robot,
                 aim,
                 guide: g.guide.as_ref(),
             };
@@ -242,7 +249,12 @@ impl Simulation {
         // Phase 1: every agent senses and plans from the same snapshot.
         self.index.rebuild(&self.poses);
         let n = self.poses.len();
-        let (world, robot, planner) = (&*self.world, &self.robot, &self.planner);
+        let world = &*self.world;
+        let bodies = Bodies {
+            robots: &self.robots,
+            group_of: &self.group_of,
+            reach: self.body_reach,
+        };
         let (poses, index, groups, group_of, guidance) = (
             &self.poses,
             &self.index,
@@ -253,14 +265,14 @@ impl Simulation {
         let plan_one = |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut Scratch| {
             let g = &groups[group_of[i] as usize];
             let shaping = g.method.shaping();
-            sense_agent(world, index, poses, robot, i, shaping, s_parts(s));
+            sense_agent(world, index, poses, bodies, i, shaping, s_parts(s));
             *cmd = plan(
                 &poses[i],
                 guidance[i],
                 &s.dist,
                 Some(&s.solid),
-                robot,
-                planner,
+                &g.robot,
+                &g.planner,
                 g.method.agent_speed(),
                 shaping,
                 mem,
@@ -303,7 +315,7 @@ impl Simulation {
         let t = self.t;
         let mut cand = std::mem::take(&mut self.scratch.cand);
         for i in 0..n {
-            let body = self.robot.body(&self.poses[i]);
+            let body = self.robots[self.group_of[i] as usize].body(&self.poses[i]);
             self.world.query(&body.aabb(), &mut cand);
             let hit = self.world.ellipse_overlaps_in(&cand, &body);
             if hit {
@@ -315,7 +327,7 @@ impl Simulation {
                 }
             }
             self.in_obstacle[i] = hit;
-            let arrived = (self.poses[i].p - self.goal[i]).length() <= self.goal_radius;
+            let arrived = (self.poses[i].p - self.goal[i]).length() <= self.goal_radius[i];
             if arrived && !self.ever_arrived[i] {
                 self.ever_arrived[i] = true;
                 self.events.push(Event::Arrived { t, agent: i });
@@ -326,10 +338,15 @@ impl Simulation {
         // Agent–agent overlaps via the agent grid (pairs in (min, max) order).
         self.index.rebuild(&self.poses);
         self.touching_next.clear();
-        let reach = 2.0 * self.robot.body_reach();
+        let reach = 2.0 * self.body_reach;
         let mut near = std::mem::take(&mut self.scratch.near);
+        let bodies = Bodies {
+            robots: &self.robots,
+            group_of: &self.group_of,
+            reach: self.body_reach,
+        };
         for i in 0..n {
-            let bi = self.robot.body(&self.poses[i]);
+            let bi = bodies.body(i, &self.poses[i]);
             self.index
                 .near(Aabb::around(self.poses[i].p, reach), &mut near);
             for &j in &near {
@@ -337,7 +354,7 @@ impl Simulation {
                 if j <= i || (self.poses[j].p - self.poses[i].p).length() > reach {
                     continue;
                 }
-                if ellipses_overlap(&bi, &self.robot.body(&self.poses[j])) {
+                if ellipses_overlap(&bi, &bodies.body(j, &self.poses[j])) {
                     self.touching_next.push((i as u32, j as u32));
                 }
             }
@@ -464,13 +481,29 @@ impl Simulation {
     pub fn world(&self) -> &Arc<World> {
         &self.world
     }
-    /// Robot parameters.
+    /// Robot parameters of the first group (every group's: [`Self::group_robot`]).
     pub fn robot(&self) -> &RobotParams {
-        &self.robot
+        &self.robots[0]
     }
-    /// Goal points by agent id, and the goal radius (m).
-    pub fn goals(&self) -> (&[Vec2], Real) {
-        (&self.goal, self.goal_radius)
+    /// Robot parameters of group `g`.
+    pub fn group_robot(&self, g: usize) -> &RobotParams {
+        &self.robots[g]
+    }
+    /// Group of each agent, by id.
+    pub fn group_of(&self) -> &[u32] {
+        &self.group_of
+    }
+    /// Every agent's body, from its group's robot.
+    pub fn bodies(&self) -> Bodies<'_> {
+        Bodies {
+            robots: &self.robots,
+            group_of: &self.group_of,
+            reach: self.body_reach,
+        }
+    }
+    /// Goal points by agent id (m), and each agent's goal radius (m).
+    pub fn goals(&self) -> (&[Vec2], &[Real]) {
+        (&self.goal, &self.goal_radius)
     }
     /// Events so far, in time order.
     pub fn events(&self) -> &[Event] {
@@ -536,9 +569,14 @@ impl Simulation {
         Recording {
             dt: self.cfg.dt,
             every: every.max(1),
-            body: (self.robot.body_a, self.robot.body_b),
-            sensing: (self.robot.sense_a, self.robot.sense_b),
-            goals: self.goal.iter().map(|&g| (g, self.goal_radius)).collect(),
+            body: (self.robots[0].body_a, self.robots[0].body_b),
+            sensing: (self.robots[0].sense_a, self.robots[0].sense_b),
+            goals: self
+                .goal
+                .iter()
+                .zip(&self.goal_radius)
+                .map(|(&g, &r)| (g, r))
+                .collect(),
             frames: Vec::new(),
             routes: self.routes(),
         }

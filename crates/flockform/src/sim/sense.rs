@@ -2,7 +2,7 @@
 //! bodies (agents do not communicate; neighbours are just obstacles) and, in
 //! LS mode, the formation boundary as a virtual obstacle.
 
-use crate::geometry::ray_ellipse;
+use crate::geometry::{Ellipse, ray_ellipse};
 use crate::math::{Aabb, Pose, Real, unit};
 use crate::planner::Shaping;
 use crate::robot::RobotParams;
@@ -76,6 +76,25 @@ impl AgentIndex {
     }
 }
 
+/// Every agent's body, from its group's robot (groups may differ).
+#[derive(Clone, Copy)]
+pub struct Bodies<'a> {
+    /// Robot parameters by group.
+    pub robots: &'a [RobotParams],
+    /// Group of each agent, by id.
+    pub group_of: &'a [u32],
+    /// Largest body reach of any robot, m.
+    pub reach: Real,
+}
+
+impl Bodies<'_> {
+    /// Body of agent `j` at `pose`.
+    #[inline]
+    pub fn body(&self, j: usize, pose: &Pose) -> Ellipse {
+        self.robots[self.group_of[j] as usize].body(pose)
+    }
+}
+
 /// Fills `dist` with the distance each of agent `i`'s rays measured (its
 /// reach r_E(β_k) when nothing is hit), the LS boundary sensed as a virtual
 /// obstacle included, and `solid` with the distance to walls and robots
@@ -84,7 +103,7 @@ pub fn sense_agent(
     world: &World,
     index: &AgentIndex,
     poses: &[Pose],
-    robot: &RobotParams,
+    bodies: Bodies<'_>,
     i: usize,
     shaping: Option<&dyn Shaping>,
     (cand, dist, solid, near): (
@@ -95,12 +114,13 @@ pub fn sense_agent(
     ),
 ) {
     let pose = poses[i];
+    let robot = &bodies.robots[bodies.group_of[i] as usize];
     let reach = robot.sense_a.max(robot.sense_b);
     let area = Aabb::around(pose.p, reach);
     world.query(&area, cand);
-    index.near(area.inflate(robot.body_reach()), near);
+    index.near(area.inflate(bodies.reach), near);
     near.retain(|&j| {
-        j as usize != i && (poses[j as usize].p - pose.p).length() <= reach + robot.body_reach()
+        j as usize != i && (poses[j as usize].p - pose.p).length() <= reach + bodies.reach
     });
     // The boundary is a virtual obstacle only for agents inside it.
     let implicit = shaping.filter(|s| s.implicit(pose.p).is_some_and(|f| f < 0.0));
@@ -117,7 +137,7 @@ pub fn sense_agent(
             world.ray_cast_free(cand, pose.p, dir, r).unwrap_or(r)
         };
         for &j in near.iter() {
-            if let Some(t) = ray_ellipse(pose.p, dir, &robot.body(&poses[j as usize]))
+            if let Some(t) = ray_ellipse(pose.p, dir, &bodies.body(j as usize, &poses[j as usize]))
                 && t < d
             {
                 d = t;
