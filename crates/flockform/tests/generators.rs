@@ -35,9 +35,15 @@ fn every_generator_validates_with_free_start_and_goal() {
             assert_eq!(sc.agents, 15);
             assert!(sc.time_limit.is_finite() && sc.time_limit > 60.0);
             let world = build_world(&sc);
-            let layout = nominal_layout(15, sc.formation.a_f, sc.formation.b_f);
-            let start = pose(sc.start.position, sc.start.heading_deg);
-            let goal = pose(sc.goal.position, sc.goal.heading_deg);
+            let layout = nominal_layout(15, sc.groups()[0].size().0, sc.groups()[0].size().1);
+            let start = pose(
+                sc.groups()[0].start.position,
+                sc.groups()[0].start.heading_deg,
+            );
+            let goal = pose(
+                sc.groups()[0].goal.position,
+                sc.groups()[0].goal.heading_deg,
+            );
             for &q in &layout {
                 let s = Pose::new(start.to_world(q), start.theta);
                 assert!(
@@ -52,7 +58,7 @@ fn every_generator_validates_with_free_start_and_goal() {
                     let a = k as f64 * std::f64::consts::TAU / 16.0;
                     let d = free(&world, c, v2(a.cos(), a.sin()));
                     assert!(
-                        d > sc.goal.radius + 0.1,
+                        d > sc.groups()[0].goal.radius + 0.1,
                         "{}: goal circle at {c} is {d} m from a wall",
                         g.name
                     );
@@ -73,7 +79,7 @@ fn tunnel_walls_are_solid() {
         let sc = scenario::generate(name, &[], 1).unwrap();
         let world = build_world(&sc);
         let b = world.bounds();
-        for o in [sc.start.position, sc.goal.position] {
+        for o in [sc.groups()[0].start.position, sc.groups()[0].goal.position] {
             let o = v2(o[0], o[1]);
             for k in 0..720 {
                 let a = k as f64 * std::f64::consts::TAU / 720.0;
@@ -133,7 +139,7 @@ fn tunnel_parameters_change_the_cross_sections() {
     }
     let a = scenario::generate("tunnel", &[], 1).unwrap();
     let b = scenario::generate("tunnel", &[p("bend_deg", "30")], 1).unwrap();
-    assert_eq!(b.goal.heading_deg, 30.0);
+    assert_eq!(b.groups()[0].goal.heading_deg, 30.0);
     assert_ne!(a.world.obstacles, b.world.obstacles);
     // The start chamber is 3.0 m wide.
     let world = build_world(&a);
@@ -174,7 +180,7 @@ fn zigzag_has_the_requested_bends() {
         )
         .unwrap();
         let expect = if n % 2 == 1 { 30.0 } else { 0.0 };
-        assert_eq!(sc.goal.heading_deg, expect, "{n} bends");
+        assert_eq!(sc.groups()[0].goal.heading_deg, expect, "{n} bends");
     }
     let a = scenario::generate("zigzag", &[p("width", "1.2")], 1).unwrap();
     let world = build_world(&a);
@@ -319,7 +325,7 @@ fn sharp_bends_and_wide_gaps_validate() {
         // the world's boundary.
         let world = build_world(&sc);
         let b = world.bounds();
-        for o in [sc.start.position, sc.goal.position] {
+        for o in [sc.groups()[0].start.position, sc.groups()[0].goal.position] {
             let o = v2(o[0], o[1]);
             for k in 0..360 {
                 let a = k as f64 * std::f64::consts::TAU / 360.0;

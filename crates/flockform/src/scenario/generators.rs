@@ -937,21 +937,22 @@ fn scenario(
             max,
             obstacles,
         },
-        start: PoseSpec {
+        start: Some(PoseSpec {
             position: pt(start),
             heading_deg: start_heading_deg,
-        },
-        goal: GoalSpec {
+        }),
+        goal: Some(GoalSpec {
             position: pt(goal),
             heading_deg: round(goal_heading_deg),
             radius: 0.05,
-        },
+        }),
         formation: FormationSpec::default(),
         jitter: JitterSpec::default(),
         robot: Default::default(),
         planner: Default::default(),
         method: MethodSpec::default(),
         guidance: Default::default(),
+        groups: Vec::new(),
     }
 }
 

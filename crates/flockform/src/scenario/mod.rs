@@ -16,7 +16,7 @@ pub use schema::*;
 
 use crate::geometry::polygon_area;
 use crate::guidance::{ClearanceGrid, GuidanceMode, NoRoute, RouteGuide, SearchSpec};
-use crate::math::{Aabb, Pose, Vec2, rotate, v2};
+use crate::math::{Aabb, Pose, Real, Vec2, rotate, v2};
 use crate::methods::drive::DriveParams;
 use crate::methods::{
     Boids, BoundaryMode, Frf, GroupMethod, METHOD_NAMES, Mdrrf, OlfatiSaber, frf::nominal_layout,
@@ -24,6 +24,7 @@ use crate::methods::{
 use crate::rng::Rng;
 use crate::sim::{Group, SimConfig, SimSetup, Simulation};
 use crate::world::{Obstacle, World};
+use serde::Deserialize;
 use std::path::Path;
 use std::sync::Arc;
 
@@ -342,13 +343,25 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
         };
         ScenarioError::Invalid { file: label.into(), problems: vec![Problem { path: String::new(), line, message: msg, hint }] }
     })?;
+    let sc = if sc.groups.is_empty() {
+        sc
+    } else {
+        inherit_group_tables(text)
+            .and_then(|v| Scenario::deserialize(v).ok())
+            .unwrap_or(sc)
+    };
     let mut problems = pair_lengths(text);
     if problems.is_empty() {
         problems = validate(&sc);
     }
     if !problems.is_empty() {
         for p in &mut problems {
-            p.line = locate::locate(text, &p.path).map(|o| locate::line_col(text, o));
+            // A group's field it did not write comes from the top level.
+            let found = locate::locate(text, &p.path).or_else(|| {
+                let rest = p.path.strip_prefix("groups[")?;
+                locate::locate(text, &rest[rest.find("].")? + 2..])
+            });
+            p.line = found.map(|o| locate::line_col(text, o));
         }
         return Err(ScenarioError::Invalid {
             file: label.into(),
@@ -358,13 +371,61 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
     Ok(sc)
 }
 
+/// Most agents a scenario may hold, all groups together.
+pub const MAX_AGENTS: usize = 100_000;
+
+/// The scenario text as a TOML value whose `[[groups]]` entries hold the
+/// top-level tables they inherit ([`GROUP_INHERITED`]), merged field by
+/// field under their own (a group's values win).
+fn inherit_group_tables(text: &str) -> Option<toml::Value> {
+    let mut doc: toml::Table = toml::from_str(text).ok()?;
+    let top: Vec<(String, toml::Value)> = GROUP_INHERITED
+        .iter()
+        .filter_map(|&k| doc.get(k).map(|v| (k.to_string(), v.clone())))
+        .collect();
+    if let Some(toml::Value::Array(groups)) = doc.get_mut("groups") {
+        for g in groups.iter_mut() {
+            let toml::Value::Table(g) = g else { continue };
+            for (k, v) in &top {
+                let merged = match g.remove(k) {
+                    Some(own) => merge_under(v.clone(), own),
+                    None => v.clone(),
+                };
+                g.insert(k.clone(), merged);
+            }
+        }
+    }
+    Some(toml::Value::Table(doc))
+}
+
+/// `own` laid over `base`: tables merge key by key, anything else is replaced.
+fn merge_under(base: toml::Value, own: toml::Value) -> toml::Value {
+    match (base, own) {
+        (toml::Value::Table(mut b), toml::Value::Table(o)) => {
+            for (k, v) in o {
+                let m = match b.remove(&k) {
+                    Some(bv) => merge_under(bv, v),
+                    None => v,
+                };
+                b.insert(k, m);
+            }
+            toml::Value::Table(b)
+        }
+        (_, o) => o,
+    }
+}
+
 /// Largest coordinate a scenario may use, m (±100 km).
 pub const MAX_COORD: f64 = 1e5;
 
-/// Collects problems (without places; [`parse`] adds those).
-struct Checker(Vec<Problem>);
+/// Collects problems (without places; [`parse`] adds those). Paths get
+/// `prefix` in front (a group's `groups[i].`).
+struct Checker(Vec<Problem>, String);
 
 impl Checker {
+    fn new() -> Self {
+        Self(Vec::new(), String::new())
+    }
     fn push(
         &mut self,
         path: impl Into<String>,
@@ -372,7 +433,7 @@ impl Checker {
         hint: impl Into<String>,
     ) {
         self.0.push(Problem {
-            path: path.into(),
+            path: format!("{}{}", self.1, path.into()),
             line: None,
             message: message.into(),
             hint: hint.into(),
@@ -465,7 +526,7 @@ pub fn displace_obstacles(obstacles: &mut [ObstacleSpec], s: f64, seed: u64) {
 /// is checked as written and, when that is sound, as perturbed
 /// ([`Scenario::perturbed`]); problems of the perturbed scene say so.
 pub fn validate(sc: &Scenario) -> Vec<Problem> {
-    let mut c = Checker(Vec::new());
+    let mut c = Checker::new();
     if !c.range("perturb", sc.perturb, 0.0, MAX_PERTURB, true) || sc.perturb == 0.0 {
         c.0.extend(validate_geometry(sc));
         return c.0;
@@ -489,7 +550,7 @@ pub fn validate(sc: &Scenario) -> Vec<Problem> {
 }
 
 fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
-    let mut c = Checker(Vec::new());
+    let mut c = Checker::new();
     // The name becomes part of the output folder (`out/NAME-METHOD-seedS`),
     // so it may not leave `out/` or hide in it.
     let name_ok = !sc.name.is_empty()
@@ -508,12 +569,67 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     }
     c.range("dt", sc.dt, 0.0, 1.0, false);
     c.range("time_limit", sc.time_limit, 0.0, 1e6, false);
-    if sc.agents == 0 || sc.agents > 100_000 {
+    if sc.agents == 0 || sc.agents > MAX_AGENTS {
         c.push(
             "agents",
             format!("{} agents is out of range", sc.agents),
             "valid range is 1–100000",
         );
+    }
+    let groups = sc.groups();
+    if sc.groups.is_empty() {
+        if sc.start.is_none() {
+            c.push("start", "the scenario has no start", "add a [start] table with position = [x, y] (or [[groups]], each with its own start and goal)");
+        }
+        if sc.goal.is_none() {
+            c.push("goal", "the scenario has no goal", "add a [goal] table with position = [x, y] (or [[groups]], each with its own start and goal)");
+        }
+    } else {
+        if sc.start.is_some() || sc.goal.is_some() {
+            let which = if sc.start.is_some() { "start" } else { "goal" };
+            c.push(
+                which,
+                format!("a top-level `{which}` next to [[groups]]: each group has its own"),
+                "move the start and goal into the [[groups]] entries, or remove [[groups]]",
+            );
+        }
+        if sc.groups.len() > MAX_GROUPS {
+            c.push(
+                "groups",
+                format!("{} groups is too many", sc.groups.len()),
+                format!("use at most {MAX_GROUPS} groups"),
+            );
+        }
+        let total: usize = groups.iter().map(|g| g.agents).sum();
+        if total > MAX_AGENTS {
+            c.push(
+                "groups",
+                format!("{total} agents in all groups together"),
+                format!("use at most {MAX_AGENTS} agents in all"),
+            );
+        }
+        for g in &groups {
+            let raw = &sc.groups[g.index].name;
+            let ok = raw.is_empty()
+                || (raw.len() <= 40
+                    && raw
+                        .chars()
+                        .all(|ch| ch.is_ascii_alphanumeric() || matches!(ch, '-' | '_')));
+            if !ok {
+                c.push(
+                    format!("groups[{}].name", g.index),
+                    format!("`{}` is not a usable group name", raw.escape_debug()),
+                    "use 1–40 ASCII letters, digits, `-` or `_`",
+                );
+            }
+            if groups[..g.index].iter().any(|h| h.name == g.name) {
+                c.push(
+                    format!("groups[{}].name", g.index),
+                    format!("two groups are called `{}`", g.name),
+                    "give every group its own name",
+                );
+            }
+        }
     }
     if sc.dt.is_finite()
         && sc.time_limit.is_finite()
@@ -610,26 +726,56 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
             }
         }
     }
+    if c.0.len() > 50 {
+        return c.0;
+    }
+    // Each group, with its fields' paths under `groups[i].` when there are several.
+    let world = (c.0.is_empty()).then(|| build_world(sc));
+    for g in &groups {
+        c.1 = g.path.clone();
+        validate_group(&mut c, sc, g, world_ok, bounds, world.as_ref());
+        if c.0.len() > 50 {
+            break;
+        }
+    }
+    c.1.clear();
+    if c.0.is_empty() && groups.len() > 1 {
+        starts_apart(&mut c, &groups);
+    }
+    c.0
+}
+
+/// Checks one group's fields, poses and starting room.
+fn validate_group(
+    c: &mut Checker,
+    sc: &Scenario,
+    g: &ResolvedGroup,
+    world_ok: bool,
+    bounds: Aabb,
+    world: Option<&World>,
+) {
+    let _ = sc;
+    let w = &sc.world;
     // Poses.
-    let start_ok = c.point("start.position", sc.start.position)
+    let start_ok = c.point("start.position", g.start.position)
         & c.range(
             "start.heading_deg",
-            sc.start.heading_deg,
+            g.start.heading_deg,
             -360.0,
             360.0,
             true,
         );
-    let goal_ok = c.point("goal.position", sc.goal.position)
-        & c.range("goal.heading_deg", sc.goal.heading_deg, -360.0, 360.0, true);
-    c.range("goal.radius", sc.goal.radius, 0.0, 10.0, false);
-    if world_ok && start_ok && !bounds.contains(vec(sc.start.position)) {
+    let goal_ok = c.point("goal.position", g.goal.position)
+        & c.range("goal.heading_deg", g.goal.heading_deg, -360.0, 360.0, true);
+    c.range("goal.radius", g.goal.radius, 0.0, 10.0, false);
+    if world_ok && start_ok && !bounds.contains(vec(g.start.position)) {
         c.push(
             "start.position",
             "the start lies outside the world",
             format!("put it inside [{:?}, {:?}]", w.min, w.max),
         );
     }
-    if world_ok && goal_ok && !bounds.contains(vec(sc.goal.position)) {
+    if world_ok && goal_ok && !bounds.contains(vec(g.goal.position)) {
         c.push(
             "goal.position",
             "the goal lies outside the world",
@@ -637,17 +783,19 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         );
     }
     // Formation, jitter, robot, planner, method.
-    let f_ok = c.range("formation.a_f", sc.formation.a_f, 0.0, 100.0, false)
-        & c.range("formation.b_f", sc.formation.b_f, 0.0, 100.0, false);
-    c.range("jitter.position", sc.jitter.position, 0.0, 1.0, true);
-    c.range(
-        "jitter.heading_deg",
-        sc.jitter.heading_deg,
-        0.0,
-        180.0,
-        true,
-    );
-    let r = &sc.robot;
+    if g.agents == 0 || g.agents > MAX_AGENTS {
+        c.push(
+            "agents",
+            format!("{} agents is out of range", g.agents),
+            "valid range is 1–100000",
+        );
+    }
+    let (a_f, b_f) = g.size();
+    let f_ok = c.range("formation.a_f", a_f, 0.0, 100.0, false)
+        & c.range("formation.b_f", b_f, 0.0, 100.0, false);
+    c.range("jitter.position", g.jitter.position, 0.0, 1.0, true);
+    c.range("jitter.heading_deg", g.jitter.heading_deg, 0.0, 180.0, true);
+    let r = &g.robot;
     c.range("robot.omega_max", r.omega_max, 0.0, 20.0, false);
     let body_ok = c.range("robot.body_a", r.body_a, 0.0, 1.0, false)
         & c.range("robot.body_b", r.body_b, 0.0, 1.0, false);
@@ -667,7 +815,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
             "valid range is 4–1024",
         );
     }
-    let p = &sc.planner;
+    let p = &g.planner;
     c.range("planner.k_g", p.k_g, 0.0, 10.0, false);
     c.range("planner.kappa_t", p.kappa_t, 0.0, 10.0, true);
     c.range("planner.t_h", p.t_h, 0.0, 60.0, true);
@@ -686,7 +834,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     c.range("planner.stop_margin", p.stop_margin, 0.0, 0.1, true);
     c.range("planner.swept_margin", p.swept_margin, 0.0, 0.1, true);
     c.range("planner.settle_radius", p.settle_radius, 0.0, 0.1, true);
-    let m = &sc.method;
+    let m = &g.method;
     if !METHOD_NAMES.contains(&m.name.as_str()) {
         c.push(
             "method.name",
@@ -694,7 +842,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
             format!("use one of: {}", METHOD_NAMES.join(", ")),
         );
     }
-    let (vf, va) = speeds(sc);
+    let (vf, va) = g.speeds();
     let sp_ok = c.range("method.formation_speed", vf, 0.0, 10.0, false)
         & c.range("method.agent_speed", va, 0.0, 10.0, false);
     if sp_ok && va < vf {
@@ -825,7 +973,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     }
     if m.drive.psi_rate_max.is_finite()
         && va.is_finite()
-        && m.drive.psi_rate_max * sc.formation.a_f.max(sc.formation.b_f) >= 0.95 * va
+        && m.drive.psi_rate_max * a_f.max(b_f) >= 0.95 * va
     {
         c.push(
             "method.drive.psi_rate_max",
@@ -935,7 +1083,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         1.0,
         false,
     );
-    let gp = &sc.guidance;
+    let gp = &g.guidance;
     c.range("guidance.resolution", gp.resolution, 0.01, 1.0, true);
     c.range("guidance.margin", gp.margin, 0.0, 5.0, true);
     c.range("guidance.lookahead", gp.lookahead, 0.0, 100.0, true);
@@ -963,34 +1111,34 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         );
     }
     // Impossible starts and goals: only when the geometry itself is sound.
-    if c.0.is_empty() && f_ok && body_ok {
-        let world = build_world(sc);
-        let layout = nominal_layout(sc.agents.min(100_000), sc.formation.a_f, sc.formation.b_f);
-        let start = pose_of(&sc.start.position, sc.start.heading_deg);
-        let goal = pose_of(&sc.goal.position, sc.goal.heading_deg);
+    if c.0.is_empty()
+        && f_ok
+        && body_ok
+        && let Some(world) = world
+    {
+        let layout = nominal_layout(g.agents.min(MAX_AGENTS), a_f, b_f);
+        let start = pose_of(&g.start.position, g.start.heading_deg);
+        let goal = pose_of(&g.goal.position, g.goal.heading_deg);
         // The nominal layout must leave room for the bodies: N agents in an
         // a_f × b_f ellipse cannot start closer than two body lengths apart.
-        let poses: Vec<Pose> = layout.iter().map(|&q| Pose::new(q, 0.0)).collect();
-        let mut nn = Vec::new();
-        crate::metrics::nearest_neighbour_distances(&poses, &mut nn);
-        let closest = nn.iter().copied().fold(f64::INFINITY, f64::min);
-        let need = 2.0 * sc.robot.body_reach() + 0.005;
+        let closest = closest_pair(&layout);
+        let need = 2.0 * g.robot.body_reach() + 0.005;
         if closest < need {
             c.push(
                 "agents",
                 format!(
                     "{} agents do not fit in the formation (semi-axes a_f × b_f = {} × {} m): reference points {:.3} m apart, bodies need {:.3} m",
-                    sc.agents, sc.formation.a_f, sc.formation.b_f, closest, need
+                    g.agents, a_f, b_f, closest, need
                 ),
                 "use fewer agents, or enlarge formation.a_f and formation.b_f (spacing grows with their square root)",
             );
-            return c.0;
+            return;
         }
         let mut bad_start = Vec::new();
         let mut bad_goal = Vec::new();
         for (i, &q) in layout.iter().enumerate() {
             let s = Pose::new(start.to_world(q), start.theta);
-            if world.ellipse_overlaps(&sc.robot.body(&s)) {
+            if world.ellipse_overlaps(&g.robot.body(&s)) {
                 bad_start.push(i);
             }
             if world.inside_obstacle(goal.to_world(q)) {
@@ -1006,7 +1154,89 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
             c.push("goal.position", format!("{} goal circles lie inside an obstacle or outside the world (agent {} at [{:.3}, {:.3}])", bad_goal.len(), bad_goal[0], p.x, p.y), "move the goal into free space");
         }
     }
-    c.0
+}
+
+/// Groups whose nominal start layouts overlap: one problem per pair found
+/// (agents of different groups may not start on each other).
+fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
+    let mut pts: Vec<(Vec2, usize, Real)> = Vec::new();
+    for g in groups {
+        let (a_f, b_f) = g.size();
+        let start = pose_of(&g.start.position, g.start.heading_deg);
+        let r = g.robot.body_reach() + g.jitter.position;
+        pts.extend(
+            nominal_layout(g.agents, a_f, b_f)
+                .into_iter()
+                .map(|q| (start.to_world(q), g.index, r)),
+        );
+    }
+    let reach = pts.iter().map(|p| p.2).fold(0.0, Real::max) * 2.0;
+    let mut clash: Vec<(usize, usize)> = Vec::new();
+    for_close_pairs(
+        &pts,
+        |p| p.0,
+        reach,
+        |a, b| {
+            if a.1 != b.1 && (a.0 - b.0).length() < a.2 + b.2 {
+                let pair = (a.1.min(b.1), a.1.max(b.1));
+                if !clash.contains(&pair) && clash.len() < 10 {
+                    clash.push(pair);
+                }
+            }
+        },
+    );
+    for (a, b) in clash {
+        c.push(
+            format!("groups[{b}].start.position"),
+            format!("groups {a} and {b} would start on each other's agents"),
+            "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
+        );
+    }
+}
+
+/// Calls `f` on every pair of items whose keys lie within `reach` of each
+/// other in x (sorted sweep: about O(n log n) for spread-out points).
+fn for_close_pairs<T>(
+    items: &[T],
+    key: impl Fn(&T) -> Vec2,
+    reach: Real,
+    mut f: impl FnMut(&T, &T),
+) {
+    let mut order: Vec<usize> = (0..items.len()).collect();
+    order.sort_by(|&i, &j| {
+        key(&items[i])
+            .x
+            .total_cmp(&key(&items[j]).x)
+            .then(i.cmp(&j))
+    });
+    for (k, &i) in order.iter().enumerate() {
+        let pi = key(&items[i]);
+        for &j in &order[k + 1..] {
+            let pj = key(&items[j]);
+            if pj.x - pi.x > reach {
+                break;
+            }
+            if (pj.y - pi.y).abs() <= reach {
+                f(&items[i], &items[j]);
+            }
+        }
+    }
+}
+
+/// Smallest distance between two of `pts`, m (infinite for fewer than two).
+fn closest_pair(pts: &[Vec2]) -> Real {
+    let mut order: Vec<usize> = (0..pts.len()).collect();
+    order.sort_by(|&i, &j| pts[i].x.total_cmp(&pts[j].x).then(i.cmp(&j)));
+    let mut best = Real::INFINITY;
+    for (k, &i) in order.iter().enumerate() {
+        for &j in &order[k + 1..] {
+            if pts[j].x - pts[i].x >= best {
+                break;
+            }
+            best = best.min((pts[j] - pts[i]).length());
+        }
+    }
+    best
 }
 
 /// [`validate`], then — when that finds nothing and the scenario's
@@ -1026,22 +1256,33 @@ pub fn check(sc: &Scenario) -> Vec<Problem> {
 /// goal (empty when it has, or when guidance is off): a problem naming
 /// where the way is blocked and how wide the narrowest gap is.
 pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
-    if sc.guidance.mode != GuidanceMode::Route {
+    let groups = sc.groups();
+    if groups
+        .iter()
+        .all(|g| g.guidance.mode != GuidanceMode::Route)
+    {
         return Vec::new();
     }
     let world = build_world(sc);
-    let grid = ClearanceGrid::build(&world, sc.guidance.resolution, sc.route_search().need);
-    let start = vec(sc.start.position);
-    let goal = vec(sc.goal.position);
-    match sc.route_guide(Arc::new(grid), start, goal) {
-        Ok(_) => Vec::new(),
-        Err(e) => vec![Problem {
-            path: "goal.position".into(),
-            line: None,
-            message: e.to_string(),
-            hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
-        }],
+    let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
+    let mut out = Vec::new();
+    for g in groups
+        .iter()
+        .filter(|g| g.guidance.mode == GuidanceMode::Route)
+    {
+        let grid = g.clearance_grid(&world, &mut grids);
+        let start = vec(g.start.position);
+        let goal = vec(g.goal.position);
+        if let Err(e) = g.route_guide(grid, start, goal) {
+            out.push(Problem {
+                path: format!("{}goal.position", g.path),
+                line: None,
+                message: e.to_string(),
+                hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
+            });
+        }
     }
+    out
 }
 
 /// The first pair of non-adjacent polygon edges that cross, if any.
@@ -1065,13 +1306,10 @@ fn self_crossing(pts: &[Vec2]) -> Option<(usize, usize)> {
     None
 }
 
-/// The (formation, agent) speeds in force, m/s.
+/// The (formation, agent) speeds in force in the first group, m/s
+/// (every group's: [`ResolvedGroup::speeds`]).
 pub fn speeds(sc: &Scenario) -> (f64, f64) {
-    let (vf, va) = default_speeds(&sc.method.name);
-    (
-        sc.method.formation_speed.unwrap_or(vf),
-        sc.method.agent_speed.unwrap_or(va),
-    )
+    sc.groups()[0].speeds()
 }
 
 fn pose_of(p: &[f64; 2], heading_deg: f64) -> Pose {
@@ -1141,15 +1379,24 @@ pub struct Overrides {
 
 impl Scenario {
     /// Applies overrides; the result must be validated again ([`validate`]).
+    /// Overrides of the method, agents, guidance and speeds apply to every
+    /// group.
     pub fn with(mut self, o: &Overrides) -> Self {
-        if let Some(m) = &o.method {
-            if *m != self.method.name {
-                // Speeds written for one method are not meant for another.
-                self.method.formation_speed = None;
-                self.method.agent_speed = None;
+        let method = |m: &mut MethodSpec| {
+            if let Some(name) = &o.method {
+                if *name != m.name {
+                    // Speeds written for one method are not meant for another.
+                    m.formation_speed = None;
+                    m.agent_speed = None;
+                }
+                m.name = name.clone();
             }
-            self.method.name = m.clone();
-        }
+            if let Some((vf, va)) = o.speeds {
+                m.formation_speed = Some(vf);
+                m.agent_speed = Some(va);
+            }
+        };
+        method(&mut self.method);
         if let Some(s) = o.seed {
             self.seed = s;
         }
@@ -1159,20 +1406,208 @@ impl Scenario {
         if let Some(g) = o.guidance {
             self.guidance.mode = g;
         }
-        if let Some((vf, va)) = o.speeds {
-            self.method.formation_speed = Some(vf);
-            self.method.agent_speed = Some(va);
+        for g in &mut self.groups {
+            if let Some(m) = &mut g.method {
+                method(m);
+            }
+            if o.agents.is_some() {
+                g.agents = o.agents;
+            }
+            if let (Some(mode), Some(gp)) = (o.guidance, &mut g.guidance) {
+                gp.mode = mode;
+            }
         }
         self
     }
 
-    /// The route search this scenario's formation needs: clearance at least
+    /// Every group with its defaults applied: the one group of a
+    /// single-group scenario, or each `[[groups]]` entry in order.
+    pub fn groups(&self) -> Vec<ResolvedGroup> {
+        let nowhere = || PoseSpec {
+            position: [0.0, 0.0],
+            heading_deg: 0.0,
+        };
+        if self.groups.is_empty() {
+            return vec![ResolvedGroup {
+                name: "g0".into(),
+                index: 0,
+                agents: self.agents,
+                start: self.start.clone().unwrap_or_else(nowhere),
+                goal: self.goal.clone().unwrap_or(GoalSpec {
+                    position: [0.0, 0.0],
+                    heading_deg: 0.0,
+                    radius: 0.05,
+                }),
+                formation: self.formation.clone(),
+                jitter: self.jitter.clone(),
+                robot: self.robot.clone(),
+                planner: self.planner.clone(),
+                method: self.method.clone(),
+                guidance: self.guidance.clone(),
+                path: String::new(),
+            }];
+        }
+        self.groups
+            .iter()
+            .enumerate()
+            .map(|(i, g)| ResolvedGroup {
+                name: if g.name.is_empty() {
+                    format!("g{i}")
+                } else {
+                    g.name.clone()
+                },
+                index: i,
+                agents: g.agents.unwrap_or(self.agents),
+                start: g.start.clone(),
+                goal: g.goal.clone(),
+                formation: g
+                    .formation
+                    .clone()
+                    .unwrap_or_else(|| self.formation.clone()),
+                jitter: g.jitter.clone().unwrap_or_else(|| self.jitter.clone()),
+                robot: g.robot.clone().unwrap_or_else(|| self.robot.clone()),
+                planner: g.planner.clone().unwrap_or_else(|| self.planner.clone()),
+                method: g.method.clone().unwrap_or_else(|| self.method.clone()),
+                guidance: g.guidance.clone().unwrap_or_else(|| self.guidance.clone()),
+                path: format!("groups[{i}]."),
+            })
+            .collect()
+    }
+
+    /// Total number of agents over all groups.
+    pub fn total_agents(&self) -> usize {
+        self.groups().iter().map(|g| g.agents).sum()
+    }
+
+    /// The scene with its perturbation applied: every obstacle vertex
+    /// displaced by up to `perturb` m from `seed` ([`displace`]), `perturb`
+    /// reset to 0 and the description saying so. Without a perturbation, a
+    /// copy. Deterministic: the same seed gives the same scene bit for bit.
+    pub fn perturbed(&self) -> Scenario {
+        let mut sc = self.clone();
+        if self.perturb > 0.0 {
+            displace_obstacles(&mut sc.world.obstacles, self.perturb, self.seed);
+            sc.perturb = 0.0;
+            sc.description = perturbed_description(&self.description, self.perturb, self.seed);
+        }
+        sc
+    }
+
+    /// The scenario as TOML text.
+    pub fn to_toml(&self) -> String {
+        toml::to_string(self).unwrap_or_default()
+    }
+
+    /// Builds a ready-to-run simulation (the scenario must be valid):
+    /// groups get consecutive agent ids in their order.
+    pub fn build(&self) -> Simulation {
+        let world = Arc::new(build_world(self));
+        let specs = self.groups();
+        let mut poses: Vec<Pose> = Vec::new();
+        let mut goals: Vec<Vec2> = Vec::new();
+        let mut groups = Vec::with_capacity(specs.len());
+        let mut placed = Placed::new(
+            specs
+                .iter()
+                .map(|g| g.robot.body_reach())
+                .fold(0.0, Real::max),
+        );
+        let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
+        for g in &specs {
+            let n = g.agents;
+            let (a_f, b_f) = g.size();
+            let start = pose_of(&g.start.position, g.start.heading_deg);
+            let goal = pose_of(&g.goal.position, g.goal.heading_deg);
+            let layout = nominal_layout(n, a_f, b_f);
+            let first = poses.len();
+            // Each group draws its jitter from its own stream (group 0's is
+            // the single-group scenario's), so adding a group leaves the
+            // others' starts alone.
+            let seed = if g.index == 0 {
+                self.seed
+            } else {
+                self.seed ^ (g.index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)
+            };
+            jittered_starts(
+                &world,
+                &g.robot,
+                &layout,
+                start,
+                &g.jitter,
+                seed,
+                &mut placed,
+                &mut poses,
+            );
+            let group_goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
+            let method = g.make_method(start, goal, &group_goals);
+            goals.extend_from_slice(&group_goals);
+            // Validation has planned this route once already; a scenario
+            // that was never validated runs without guidance rather than
+            // panicking.
+            let guide = (g.guidance.mode == GuidanceMode::Route)
+                .then(|| {
+                    let grid = g.clearance_grid(&world, &mut grids);
+                    g.route_guide(grid, start.p, goal.p).ok()
+                })
+                .flatten();
+            groups.push(Group {
+                method,
+                agents: first..first + n,
+                guide,
+                robot: g.robot.clone(),
+                planner: g.planner.clone(),
+                goal_radius: g.goal.radius,
+            });
+        }
+        let cfg = SimConfig {
+            dt: self.dt,
+            time_limit: self.time_limit,
+            ..SimConfig::default()
+        };
+        Simulation::new(SimSetup {
+            world,
+            cfg,
+            groups,
+            poses,
+            goals,
+        })
+    }
+}
+
+impl ResolvedGroup {
+    /// The (formation, agent) speeds in force, m/s.
+    pub fn speeds(&self) -> (f64, f64) {
+        let (vf, va) = default_speeds(&self.method.name);
+        (
+            self.method.formation_speed.unwrap_or(vf),
+            self.method.agent_speed.unwrap_or(va),
+        )
+    }
+
+    /// The clearance grid this group's route search needs, shared with
+    /// groups that need the same one (`cache`).
+    fn clearance_grid(
+        &self,
+        world: &World,
+        cache: &mut Vec<((u64, u64), Arc<ClearanceGrid>)>,
+    ) -> Arc<ClearanceGrid> {
+        let need = self.route_search().need;
+        let key = (self.guidance.resolution.to_bits(), need.to_bits());
+        if let Some((_, g)) = cache.iter().find(|(k, _)| *k == key) {
+            return g.clone();
+        }
+        let g = Arc::new(ClearanceGrid::build(world, self.guidance.resolution, need));
+        cache.push((key, g.clone()));
+        g
+    }
+
+    /// The route search this group's formation needs: clearance at least
     /// its smallest admissible half-width (the side nodes' floor plus the
     /// morphing margin m_c) plus `guidance.margin`, preferring the nominal
     /// half-width b_f. One rule for every method, so all follow the same
     /// route.
     pub fn route_search(&self) -> SearchSpec {
-        let (a_f, b_f) = (self.formation.a_f, self.formation.b_f);
+        let (a_f, b_f) = self.size();
         let morph = &self.method.mdrrf.morph;
         SearchSpec {
             need: morph.floor_frac * a_f.min(b_f) + morph.m_c + self.guidance.margin,
@@ -1184,7 +1619,7 @@ impl Scenario {
         }
     }
 
-    /// Plans this scenario's route from `start` to `goal` (m) on `grid`,
+    /// Plans this group's route from `start` to `goal` (m) on `grid`,
     /// through the optional waypoints (`method.mdrrf.waypoints`).
     pub fn route_guide(
         &self,
@@ -1192,7 +1627,7 @@ impl Scenario {
         start: Vec2,
         goal: Vec2,
     ) -> Result<RouteGuide, NoRoute> {
-        let (a_f, b_f) = (self.formation.a_f, self.formation.b_f);
+        let (a_f, b_f) = self.size();
         let gp = &self.guidance;
         let lookahead = if gp.lookahead > 0.0 {
             gp.lookahead
@@ -1223,75 +1658,13 @@ impl Scenario {
         )
     }
 
-    /// The scene with its perturbation applied: every obstacle vertex
-    /// displaced by up to `perturb` m from `seed` ([`displace`]), `perturb`
-    /// reset to 0 and the description saying so. Without a perturbation, a
-    /// copy. Deterministic: the same seed gives the same scene bit for bit.
-    pub fn perturbed(&self) -> Scenario {
-        let mut sc = self.clone();
-        if self.perturb > 0.0 {
-            displace_obstacles(&mut sc.world.obstacles, self.perturb, self.seed);
-            sc.perturb = 0.0;
-            sc.description = perturbed_description(&self.description, self.perturb, self.seed);
-        }
-        sc
-    }
-
-    /// The scenario as TOML text.
-    pub fn to_toml(&self) -> String {
-        toml::to_string(self).unwrap_or_default()
-    }
-
-    /// Builds a ready-to-run simulation (the scenario must be valid).
-    pub fn build(&self) -> Simulation {
-        let world = Arc::new(build_world(self));
-        let n = self.agents;
-        let start = pose_of(&self.start.position, self.start.heading_deg);
-        let goal = pose_of(&self.goal.position, self.goal.heading_deg);
-        let layout = nominal_layout(n, self.formation.a_f, self.formation.b_f);
-        let poses = jittered_starts(&world, &self.robot, &layout, start, &self.jitter, self.seed);
-        let goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
-        let method = self.make_method(start, goal, &goals);
-        // Validation has planned this route once already; a scenario that
-        // was never validated runs without guidance rather than panicking.
-        let guide = (self.guidance.mode == GuidanceMode::Route)
-            .then(|| {
-                let grid = Arc::new(ClearanceGrid::build(
-                    &*world,
-                    self.guidance.resolution,
-                    self.route_search().need,
-                ));
-                self.route_guide(grid, start.p, goal.p).ok()
-            })
-            .flatten();
-        let groups = vec![Group {
-            method,
-            agents: 0..n,
-            guide,
-            robot: self.robot.clone(),
-            planner: self.planner.clone(),
-            goal_radius: self.goal.radius,
-        }];
-        let cfg = SimConfig {
-            dt: self.dt,
-            time_limit: self.time_limit,
-            ..SimConfig::default()
-        };
-        Simulation::new(SimSetup {
-            world,
-            cfg,
-            groups,
-            poses,
-            goals,
-        })
-    }
-
-    /// The group method of a (validated) scenario; `goals` are the agents'
+    /// The group method of a (validated) group; `goals` are the agents'
     /// goal points (boids and Olfati-Saber steer each agent to its own).
     fn make_method(&self, start: Pose, goal: Pose, goals: &[Vec2]) -> Box<dyn GroupMethod> {
-        let (vf, va) = speeds(self);
+        let (vf, va) = self.speeds();
         let drive: DriveParams = self.method.drive.clone();
-        let (n, a_f, b_f) = (self.agents, self.formation.a_f, self.formation.b_f);
+        let n = self.agents;
+        let (a_f, b_f) = self.size();
         let m = &self.method;
         let mode = match m.name.as_str() {
             "mdrrf-ls" => BoundaryMode::LsFit,
@@ -1330,9 +1703,51 @@ impl Scenario {
     }
 }
 
+/// Agents placed so far (all groups), binned by position for the
+/// start-clash test.
+struct Placed {
+    cell: Real,
+    bins: std::collections::BTreeMap<(i64, i64), Vec<(Pose, usize)>>,
+    robots: Vec<crate::robot::RobotParams>,
+}
+
+impl Placed {
+    fn new(reach: Real) -> Self {
+        Self {
+            cell: (2.0 * reach).max(1e-3),
+            bins: Default::default(),
+            robots: Vec::new(),
+        }
+    }
+    fn key(&self, p: Vec2) -> (i64, i64) {
+        (
+            (p.x / self.cell).floor() as i64,
+            (p.y / self.cell).floor() as i64,
+        )
+    }
+    fn clashes(&self, body: &crate::geometry::Ellipse, p: Vec2) -> bool {
+        let (kx, ky) = self.key(p);
+        (kx - 1..=kx + 1).any(|x| {
+            (ky - 1..=ky + 1).any(|y| {
+                self.bins.get(&(x, y)).is_some_and(|v| {
+                    v.iter().any(|(o, r)| {
+                        (o.p - p).length() < self.cell
+                            && crate::geometry::ellipses_overlap(body, &self.robots[*r].body(o))
+                    })
+                })
+            })
+        })
+    }
+    fn add(&mut self, pose: Pose, robot: usize) {
+        let k = self.key(pose.p);
+        self.bins.entry(k).or_default().push((pose, robot));
+    }
+}
+
 /// Start poses: each agent's reference point jittered uniformly in a disc,
 /// heading ± the heading jitter, resampled (up to 50 times) when the body
 /// would overlap an obstacle or an already placed agent.
+#[allow(clippy::too_many_arguments)]
 fn jittered_starts(
     world: &World,
     robot: &crate::robot::RobotParams,
@@ -1340,9 +1755,12 @@ fn jittered_starts(
     start: Pose,
     j: &JitterSpec,
     seed: u64,
-) -> Vec<Pose> {
+    placed: &mut Placed,
+    out: &mut Vec<Pose>,
+) {
     let mut rng = Rng::stream(seed, 1);
-    let mut out: Vec<Pose> = Vec::with_capacity(layout.len());
+    placed.robots.push(robot.clone());
+    let r = placed.robots.len() - 1;
     for &q in layout {
         let base = start.to_world(q);
         let mut chosen = Pose::new(base, start.theta);
@@ -1352,18 +1770,13 @@ fn jittered_starts(
             let h = rng.range(-1.0, 1.0) * j.heading_deg.to_radians();
             let cand = Pose::new(base + rotate(v2(r, 0.0), a), start.theta + h);
             let body = robot.body(&cand);
-            let reach = 2.0 * robot.body_reach();
-            let clash = world.ellipse_overlaps(&body)
-                || out.iter().any(|o| {
-                    (o.p - cand.p).length() < reach
-                        && crate::geometry::ellipses_overlap(&body, &robot.body(o))
-                });
+            let clash = world.ellipse_overlaps(&body) || placed.clashes(&body, cand.p);
             if !clash {
                 chosen = cand;
                 break;
             }
         }
+        placed.add(chosen, r);
         out.push(chosen);
     }
-    out
 }

@@ -30,7 +30,8 @@ pub struct Scenario {
     /// Time limit, s. Default 600; range (0, 10⁶].
     #[serde(default = "default_time_limit")]
     pub time_limit: f64,
-    /// Number of agents. Default 15; range 1–100000.
+    /// Number of agents (of the one group, or the default of every
+    /// `[[groups]]` entry). Default 15; range 1–100000 (all groups together).
     #[serde(default = "default_agents")]
     pub agents: usize,
     /// Scene perturbation, m: every obstacle vertex (polygon and wall
@@ -42,11 +43,14 @@ pub struct Scenario {
     pub perturb: f64,
     /// The static world.
     pub world: WorldSpec,
-    /// Formation start pose.
-    pub start: PoseSpec,
-    /// Goal pose and goal circles.
-    pub goal: GoalSpec,
-    /// Nominal formation shape.
+    /// Formation start pose (required without `[[groups]]`; with them each
+    /// group has its own and this must be absent).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub start: Option<PoseSpec>,
+    /// Goal pose and goal circles (required without `[[groups]]`, like `start`).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub goal: Option<GoalSpec>,
+    /// Nominal formation shape (default size: the agent-density rule, [`FormationSpec::size`]).
     #[serde(default)]
     pub formation: FormationSpec,
     /// Start jitter.
@@ -65,6 +69,102 @@ pub struct Scenario {
     /// `mode = "route"` (default) or `"none"` (the paper's goal bearing).
     #[serde(default)]
     pub guidance: GuidanceParams,
+    /// Several formations in one world (`[[groups]]`, at most
+    /// [`MAX_GROUPS`]). Absent: the top-level `agents`, `start`, `goal`,
+    /// … describe the one group. Present: each entry is a group with its
+    /// own `start` and `goal`; its `agents`, `formation`, `jitter`,
+    /// `robot`, `planner`, `method` and `guidance` default to the top-level
+    /// ones, field by field.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub groups: Vec<GroupSpec>,
+}
+
+/// Most groups a scenario may hold.
+pub const MAX_GROUPS: usize = 10_000;
+
+/// One formation of a multi-group scenario (`[[groups]]`). Tables it does
+/// not write come from the scenario's top level; tables it writes override
+/// the top level's field by field (when read from a file).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroupSpec {
+    /// Label in outputs (1–40 letters, digits, `-`, `_`). Default `g0`, `g1`, … by position.
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
+    /// Number of agents. Default: the top-level `agents`; range 1–100000.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub agents: Option<usize>,
+    /// The group's start pose (required).
+    pub start: PoseSpec,
+    /// The group's goal (required).
+    pub goal: GoalSpec,
+    /// Nominal formation shape. Default: the top-level `[formation]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub formation: Option<FormationSpec>,
+    /// Start jitter. Default: the top-level `[jitter]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub jitter: Option<JitterSpec>,
+    /// Robot parameters. Default: the top-level `[robot]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub robot: Option<RobotParams>,
+    /// Planner gains. Default: the top-level `[planner]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub planner: Option<PlannerParams>,
+    /// Method. Default: the top-level `[method]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub method: Option<MethodSpec>,
+    /// Route guidance. Default: the top-level `[guidance]`.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub guidance: Option<GuidanceParams>,
+}
+
+/// The tables of a [`GroupSpec`] that default to the top level's.
+pub const GROUP_INHERITED: &[&str] = &[
+    "agents",
+    "formation",
+    "jitter",
+    "robot",
+    "planner",
+    "method",
+    "guidance",
+];
+
+/// A group with every default applied: what validation and
+/// [`Scenario::build`] work from.
+#[derive(Clone, Debug, PartialEq)]
+pub struct ResolvedGroup {
+    /// Label (`g0`, `g1`, … unless named).
+    pub name: String,
+    /// Index of the group in the scenario.
+    pub index: usize,
+    /// Number of agents.
+    pub agents: usize,
+    /// Start pose.
+    pub start: PoseSpec,
+    /// Goal.
+    pub goal: GoalSpec,
+    /// Formation shape as written (sizes resolved by [`Self::size`]).
+    pub formation: FormationSpec,
+    /// Start jitter.
+    pub jitter: JitterSpec,
+    /// Robot parameters.
+    pub robot: RobotParams,
+    /// Planner gains.
+    pub planner: PlannerParams,
+    /// Method.
+    pub method: MethodSpec,
+    /// Route guidance.
+    pub guidance: GuidanceParams,
+    /// Prefix of this group's fields in problem paths (`""` for a
+    /// single-group scenario, `groups[3].` otherwise).
+    pub path: String,
+}
+
+impl ResolvedGroup {
+    /// Nominal semi-axes (a_f, b_f), m: as written, or the density rule.
+    pub fn size(&self) -> (f64, f64) {
+        self.formation.size(self.agents)
+    }
 }
 
 fn default_name() -> String {
@@ -158,21 +258,40 @@ fn default_goal_radius() -> f64 {
 
 /// Nominal formation zone: an ellipse with semi-axes `a_f` (along the
 /// heading) and `b_f`, m.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FormationSpec {
-    /// Semi-axis along the heading, m. Default 1.10 (paper); range (0, 100].
-    pub a_f: f64,
-    /// Semi-axis across the heading, m. Default 1.00 (paper); range (0, 100].
-    pub b_f: f64,
+    /// Semi-axis along the heading, m. Default: the density rule
+    /// ([`FormationSpec::size`]; 1.10 m, the paper's, up to 15 agents); range (0, 100].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub a_f: Option<f64>,
+    /// Semi-axis across the heading, m. Default: the density rule (1.00 m,
+    /// the paper's, up to 15 agents); range (0, 100].
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub b_f: Option<f64>,
 }
 
-impl Default for FormationSpec {
-    fn default() -> Self {
+/// The paper's formation: 15 agents in a 1.10 × 1.00 m ellipse.
+pub const PAPER_FORMATION: (usize, f64, f64) = (15, 1.10, 1.00);
+
+impl FormationSpec {
+    /// A formation of explicit semi-axes, m.
+    pub fn sized(a_f: f64, b_f: f64) -> Self {
         Self {
-            a_f: 1.10,
-            b_f: 1.00,
+            a_f: Some(a_f),
+            b_f: Some(b_f),
         }
+    }
+    /// Semi-axes (a_f, b_f) for `agents` agents, m. An axis written in the
+    /// file wins; an axis left out follows the agent-density rule: the
+    /// paper's 1.10 × 1.00 m up to its 15 agents, beyond that both axes
+    /// scaled by √(N/15), so the nominal ellipse keeps the paper's density
+    /// of 15 / (π · 1.10 · 1.00) ≈ 4.3 agents per m² (ALGORITHM §1's
+    /// layout spacing, ≈ 0.43 m between reference points, stays the same).
+    pub fn size(&self, agents: usize) -> (f64, f64) {
+        let (n0, a0, b0) = PAPER_FORMATION;
+        let k = (agents.max(n0) as f64 / n0 as f64).sqrt();
+        (self.a_f.unwrap_or(a0 * k), self.b_f.unwrap_or(b0 * k))
     }
 }
 
