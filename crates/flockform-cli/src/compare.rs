@@ -364,7 +364,15 @@ fn runs_csv(runs: &[RunRecord]) -> anyhow::Result<String> {
     let mut rows = Vec::new();
     for r in runs {
         let v = serde_json::to_value(&r.metrics)?;
-        let obj = v.as_object().cloned().unwrap_or_default();
+        let mut obj = v.as_object().cloned().unwrap_or_default();
+        // Per-group figures as columns `g<i>.<key>`.
+        if let Some(serde_json::Value::Array(groups)) = obj.remove("groups") {
+            for (i, g) in groups.iter().enumerate() {
+                for (k, x) in g.as_object().into_iter().flatten() {
+                    obj.insert(format!("g{i}.{k}"), x.clone());
+                }
+            }
+        }
         if keys.is_empty() {
             keys = obj.keys().cloned().collect();
         }

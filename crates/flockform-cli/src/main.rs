@@ -331,7 +331,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!(
                     "out/{}-{}-seed{}",
-                    sc.name, sc.method.name, sc.seed
+                    sc.name,
+                    sc.method_label(),
+                    sc.seed
                 ))
             });
             output::run_and_write(&sc, &out, record_every)?;
@@ -406,8 +408,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             say!(
                 "bench: {} with {}, {} agents, {} steps (machine: {} cores)",
                 sc.name,
-                sc.method.name,
-                sc.agents,
+                sc.method_label(),
+                sc.total_agents(),
                 steps,
                 cores
             );
@@ -431,7 +433,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 let (b_secs, b_hash) = *base.get_or_insert((secs, hash));
                 say!(
                     "  threads {t:>2}: {per:8.3} ms/step  {:10.0} agent-steps/s  speed-up x{:.2}  poses {}",
-                    (sc.agents as f64 * steps as f64) / secs,
+                    (sc.total_agents() as f64 * steps as f64) / secs,
                     b_secs / secs,
                     if hash == b_hash {
                         "identical"
@@ -456,8 +458,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             say!(
                 "{label}: ok ({} agents, method {}, {} obstacles)",
-                sc.agents,
-                sc.method.name,
+                sc.total_agents(),
+                sc.method_label(),
                 sc.world.obstacles.len()
             );
             Ok(())

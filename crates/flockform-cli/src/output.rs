@@ -71,9 +71,9 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     let (vf, va) = scenario::speeds(sc);
     let mut summary = json!({
         "scenario": sc.name,
-        "method": sc.method.name,
+        "method": sc.method_label(),
         "seed": sc.seed,
-        "agents": sc.agents,
+        "agents": sc.total_agents(),
         "arrived": arrived,
         "agent_agent_collisions": c.agent_agent_collisions,
         "agent_obstacle_collisions": c.agent_obstacle_collisions,
@@ -109,7 +109,35 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
         }))).collect::<Vec<_>>(),
     });
     // Every metric of docs/METRICS.md, and its time series.
-    summary["metrics"] = serde_json::to_value(collector.finish(&sim))?;
+    let metrics = collector.finish(&sim);
+    // Per group (formation): its name and core figures.
+    let specs = sc.groups();
+    summary["groups"] = json!(
+        specs
+            .iter()
+            .zip(&metrics.groups)
+            .map(|(g, m)| {
+                let mut v = serde_json::to_value(m).unwrap_or_default();
+                v["name"] = json!(g.name);
+                v
+            })
+            .collect::<Vec<_>>()
+    );
+    if specs.len() > 1 {
+        for (g, m) in specs.iter().zip(&metrics.groups) {
+            say!(
+                "  group {} ({}): {} of {} arrived, {} agent-agent collisions ({} with other groups), {} agent-obstacle",
+                g.name,
+                m.method,
+                m.arrived_at_end,
+                m.agents,
+                m.agent_agent_collisions,
+                m.collisions_with_other_groups,
+                m.agent_obstacle_collisions
+            );
+        }
+    }
+    summary["metrics"] = serde_json::to_value(metrics)?;
     // Per agent: arrival times (null: not arrived) and the lost agents.
     summary["arrival_times_s"] = serde_json::to_value(collector.arrival_times())?;
     summary["lost_agents"] = serde_json::to_value(collector.lost_agents())?;
@@ -129,10 +157,10 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     say!(
         "{} with {} on seed {}: {} of {} agents arrived",
         sc.name,
-        sc.method.name,
+        sc.method_label(),
         sc.seed,
         arrived,
-        sc.agents
+        sc.total_agents()
     );
     say!(
         "  collisions: {} agent-agent, {} agent-obstacle; simulated {:.1} s in {} steps ({:.2} s wall, {:.3} ms/step)",
@@ -297,14 +325,17 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
         ))
     })?;
     if rec.frames.is_empty()
-        || rec.goals.len() != sc.agents
-        || rec.frames.iter().any(|f| f.agents.len() != sc.agents)
+        || rec.goals.len() != sc.total_agents()
+        || rec
+            .frames
+            .iter()
+            .any(|f| f.agents.len() != sc.total_agents())
     {
         return Err(bad(format!(
             "{}: the recording does not match {} ({} agents)\n  {hint}",
             rec_path.display(),
             sc_path.display(),
-            sc.agents
+            sc.total_agents()
         )));
     }
     let end = rec.frames.last().map_or(0.0, |f| f.t);
@@ -331,10 +362,13 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
     opts.gif.fps = args.fps;
     opts.gif.width = args.gif_width;
     opts.skip_gif = args.no_gif;
-    opts.html.title = format!("{} — {} — seed {}", sc.name, sc.method.name, sc.seed);
+    opts.html.title = format!("{} — {} — seed {}", sc.name, sc.method_label(), sc.seed);
     opts.sheet.title = Some(format!(
         "{} - {} - seed {} - {} agents",
-        sc.name, sc.method.name, sc.seed, sc.agents
+        sc.name,
+        sc.method_label(),
+        sc.seed,
+        sc.total_agents()
     ));
     let clock = std::time::Instant::now();
     let files = flockform::render::render_run(&world, &rec, dir, &opts)?;

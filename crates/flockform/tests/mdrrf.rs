@@ -167,7 +167,7 @@ fn waypoints_guide_the_formation() {
 fn formation_slows_when_the_front_is_blocked() {
     let text = scenario::builtin("open-field").unwrap().source.replace(
         "[start]",
-        "[[world.obstacles]]\nkind = \"wall\"\npoints = [[5.0, -4.0], [5.0, 4.0]]\nthickness = 0.05\n\n[start]",
+        "[[world.obstacles]]\nkind = \"wall\"\npoints = [[5.0, -10.0], [5.0, 10.0]]\nthickness = 0.05\n\n[start]",
     );
     let sc = scenario::parse(&text, "wall-ahead").expect("valid");
     let dt = sc.dt;

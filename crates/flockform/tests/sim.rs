@@ -139,7 +139,7 @@ fn a_wall_ahead_is_never_crossed() {
     // A wall straight across the path: agents must stop at it, not pass.
     let text = scenario::builtin("open-field").unwrap().source.replace(
         "[start]",
-        "[[world.obstacles]]\nkind = \"wall\"\npoints = [[4.0, -4.0], [4.0, 4.0]]\nthickness = 0.02\n\n[start]",
+        "[[world.obstacles]]\nkind = \"wall\"\npoints = [[4.0, -10.0], [4.0, 10.0]]\nthickness = 0.02\n\n[start]",
     );
     let sc = scenario::parse(&text, "wall-ahead").expect("valid");
     let sc = flockform::scenario::Scenario {

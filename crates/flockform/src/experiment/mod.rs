@@ -38,7 +38,7 @@ pub fn run_one(sc: &Scenario) -> RunRecord {
     let mut collector = MetricsCollector::default();
     sim.run(|s| collector.observe(s));
     RunRecord {
-        method: sc.method.name.clone(),
+        method: sc.method_label(),
         seed: sc.seed,
         state_hash: format!("{:016x}", sim.state_hash()),
         metrics: collector.finish(&sim),
@@ -188,9 +188,34 @@ pub fn cell_stream(metric: &str, method: &str) -> u64 {
 }
 
 /// One metric of one run as a number (`None` for null or non-numeric).
+/// `g<i>.<key>` reads group i's [`GroupMetrics`](crate::metrics::GroupMetrics).
 pub fn metric_value(m: &RunMetrics, key: &str) -> Option<Real> {
+    if let Some((g, k)) = group_key(key) {
+        let v = serde_json::to_value(m.groups.get(g)?).ok()?;
+        return v.get(k)?.as_f64();
+    }
     serde_json::to_value(m).ok()?.get(key)?.as_f64()
 }
+
+/// `(i, key)` of a per-group key `g<i>.<key>`.
+fn group_key(key: &str) -> Option<(usize, &str)> {
+    let (g, k) = key.strip_prefix('g')?.split_once('.')?;
+    Some((g.parse().ok()?, k))
+}
+
+/// The per-group metrics the comparison table shows for scenarios with
+/// more than one group, with their labels.
+pub const GROUP_TABLE_METRICS: &[(&str, &str)] = &[
+    ("arrival_fraction", "arrival fraction"),
+    ("time_to_goal_s", "time to goal (s)"),
+    ("agent_agent_collisions", "agent–agent collisions"),
+    (
+        "collisions_with_other_groups",
+        "collisions with other groups",
+    ),
+    ("agent_obstacle_collisions", "agent–obstacle collisions"),
+    ("order_mean", "order parameter, travelling (mean)"),
+];
 
 /// Aggregated table: for each metric of [`TABLE_METRICS`], one [`Stat`] per method.
 #[derive(Clone, Debug, Serialize)]
@@ -202,10 +227,27 @@ pub struct Table {
 }
 
 /// Aggregates runs per method.
+/// With more than one group, rows `g<i>: …` per group follow the run's.
 pub fn aggregate(methods: &[String], runs: &[RunRecord]) -> Table {
-    let rows = TABLE_METRICS
+    let groups = runs
         .iter()
-        .map(|&(key, label)| {
+        .map(|r| r.metrics.groups.len())
+        .max()
+        .unwrap_or(0);
+    let mut metrics: Vec<(String, String)> = TABLE_METRICS
+        .iter()
+        .map(|&(k, l)| (k.to_string(), l.to_string()))
+        .collect();
+    if groups > 1 {
+        for g in 0..groups {
+            for &(k, l) in GROUP_TABLE_METRICS {
+                metrics.push((format!("g{g}.{k}"), format!("group g{g}: {l}")));
+            }
+        }
+    }
+    let rows = metrics
+        .iter()
+        .map(|(key, label)| {
             let stats = methods
                 .iter()
                 .map(|m| {
@@ -217,7 +259,7 @@ pub fn aggregate(methods: &[String], runs: &[RunRecord]) -> Table {
                     stat_in_stream(&vals, cell_stream(key, m))
                 })
                 .collect();
-            (key.to_string(), label.to_string(), stats)
+            (key.clone(), label.clone(), stats)
         })
         .collect();
     Table {

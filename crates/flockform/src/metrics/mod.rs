@@ -261,6 +261,43 @@ pub struct RunMetrics {
     pub step_p95_ms: Option<Real>,
     /// Longest step, ms.
     pub step_max_ms: Option<Real>,
+
+    /// The same core figures for each group (formation), by group id.
+    pub groups: Vec<GroupMetrics>,
+}
+
+/// What one group (formation) of a run measured. Collisions between two
+/// groups count in both; the run's totals count them once.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+pub struct GroupMetrics {
+    /// Group id (its position in the scenario).
+    pub group: usize,
+    /// The group's method.
+    pub method: String,
+    /// Agents in the group.
+    pub agents: usize,
+    /// Agents on their goal circle at the end.
+    pub arrived_at_end: usize,
+    /// `arrived_at_end / agents`.
+    pub arrival_fraction: Real,
+    /// Time to goal of the group: max of its agents' arrival times, s
+    /// (`None` unless all of them are on their goal circles at the end).
+    pub time_to_goal_s: Option<Real>,
+    /// Median arrival time over the group's arrived agents, s.
+    pub arrival_time_median_s: Option<Real>,
+    /// Onsets of agent–agent overlap involving this group's agents.
+    pub agent_agent_collisions: u64,
+    /// Of those, onsets with an agent of another group.
+    pub collisions_with_other_groups: u64,
+    /// Onsets of agent–obstacle overlap of this group's agents.
+    pub agent_obstacle_collisions: u64,
+    /// Travel-phase order parameter within the group: time mean of φ over
+    /// its travelling agents (`None` if none ever travels).
+    pub order_mean: Option<Real>,
+    /// Mean area ratio of the group's formation (1 without a boundary).
+    pub area_ratio_mean: Option<Real>,
+    /// Smallest area ratio of the group's formation.
+    pub area_ratio_min: Option<Real>,
 }
 
 /// One row of the time series: the state at one observation.
@@ -943,6 +980,8 @@ pub struct MetricsCollector {
     front: Stat,
     rear: Stat,
     crossing_missing: u64,
+    group_order: Vec<Stat>,
+    group_area: Vec<Stat>,
 }
 
 impl Default for MetricsCollector {
@@ -986,6 +1025,8 @@ impl MetricsCollector {
             front: Stat::default(),
             rear: Stat::default(),
             crossing_missing: 0,
+            group_order: Vec::new(),
+            group_area: Vec::new(),
         }
     }
 
@@ -1038,11 +1079,42 @@ impl MetricsCollector {
             self.min_clear = Some((c, t));
         }
 
-        // Travel phase: moving agents not on their goal circle.
+        // Travel phase: moving agents not on their goal circle. With
+        // several groups, φ is taken within each group and the run's φ is
+        // their mean weighted by travelling agents (one φ over opposing
+        // flows would measure nothing).
         let moving = self.params.moving_speed_mps;
-        let order = travel_order_parameter(poses, speeds, arrived, moving);
+        let groups = sim.groups();
+        self.group_order.resize_with(groups.len(), Stat::default);
+        self.group_area.resize_with(groups.len(), Stat::default);
+        let order = if groups.len() <= 1 {
+            travel_order_parameter(poses, speeds, arrived, moving)
+        } else {
+            let (mut sum, mut m) = (0.0, 0usize);
+            for (g, st) in groups.iter().zip(self.group_order.iter_mut()) {
+                let r = g.agents.clone();
+                let travelling = r
+                    .clone()
+                    .filter(|&i| speeds[i] > moving && !arrived[i])
+                    .count();
+                if let Some(o) = travel_order_parameter(
+                    &poses[r.clone()],
+                    &speeds[r.clone()],
+                    &arrived[r],
+                    moving,
+                ) {
+                    st.add(o);
+                    sum += o * travelling as Real;
+                    m += travelling;
+                }
+            }
+            (m > 0).then(|| sum / m as Real)
+        };
         if let Some(o) = order {
             self.order.add(o);
+            if groups.len() == 1 {
+                self.group_order[0].add(o);
+            }
         }
         self.travel_poses.clear();
         self.travel_poses.extend(
@@ -1068,13 +1140,17 @@ impl MetricsCollector {
             self.spacing_all.add(c);
         }
 
-        let groups = sim.groups();
         self.samples.resize_with(groups.len(), GroupSample::default);
         let inside = self.exits.observe(t, groups, poses, arrived);
         let mut area_ratio = Vec::with_capacity(groups.len());
-        for (g, s) in groups.iter().zip(self.samples.iter_mut()) {
+        for ((g, s), st) in groups
+            .iter()
+            .zip(self.samples.iter_mut())
+            .zip(self.group_area.iter_mut())
+        {
             g.method.sample(s);
             self.area.add(s.area_ratio);
+            st.add(s.area_ratio);
             area_ratio.push(s.area_ratio);
             if let Some((f, r)) = g.method.crossing_offsets() {
                 if f.is_finite() {
@@ -1248,7 +1324,68 @@ impl MetricsCollector {
             step_mean_ms,
             step_p95_ms,
             step_max_ms,
+            groups: self.group_metrics(sim),
         }
+    }
+
+    /// Per-group figures at the end of a run.
+    fn group_metrics(&self, sim: &Simulation) -> Vec<GroupMetrics> {
+        let group_of = sim.group_of();
+        let times = self.arrivals.arrival_times();
+        let mut aa = vec![0u64; sim.groups().len()];
+        let mut other = vec![0u64; sim.groups().len()];
+        let mut ao = vec![0u64; sim.groups().len()];
+        for e in sim.events() {
+            match *e {
+                crate::sim::Event::AgentAgentOverlap { a, b, .. } => {
+                    let (ga, gb) = (group_of[a] as usize, group_of[b] as usize);
+                    aa[ga] += 1;
+                    if ga != gb {
+                        aa[gb] += 1;
+                        other[ga] += 1;
+                        other[gb] += 1;
+                    }
+                }
+                crate::sim::Event::AgentObstacleOverlap { agent, .. } => {
+                    ao[group_of[agent] as usize] += 1;
+                }
+                crate::sim::Event::Arrived { .. } => {}
+            }
+        }
+        sim.groups()
+            .iter()
+            .enumerate()
+            .map(|(gi, g)| {
+                let r = g.agents.clone();
+                let n = r.len();
+                let arrived = sim.arrived()[r.clone()].iter().filter(|&&a| a).count();
+                let ts = &times[r];
+                let time_to_goal_s = if n > 0 && ts.iter().all(|t| t.is_some()) {
+                    ts.iter().flatten().copied().reduce(Real::max)
+                } else {
+                    None
+                };
+                GroupMetrics {
+                    group: gi,
+                    method: g.method.name().to_string(),
+                    agents: n,
+                    arrived_at_end: arrived,
+                    arrival_fraction: if n == 0 {
+                        0.0
+                    } else {
+                        arrived as Real / n as Real
+                    },
+                    time_to_goal_s,
+                    arrival_time_median_s: arrival_time_stats(ts).0,
+                    agent_agent_collisions: aa[gi],
+                    collisions_with_other_groups: other[gi],
+                    agent_obstacle_collisions: ao[gi],
+                    order_mean: self.group_order.get(gi).and_then(Stat::mean),
+                    area_ratio_mean: self.group_area.get(gi).and_then(Stat::mean),
+                    area_ratio_min: self.group_area.get(gi).and_then(Stat::min),
+                }
+            })
+            .collect()
     }
 }
 

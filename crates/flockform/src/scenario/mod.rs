@@ -971,10 +971,8 @@ fn validate_group(
             );
         }
     }
-    if m.drive.psi_rate_max.is_finite()
-        && va.is_finite()
-        && m.drive.psi_rate_max * a_f.max(b_f) >= 0.95 * va
-    {
+    let psi_max = g.drive().psi_rate_max;
+    if psi_max.is_finite() && va.is_finite() && psi_max * a_f.max(b_f) >= 0.95 * va {
         c.push(
             "method.drive.psi_rate_max",
             "the formation would freeze whenever it turns at this rate: ψ̇_max·ρ ≥ 0.95·v_a",
@@ -1474,6 +1472,18 @@ impl Scenario {
             .collect()
     }
 
+    /// The method's name, or the groups' distinct method names joined by
+    /// `+` in group order (for folder names and titles).
+    pub fn method_label(&self) -> String {
+        let mut names: Vec<String> = Vec::new();
+        for g in self.groups() {
+            if !names.contains(&g.method.name) {
+                names.push(g.method.name);
+            }
+        }
+        names.join("+")
+    }
+
     /// Total number of agents over all groups.
     pub fn total_agents(&self) -> usize {
         self.groups().iter().map(|g| g.agents).sum()
@@ -1584,6 +1594,20 @@ impl ResolvedGroup {
         )
     }
 
+    /// The formation's drive parameters in force: as written, except that
+    /// a formation sized by the density rule (neither `a_f` nor `b_f`
+    /// written) larger than the paper's turns at most
+    /// `psi_rate_max · 1.10 / a_f`, so that its rim moves no faster
+    /// than the paper's formation's rim (ALGORITHM §5's turn limit).
+    pub fn drive(&self) -> DriveParams {
+        let mut d = self.method.drive.clone();
+        if self.formation.a_f.is_none() && self.formation.b_f.is_none() {
+            let (a_f, _) = self.size();
+            d.psi_rate_max *= (PAPER_FORMATION.1 / a_f).min(1.0);
+        }
+        d
+    }
+
     /// The clearance grid this group's route search needs, shared with
     /// groups that need the same one (`cache`).
     fn clearance_grid(
@@ -1662,7 +1686,7 @@ impl ResolvedGroup {
     /// goal points (boids and Olfati-Saber steer each agent to its own).
     fn make_method(&self, start: Pose, goal: Pose, goals: &[Vec2]) -> Box<dyn GroupMethod> {
         let (vf, va) = self.speeds();
-        let drive: DriveParams = self.method.drive.clone();
+        let drive: DriveParams = self.drive();
         let n = self.agents;
         let (a_f, b_f) = self.size();
         let m = &self.method;
