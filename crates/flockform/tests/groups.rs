@@ -44,7 +44,7 @@ fn one_group_entry_means_the_same_as_a_single_group_file() {
 #[test]
 fn built_ins_are_single_group_scenarios() {
     for info in scenario::catalog() {
-        let (sc, _) = scenario::load(&info.name).unwrap();
+        let (sc, _) = scenario::load(info.name).unwrap();
         let groups = sc.groups();
         assert_eq!(groups.len(), 1, "{}", info.name);
         assert_eq!(groups[0].agents, sc.agents);
