@@ -46,6 +46,11 @@ fn built_ins_are_single_group_scenarios() {
     for info in scenario::catalog() {
         let (sc, _) = scenario::load(info.name).unwrap();
         let groups = sc.groups();
+        if info.name == "swarm" {
+            assert_eq!(groups.len(), 8);
+            assert!(sc.start.is_none());
+            continue;
+        }
         assert_eq!(groups.len(), 1, "{}", info.name);
         assert_eq!(groups[0].agents, sc.agents);
         assert_eq!(Some(&groups[0].start), sc.start.as_ref());

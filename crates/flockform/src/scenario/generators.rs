@@ -206,6 +206,160 @@ params! {
     }
 }
 
+params! {
+    /// `swarm`: K formations of M agents each in a large field with posts,
+    /// in lanes of alternating direction (opposing streams that pass each
+    /// other); formations in a lane follow one another. Each formation is
+    /// one `[[groups]]` entry, sized by the agent-density rule. Runs the
+    /// paper's reactive mode (`[guidance] mode = "none"`): the posts are
+    /// small and convex, and a route per formation on a field this large
+    /// would cost more than the run.
+    pub struct SwarmParams {
+        /// Number of formations K (1,000 agents: 67; 10,000: 667; 100,000: 2000 with per_formation = 50).
+        formations: u32 = 8, "count", [1, 2000];
+        /// Agents per formation M (the formation's size follows it, ALGORITHM's density rule).
+        per_formation: u32 = 15, "count", [1, 50];
+        /// Free gap between neighbouring formations' nominal ellipses, across and along the lanes.
+        spacing: f64 = 1.0, "m", [0.3, 5.0];
+        /// Distance each formation travels along its lane.
+        travel: f64 = 10.0, "m", [2.0, 100.0];
+        /// Posts (radius 0.15–0.3 m) per square metre of field, kept clear of every start and goal.
+        density: f64 = 0.02, "1/m²", [0.0, 0.1];
+    }
+}
+
+/// Rules of `swarm` (none: its ranges keep K × M ≤ 100000).
+const SWARM_RULES: &[Rule] = &[];
+
+impl GenParams for SwarmParams {
+    const NAME: &'static str = "swarm";
+    const PARAMS: &'static [ParamDoc] = SwarmParams::PARAMS;
+
+    fn scenario(&self, seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = swarm(self, seed);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
+    }
+}
+
+/// The `swarm` scenario: `formations` formations on a near-square grid of
+/// lanes (rows); even lanes travel +x, odd lanes −x, `travel` m each.
+pub fn swarm(p: &SwarmParams, seed: u64) -> Scenario {
+    let k = p.formations.max(1) as usize;
+    let m = p.per_formation.max(1) as usize;
+    let (a_f, b_f) = FormationSpec::default().size(m);
+    let rows = (k as f64).sqrt().ceil() as usize;
+    let cols = k.div_ceil(rows);
+    let pitch_x = 2.0 * a_f + p.spacing;
+    let pitch_y = 2.0 * b_f + p.spacing;
+    let mut groups = Vec::with_capacity(k);
+    let mut centres: Vec<Vec2> = Vec::with_capacity(2 * k);
+    for i in 0..k {
+        let (r, c) = (i / cols, i % cols);
+        let y = r as f64 * pitch_y;
+        let x0 = c as f64 * pitch_x;
+        let (from, to, heading) = if r % 2 == 0 {
+            (v2(x0, y), v2(x0 + p.travel, y), 0.0)
+        } else {
+            (v2(x0 + p.travel, y), v2(x0, y), 180.0)
+        };
+        centres.push(from);
+        centres.push(to);
+        groups.push(super::GroupSpec {
+            name: format!("f{i}"),
+            agents: None,
+            start: PoseSpec {
+                position: pt(from),
+                heading_deg: heading,
+            },
+            goal: GoalSpec {
+                position: pt(to),
+                heading_deg: heading,
+                radius: 0.05,
+            },
+            formation: None,
+            jitter: None,
+            robot: None,
+            planner: None,
+            method: None,
+            guidance: None,
+        });
+    }
+    let margin = a_f.max(b_f) + 1.5;
+    let min = [round(-a_f - margin), round(-b_f - margin)];
+    let max = [
+        round((cols - 1) as f64 * pitch_x + p.travel + a_f + margin),
+        round((rows - 1) as f64 * pitch_y + b_f + margin),
+    ];
+    // Posts: uniform in the field, clear of every start and goal ellipse
+    // (checked through a coarse grid of the centres) and of each other.
+    let area = (max[0] - min[0]) * (max[1] - min[1]);
+    let count = (p.density * area).round() as usize;
+    let keep = a_f.max(b_f) + 0.4;
+    let cell = 2.0 * keep;
+    let key = |q: Vec2| ((q.x / cell).floor() as i64, (q.y / cell).floor() as i64);
+    let mut bins: std::collections::BTreeMap<(i64, i64), Vec<Vec2>> = Default::default();
+    for &c in &centres {
+        bins.entry(key(c)).or_default().push(c);
+    }
+    let near = |bins: &std::collections::BTreeMap<(i64, i64), Vec<Vec2>>, q: Vec2, d: f64| {
+        let (kx, ky) = key(q);
+        (kx - 1..=kx + 1).any(|x| {
+            (ky - 1..=ky + 1).any(|y| {
+                bins.get(&(x, y))
+                    .is_some_and(|v| v.iter().any(|&o| (o - q).length() < d))
+            })
+        })
+    };
+    let mut rng = Rng::stream(seed, 7);
+    let mut posts: Vec<(Vec2, f64)> = Vec::with_capacity(count);
+    let mut post_bins: std::collections::BTreeMap<(i64, i64), Vec<Vec2>> = Default::default();
+    let mut tries = 0;
+    while posts.len() < count && tries < 20 * count.max(1) {
+        tries += 1;
+        let r = round(rng.range(0.15, 0.3));
+        let c = v2(
+            rng.range(min[0] + r + 0.5, max[0] - r - 0.5),
+            rng.range(min[1] + r + 0.5, max[1] - r - 0.5),
+        );
+        if near(&bins, c, keep + r) || near(&post_bins, c, 2.0 * 0.3 + 0.5) {
+            continue;
+        }
+        post_bins.entry(key(c)).or_default().push(c);
+        posts.push((c, r));
+    }
+    let obstacles = posts
+        .iter()
+        .map(|&(c, r)| ObstacleSpec::Circle {
+            center: pt(c),
+            radius: r,
+        })
+        .collect();
+    let mut sc = scenario(
+        "swarm",
+        format!(
+            "swarm: {k} formations x {m} agents in {rows} lanes of alternating direction, {} posts, {:.0} x {:.0} m field",
+            posts.len(),
+            max[0] - min[0],
+            max[1] - min[1]
+        ),
+        time_limit(p.travel * 1.5),
+        min,
+        max,
+        obstacles,
+        Vec2::ZERO,
+        0.0,
+        Vec2::ZERO,
+        0.0,
+    );
+    sc.start = None;
+    sc.goal = None;
+    sc.agents = m;
+    sc.guidance.mode = crate::guidance::GuidanceMode::None;
+    sc.groups = groups;
+    sc
+}
+
 /// A generator function: (NAME, VALUE) pairs, the seed and the vertex
 /// perturbation to a scenario.
 type BuildFn = fn(&[(String, String)], u64, Perturb) -> Result<Scenario, ScenarioError>;
@@ -591,6 +745,13 @@ pub const GENERATORS: &[Generator] = &[
         params: BottleneckParams::PARAMS,
         rules: BOTTLENECK_RULES,
         build: run::<BottleneckParams>,
+    },
+    Generator {
+        name: "swarm",
+        description: "K formations x M agents in lanes of alternating direction through a field of posts (formations, per_formation, spacing, travel, density)",
+        params: SwarmParams::PARAMS,
+        rules: SWARM_RULES,
+        build: run::<SwarmParams>,
     },
 ];
 

@@ -386,12 +386,12 @@ fn inherit_group_tables(text: &str) -> Option<toml::Value> {
     if let Some(toml::Value::Array(groups)) = doc.get_mut("groups") {
         for g in groups.iter_mut() {
             let toml::Value::Table(g) = g else { continue };
+            // A table the group leaves out stays out (it resolves to the
+            // top level's); one it writes gets the top level's other fields.
             for (k, v) in &top {
-                let merged = match g.remove(k) {
-                    Some(own) => merge_under(v.clone(), own),
-                    None => v.clone(),
-                };
-                g.insert(k.clone(), merged);
+                if let Some(own) = g.remove(k) {
+                    g.insert(k.clone(), merge_under(v.clone(), own));
+                }
             }
         }
     }
