@@ -7,7 +7,7 @@ use crate::BadInput;
 use anyhow::Context;
 use flockform::experiment::{self, RunRecord};
 use flockform::guidance::GuidanceMode;
-use flockform::methods::METHOD_NAMES;
+use flockform::methods::method_names;
 use flockform::render;
 use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::Path;
@@ -88,14 +88,14 @@ pub fn compare(
     if methods.is_empty() {
         return Err(bad(format!(
             "--methods is empty\n  hint: use some of: {}",
-            METHOD_NAMES.join(",")
+            method_names().join(",")
         )));
     }
     for m in methods {
-        if !METHOD_NAMES.contains(&m.as_str()) {
+        if flockform::methods::method(m).is_none() {
             return Err(bad(format!(
                 "unknown method `{m}` in --methods\n  hint: use some of: {}",
-                METHOD_NAMES.join(",")
+                method_names().join(",")
             )));
         }
     }

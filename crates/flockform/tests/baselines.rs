@@ -56,7 +56,7 @@ fn olfati_saber_crosses_the_open_field() {
 #[test]
 fn baselines_are_registered_with_default_speeds() {
     for m in ["boids", "olfati-saber"] {
-        assert!(flockform::methods::METHOD_NAMES.contains(&m));
+        assert!(flockform::methods::method(m).is_some());
         let sc = scenario_with("open-field", m, 1);
         assert_eq!(scenario::speeds(&sc), (0.07, 0.075));
         assert_eq!(sc.build().groups()[0].method.agent_speed(), 0.075);

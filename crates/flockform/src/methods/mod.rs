@@ -127,5 +127,122 @@ pub(crate) fn update_parked(parked: &mut bool, dist: Real, goal_radius: Real, st
     }
 }
 
-/// Names of the methods this build provides.
-pub const METHOD_NAMES: &[&str] = &["mdrrf-ls", "mdrrf-cc", "frf", "boids", "olfati-saber"];
+/// What every method's constructor is given: one group's agents, frame,
+/// speeds and each method's parameter table (a method reads its own).
+pub struct MethodArgs<'a> {
+    /// Agents in the group.
+    pub agents: usize,
+    /// Nominal semi-axes (a_f, b_f), m.
+    pub size: (Real, Real),
+    /// Start pose of the formation.
+    pub start: Pose,
+    /// Goal pose of the formation.
+    pub goal: Pose,
+    /// Formation speed v_f and agent speed v_a, m/s.
+    pub speeds: (Real, Real),
+    /// The formation's drive (goal approach, turn limits).
+    pub drive: &'a drive::DriveParams,
+    /// Each agent's goal point, m (methods without a frame steer to these).
+    pub goals: &'a [Vec2],
+    /// Goal circle radius, m.
+    pub goal_radius: Real,
+    /// MDRRF constants.
+    pub mdrrf: &'a MdrrfParams,
+    /// Boids parameters.
+    pub boids: &'a boids::BoidsParams,
+    /// Olfati-Saber parameters.
+    pub olfati_saber: &'a olfati_saber::OlfatiSaberParams,
+}
+
+/// One method of this build: how scenario files and the CLI name it, its
+/// default speeds, and its constructor. Adding a method is one entry in
+/// [`METHODS`] (plus its module and, if it has one, its parameter table).
+pub struct MethodInfo {
+    /// Name as scenario files and the CLI spell it.
+    pub name: &'static str,
+    /// Default (formation, agent) speeds, m/s (the paper's values).
+    pub default_speeds: (Real, Real),
+    /// Builds the method for one group.
+    pub build: fn(&MethodArgs<'_>) -> Box<dyn GroupMethod>,
+}
+
+fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
+    Box::new(Mdrrf::new(
+        mode,
+        a.agents,
+        a.size.0,
+        a.size.1,
+        a.start,
+        a.goal,
+        a.speeds.0,
+        a.speeds.1,
+        a.drive.clone(),
+        a.mdrrf.clone(),
+    ))
+}
+
+/// Every method this build provides, in the order `compare` lists them.
+/// Boids and Olfati-Saber have no formation of their own; they use the
+/// FRF/CC speeds so that their agents are as fast as FRF's.
+pub const METHODS: &[MethodInfo] = &[
+    MethodInfo {
+        name: "mdrrf-ls",
+        default_speeds: (0.11, 0.117),
+        build: |a| build_mdrrf(BoundaryMode::LsFit, a),
+    },
+    MethodInfo {
+        name: "mdrrf-cc",
+        default_speeds: (0.07, 0.075),
+        build: |a| build_mdrrf(BoundaryMode::Spline, a),
+    },
+    MethodInfo {
+        name: "frf",
+        default_speeds: (0.07, 0.075),
+        build: |a| {
+            Box::new(Frf::new(
+                a.agents,
+                a.size.0,
+                a.size.1,
+                a.start,
+                a.goal,
+                a.speeds.0,
+                a.speeds.1,
+                a.drive.clone(),
+            ))
+        },
+    },
+    MethodInfo {
+        name: "boids",
+        default_speeds: (0.07, 0.075),
+        build: |a| {
+            Box::new(Boids::new(
+                a.boids.clone(),
+                a.goals.to_vec(),
+                a.goal_radius,
+                a.speeds.1,
+            ))
+        },
+    },
+    MethodInfo {
+        name: "olfati-saber",
+        default_speeds: (0.07, 0.075),
+        build: |a| {
+            Box::new(OlfatiSaber::new(
+                a.olfati_saber.clone(),
+                a.goals.to_vec(),
+                a.goal_radius,
+                a.speeds.1,
+            ))
+        },
+    },
+];
+
+/// The method called `name`, if this build has it.
+pub fn method(name: &str) -> Option<&'static MethodInfo> {
+    METHODS.iter().find(|m| m.name == name)
+}
+
+/// Names of the methods this build provides, in [`METHODS`] order.
+pub fn method_names() -> Vec<&'static str> {
+    METHODS.iter().map(|m| m.name).collect()
+}

@@ -18,9 +18,7 @@ use crate::geometry::polygon_area;
 use crate::guidance::{ClearanceGrid, GuidanceMode, NoRoute, RouteGuide, SearchSpec};
 use crate::math::{Aabb, Pose, Real, Vec2, rotate, v2};
 use crate::methods::drive::DriveParams;
-use crate::methods::{
-    Boids, BoundaryMode, Frf, GroupMethod, METHOD_NAMES, Mdrrf, OlfatiSaber, frf::nominal_layout,
-};
+use crate::methods::{GroupMethod, MethodArgs, frf::nominal_layout, method_names};
 use crate::rng::Rng;
 use crate::sim::{Group, SimConfig, SimSetup, Simulation};
 use crate::world::{Obstacle, World};
@@ -835,11 +833,11 @@ fn validate_group(
     c.range("planner.swept_margin", p.swept_margin, 0.0, 0.1, true);
     c.range("planner.settle_radius", p.settle_radius, 0.0, 0.1, true);
     let m = &g.method;
-    if !METHOD_NAMES.contains(&m.name.as_str()) {
+    if crate::methods::method(&m.name).is_none() {
         c.push(
             "method.name",
             format!("unknown method `{}`", m.name),
-            format!("use one of: {}", METHOD_NAMES.join(", ")),
+            format!("use one of: {}", method_names().join(", ")),
         );
     }
     let (vf, va) = g.speeds();
@@ -1685,45 +1683,24 @@ impl ResolvedGroup {
     /// The group method of a (validated) group; `goals` are the agents'
     /// goal points (boids and Olfati-Saber steer each agent to its own).
     fn make_method(&self, start: Pose, goal: Pose, goals: &[Vec2]) -> Box<dyn GroupMethod> {
-        let (vf, va) = self.speeds();
-        let drive: DriveParams = self.drive();
-        let n = self.agents;
-        let (a_f, b_f) = self.size();
         let m = &self.method;
-        let mode = match m.name.as_str() {
-            "mdrrf-ls" => BoundaryMode::LsFit,
-            "mdrrf-cc" => BoundaryMode::Spline,
-            "boids" => {
-                return Box::new(Boids::new(
-                    m.boids.clone(),
-                    goals.to_vec(),
-                    self.goal.radius,
-                    va,
-                ));
-            }
-            "olfati-saber" => {
-                return Box::new(OlfatiSaber::new(
-                    m.olfati_saber.clone(),
-                    goals.to_vec(),
-                    self.goal.radius,
-                    va,
-                ));
-            }
-            // Validation admits only METHOD_NAMES; FRF is the remaining one.
-            _ => return Box::new(Frf::new(n, a_f, b_f, start, goal, vf, va, drive)),
-        };
-        Box::new(Mdrrf::new(
-            mode,
-            n,
-            a_f,
-            b_f,
+        let drive = self.drive();
+        let args = MethodArgs {
+            agents: self.agents,
+            size: self.size(),
             start,
             goal,
-            vf,
-            va,
-            drive,
-            m.mdrrf.clone(),
-        ))
+            speeds: self.speeds(),
+            drive: &drive,
+            goals,
+            goal_radius: self.goal.radius,
+            mdrrf: &m.mdrrf,
+            boids: &m.boids,
+            olfati_saber: &m.olfati_saber,
+        };
+        // Validation admits only registered names; FRF stands in otherwise.
+        let info = crate::methods::method(&m.name).unwrap_or(&crate::methods::METHODS[2]);
+        (info.build)(&args)
     }
 }
 

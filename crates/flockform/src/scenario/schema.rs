@@ -318,7 +318,7 @@ impl Default for JitterSpec {
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MethodSpec {
-    /// Method name: one of [`crate::methods::METHOD_NAMES`]. Default "mdrrf-ls".
+    /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
     #[serde(default = "default_method")]
     pub name: String,
     /// Formation speed v_f, m/s. Default per method: 0.11 for `mdrrf-ls`,
@@ -364,9 +364,8 @@ impl Default for MethodSpec {
 /// Default (formation, agent) speeds of a method, m/s (the paper's values).
 /// Boids and Olfati-Saber have no formation of their own; they use the
 /// FRF/CC speeds so that their agents are as fast as FRF's.
+/// (The values live in [`crate::methods::METHODS`]; an unknown name gets
+/// the FRF speeds.)
 pub fn default_speeds(method: &str) -> (f64, f64) {
-    match method {
-        "mdrrf-ls" => (0.11, 0.117),
-        _ => (0.07, 0.075),
-    }
+    crate::methods::method(method).map_or((0.07, 0.075), |m| m.default_speeds)
 }
