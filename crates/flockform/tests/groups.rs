@@ -235,3 +235,42 @@ fn formation_size_follows_the_agent_count() {
     assert!(problems.is_empty(), "{problems:?}");
     assert!(sc.groups()[0].drive().psi_rate_max < 0.05 * 0.25);
 }
+
+/// `compare` aggregates per group: one `group gK: …` row per group metric.
+#[test]
+fn compare_tables_have_rows_per_group() {
+    use flockform::experiment;
+    let text = format!(
+        r#"{FIELD}
+[[groups]]
+start = {{ position = [-5.0, 0.0] }}
+goal = {{ position = [-1.0, 0.0] }}
+[[groups]]
+start = {{ position = [5.0, 4.0], heading_deg = 180.0 }}
+goal = {{ position = [1.0, 4.0], heading_deg = 180.0 }}
+"#
+    );
+    let base = parse(&text);
+    let methods = vec!["frf".to_string()];
+    let runs = experiment::compare(
+        &methods,
+        &[1, 2],
+        |m, s| {
+            base.clone().with(&scenario::Overrides {
+                method: Some(m.into()),
+                seed: Some(s),
+                ..Default::default()
+            })
+        },
+        || {},
+    );
+    assert!(runs.iter().all(|r| r.metrics.groups.len() == 2));
+    assert!(runs.iter().all(|r| r.metrics.groups[1].method == "frf"));
+    let table = experiment::aggregate(&methods, &runs);
+    let row = |key: &str| table.rows.iter().find(|r| r.0 == key).map(|r| r.2[0].n);
+    assert_eq!(row("g0.arrival_fraction"), Some(2));
+    assert_eq!(row("g1.agent_agent_collisions"), Some(2));
+    assert!(table.to_markdown().contains("group g1: arrival fraction"));
+    let v = experiment::metric_value(&runs[0].metrics, "g1.arrival_fraction").unwrap();
+    assert_eq!(v, runs[0].metrics.groups[1].arrival_fraction);
+}
