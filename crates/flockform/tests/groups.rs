@@ -40,15 +40,18 @@ fn one_group_entry_means_the_same_as_a_single_group_file() {
     assert_eq!(a.poses().len(), 6);
 }
 
-/// Every built-in still reads as one group with its own start and goal.
+/// Every built-in but the multi-group ones reads as one group with its own
+/// start and goal.
 #[test]
 fn built_ins_are_single_group_scenarios() {
     for info in scenario::catalog() {
         let (sc, _) = scenario::load(info.name).unwrap();
         let groups = sc.groups();
-        if info.name == "swarm" {
-            assert_eq!(groups.len(), 8);
-            assert!(sc.start.is_none());
+        if !sc.groups.is_empty() {
+            // The multi-group built-ins.
+            assert!(["swarm", "crossing"].contains(&info.name), "{}", info.name);
+            assert_eq!(groups.len(), sc.groups.len());
+            assert!(sc.start.is_none() && sc.goal.is_none());
             continue;
         }
         assert_eq!(groups.len(), 1, "{}", info.name);

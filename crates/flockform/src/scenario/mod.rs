@@ -49,6 +49,10 @@ pub const BUILTINS: &[Builtin] = &[
         name: "hairpin",
         source: include_str!("../../../../scenarios/hairpin.toml"),
     },
+    Builtin {
+        name: "crossing",
+        source: include_str!("../../../../scenarios/crossing.toml"),
+    },
 ];
 
 /// Name of the default built-in scenario.
