@@ -43,7 +43,8 @@ struct Cli {
 #[derive(Subcommand)]
 enum Command {
     /// Run a scenario; write trajectory, summary, metrics, events and recording,
-    /// then draw the sheet, snapshot, plots, GIF and replay page (see README).
+    /// then draw the sheet, snapshot, plots, GIF and replay page (see README;
+    /// `--outputs` chooses).
     Run {
         /// A scenario file, or the name of a built-in scenario (default: tunnel).
         scenario: Option<String>,
@@ -74,9 +75,21 @@ enum Command {
         /// Worker threads for the parallel step (default: all cores; results are identical).
         #[arg(long)]
         threads: Option<usize>,
-        /// Record a replay frame every N steps (trajectory.csv always has every step).
-        #[arg(long, default_value_t = 2, value_parser = clap::value_parser!(u64).range(1..))]
-        record_every: u64,
+        /// Record a frame (recording.jsonl, and what the pictures are drawn from)
+        /// every N steps (default: every 1 s of simulated time; trajectory.csv
+        /// always has every step).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        record_every: Option<u64>,
+        /// What to write, comma-separated: trajectory, timeseries, events,
+        /// recording, sheet, snapshot, plots, gif, replay, summary, or all
+        /// (the default). summary.json and scenario.toml are always written.
+        #[arg(
+            long,
+            value_name = "LIST",
+            value_delimiter = ',',
+            default_value = "all"
+        )]
+        outputs: Vec<String>,
         /// Draw pictures, the GIF and the replay page after the run (the default).
         #[arg(long, overrides_with = "no_render")]
         render: bool,
@@ -88,8 +101,18 @@ enum Command {
     },
     /// Draw the pictures, GIF, plots and replay page of a finished run.
     Render {
-        /// A folder written by `flockform run` (holds scenario.toml and recording.json).
+        /// A folder written by `flockform run` (holds scenario.toml and
+        /// recording.jsonl, or an older recording.json).
         run_dir: PathBuf,
+        /// Pictures to draw, comma-separated: sheet, snapshot, plots, gif,
+        /// replay, or all (the default).
+        #[arg(
+            long,
+            value_name = "LIST",
+            value_delimiter = ',',
+            default_value = "all"
+        )]
+        outputs: Vec<String>,
         #[command(flatten)]
         draw: output::DrawArgs,
     },
@@ -306,6 +329,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             out,
             threads,
             record_every,
+            outputs,
             render,
             no_render,
             draw,
@@ -323,8 +347,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 },
                 perturb,
             )?;
-            let drawing = render || !no_render;
-            if drawing {
+            let mut outputs = output::Outputs::parse(&outputs, output::OUTPUT_NAMES, "--outputs")?;
+            if no_render && !render {
+                outputs.pictures = flockform::render::Pictures::NONE;
+            }
+            outputs.pictures.gif &= !draw.no_gif;
+            if outputs.pictures.any() {
                 draw.check()?;
             }
             set_threads(threads)?;
@@ -334,13 +362,28 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     sc.name, sc.method.name, sc.seed
                 ))
             });
-            output::run_and_write(&sc, &out, record_every)?;
-            if drawing {
-                output::draw(&out, &draw)?;
+            let every = record_every
+                .unwrap_or_else(|| ((output::RECORD_INTERVAL_S / sc.dt).round() as u64).max(1));
+            let rec = output::run_and_write(&sc, &out, every, &outputs)?;
+            if outputs.pictures.any() {
+                let drawn = output::draw(&out, &draw, outputs.pictures, rec.as_deref());
+                if !outputs.recording
+                    && let Some(tmp) = &rec
+                {
+                    let _ = std::fs::remove_file(tmp);
+                }
+                drawn?;
             }
             Ok(())
         }
-        Command::Render { run_dir, draw } => output::draw(&run_dir, &draw),
+        Command::Render {
+            run_dir,
+            outputs,
+            draw,
+        } => {
+            let o = output::Outputs::parse(&outputs, output::PICTURE_NAMES, "--outputs")?;
+            output::draw(&run_dir, &draw, o.pictures, None)
+        }
         Command::Compare {
             scenario,
             methods,

@@ -1,46 +1,199 @@
-//! Runs a scenario and writes its files.
+//! Runs a scenario and writes its files, streaming: trajectory rows,
+//! time-series rows and recording frames go to disk as the run produces
+//! them, and the pictures are drawn afterwards in one pass over the
+//! recording file, so memory stays flat however long the run.
 
 use anyhow::Context;
+use flockform::output::recording::{FrameSource, RecordingFile, RecordingWriter};
+use flockform::output::trajectory::TrajectoryWriter;
+use flockform::render::Pictures;
 use flockform::scenario::{self, Scenario};
 use flockform::sim::Simulation;
 use serde_json::json;
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
-/// Runs `sc` and writes trajectory.csv (every step), recording.json (every
-/// `every` steps and the last), summary.json, events.json and scenario.toml
-/// into `out`, then prints a short summary.
-pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()> {
+/// Simulated time between recorded frames when `--record-every` is not
+/// given, s.
+pub const RECORD_INTERVAL_S: f64 = 1.0;
+
+/// What `run` writes (`summary.json` and `scenario.toml` always).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Outputs {
+    /// `trajectory.csv`.
+    pub trajectory: bool,
+    /// `timeseries.csv`.
+    pub timeseries: bool,
+    /// `events.json`.
+    pub events: bool,
+    /// `recording.jsonl`.
+    pub recording: bool,
+    /// The pictures.
+    pub pictures: Pictures,
+}
+
+/// Every name `--outputs` takes, in the order the help lists them.
+pub const OUTPUT_NAMES: &[&str] = &[
+    "trajectory",
+    "timeseries",
+    "events",
+    "recording",
+    "sheet",
+    "snapshot",
+    "plots",
+    "gif",
+    "replay",
+    "summary",
+];
+
+/// The names `render --outputs` takes.
+pub const PICTURE_NAMES: &[&str] = &["sheet", "snapshot", "plots", "gif", "replay"];
+
+impl Default for Outputs {
+    fn default() -> Self {
+        Self {
+            trajectory: true,
+            timeseries: true,
+            events: true,
+            recording: true,
+            pictures: Pictures::default(),
+        }
+    }
+}
+
+impl Outputs {
+    /// Nothing but the summary.
+    pub const NONE: Outputs = Outputs {
+        trajectory: false,
+        timeseries: false,
+        events: false,
+        recording: false,
+        pictures: Pictures::NONE,
+    };
+
+    /// Parses `--outputs` names (`all` for every one); `allowed` lists the
+    /// names this command takes.
+    pub fn parse(names: &[String], allowed: &[&str], flag: &str) -> anyhow::Result<Outputs> {
+        let mut o = Outputs::NONE;
+        for raw in names {
+            let name = raw.trim();
+            if name == "all" {
+                o = Outputs::default();
+                continue;
+            }
+            if !allowed.contains(&name) {
+                return Err(anyhow::Error::new(crate::BadInput(format!(
+                    "{flag}: `{name}` is not an output\n  hint: give a comma-separated list of {} (or all)",
+                    allowed.join(", ")
+                ))));
+            }
+            match name {
+                "trajectory" => o.trajectory = true,
+                "timeseries" => o.timeseries = true,
+                "events" => o.events = true,
+                "recording" => o.recording = true,
+                "sheet" => o.pictures.sheet = true,
+                "snapshot" => o.pictures.snapshot = true,
+                "plots" => o.pictures.plots = true,
+                "gif" => o.pictures.gif = true,
+                "replay" => o.pictures.replay = true,
+                _ => {} // summary: always written
+            }
+        }
+        Ok(o)
+    }
+}
+
+/// Runs `sc` and writes into `out`, as `outputs` asks: trajectory.csv
+/// (every step), timeseries.csv, recording.jsonl (every `every` steps and
+/// the last), events.json, and always summary.json and scenario.toml; then
+/// prints a short summary. When pictures are asked for but the recording
+/// is not, the recording is written to a temporary file in `out` that
+/// [`draw`] removes. Returns the recording's path, if one was written.
+pub fn run_and_write(
+    sc: &Scenario,
+    out: &Path,
+    every: u64,
+    outputs: &Outputs,
+) -> anyhow::Result<Option<PathBuf>> {
     let every = every.max(1);
     prepare_out_dir(out)?;
     let wall = std::time::Instant::now();
     let mut sim = sc.build();
-    let mut rec = sim.new_recording(every);
     let mut collector = flockform::metrics::MetricsCollector::default();
     let total = (sc.time_limit / sc.dt).ceil() as u64;
     let bar = progress(total, "steps");
-    let traj = out.join("trajectory.csv");
-    let file =
-        std::fs::File::create(&traj).with_context(|| format!("creating {}", traj.display()))?;
-    let mut w = std::io::BufWriter::new(file);
-    writeln!(w, "t,agent,x,y,heading,v,omega")?;
-    let mut write_err = None;
+    let create = |name: &str| -> anyhow::Result<(PathBuf, std::io::BufWriter<std::fs::File>)> {
+        let path = out.join(name);
+        let f =
+            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
+        Ok((path, std::io::BufWriter::with_capacity(1 << 16, f)))
+    };
+    let mut traj = match outputs.trajectory {
+        true => {
+            let (path, w) = create("trajectory.csv")?;
+            let t = TrajectoryWriter::new(w, &sim)
+                .with_context(|| format!("writing {}", path.display()))?;
+            Some((t, path))
+        }
+        false => None,
+    };
+    let groups = sim.groups().len();
+    let mut series = match outputs.timeseries {
+        true => {
+            let (path, mut w) = create("timeseries.csv")?;
+            writeln!(w, "{}", flockform::metrics::TimeSeries::csv_header(groups))
+                .with_context(|| format!("writing {}", path.display()))?;
+            Some((w, path, String::new()))
+        }
+        false => None,
+    };
+    let rec_name = if outputs.recording {
+        "recording.jsonl"
+    } else {
+        TEMP_RECORDING
+    };
+    let mut rec = match outputs.recording || outputs.pictures.any() {
+        true => {
+            let (path, w) = create(rec_name)?;
+            let r = RecordingWriter::new(w, &sim.new_recording(every))
+                .with_context(|| format!("writing {}", path.display()))?;
+            Some((r, path))
+        }
+        false => None,
+    };
+    let mut write_err: Option<anyhow::Error> = None;
     let reason = sim.run(|s: &Simulation| {
         collector.observe(s);
-        let t = s.time();
-        for (i, ((p, v), om)) in s
-            .poses()
-            .iter()
-            .zip(s.speeds())
-            .zip(s.turn_rates())
-            .enumerate()
-        {
-            if let Err(e) = writeln!(w, "{t},{i},{},{},{},{v},{om}", p.p.x, p.p.y, p.theta) {
-                write_err.get_or_insert(e);
-            }
+        if write_err.is_some() {
+            return;
         }
-        if s.steps() % every == 0 {
-            rec.frames.push(s.frame());
+        let r = (|| -> anyhow::Result<()> {
+            if let Some((w, path, line)) = series.as_mut() {
+                line.clear();
+                for row in collector.drain_series() {
+                    flockform::metrics::TimeSeries::push_csv_row(line, &row, groups);
+                }
+                w.write_all(line.as_bytes())
+                    .with_context(|| format!("writing {}", path.display()))?;
+            } else {
+                collector.drain_series().for_each(drop);
+            }
+            if let Some((t, path)) = traj.as_mut() {
+                t.write_step(s)
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            if let Some((r, path)) = rec.as_mut()
+                && s.steps() % every == 0
+            {
+                r.new_routes(s)
+                    .and_then(|()| r.frame(&s.frame()))
+                    .with_context(|| format!("writing {}", path.display()))?;
+            }
+            Ok(())
+        })();
+        if let Err(e) = r {
+            write_err = Some(e);
         }
         if s.steps() % 50 == 0 {
             bar.set_position(s.steps());
@@ -48,15 +201,27 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     });
     bar.finish_and_clear();
     if let Some(e) = write_err {
-        return Err(anyhow::Error::new(e).context(format!("writing {}", traj.display())));
+        return Err(e);
     }
-    w.flush()
-        .with_context(|| format!("writing {}", traj.display()))?;
-    if rec.frames.last().is_none_or(|f| f.step != sim.steps()) {
-        rec.frames.push(sim.frame());
+    if let Some((t, path)) = traj {
+        t.finish()
+            .with_context(|| format!("writing {}", path.display()))?;
     }
-    // Routes re-planned during the run join the first one.
-    rec.routes = sim.routes();
+    let rec_path = match rec {
+        Some((mut r, path)) => {
+            let more = || -> std::io::Result<()> {
+                // The last state is always a frame; routes planned since the last one first.
+                r.new_routes(&sim)?;
+                if r.last_step() != Some(sim.steps()) {
+                    r.frame(&sim.frame())?;
+                }
+                r.finish().map(drop)
+            };
+            more().with_context(|| format!("writing {}", path.display()))?;
+            Some(path)
+        }
+        None => None,
+    };
     let wall_s = wall.elapsed().as_secs_f64();
 
     let c = sim.counters();
@@ -113,18 +278,27 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
     // Per agent: arrival times (null: not arrived) and the lost agents.
     summary["arrival_times_s"] = serde_json::to_value(collector.arrival_times())?;
     summary["lost_agents"] = serde_json::to_value(collector.lost_agents())?;
-    write_file(&out.join("timeseries.csv"), &collector.series().to_csv())?;
+    if let Some((mut w, path, mut line)) = series {
+        // `finish` may add the last observation's row.
+        line.clear();
+        for row in collector.drain_series() {
+            flockform::metrics::TimeSeries::push_csv_row(&mut line, &row, groups);
+        }
+        w.write_all(line.as_bytes())
+            .and_then(|()| w.flush())
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     write_file(
         &out.join("summary.json"),
         &serde_json::to_string_pretty(&summary)?,
     )?;
-    write_file(&out.join("recording.json"), &serde_json::to_string(&rec)?)?;
     write_file(&out.join("scenario.toml"), &sc.to_toml())?;
-    let events: Vec<_> = sim.events().to_vec();
-    write_file(
-        &out.join("events.json"),
-        &serde_json::to_string_pretty(&events)?,
-    )?;
+    if outputs.events {
+        write_file(
+            &out.join("events.json"),
+            &serde_json::to_string_pretty(sim.events())?,
+        )?;
+    }
 
     say!(
         "{} with {} on seed {}: {} of {} agents arrived",
@@ -154,8 +328,12 @@ pub fn run_and_write(sc: &Scenario, out: &Path, every: u64) -> anyhow::Result<()
         ),
     }
     say!("  wrote {}", out.display());
-    Ok(())
+    Ok(rec_path)
 }
+
+/// Where the recording goes when pictures are drawn but the recording is
+/// not kept (removed after drawing).
+pub const TEMP_RECORDING: &str = ".recording.jsonl.tmp";
 
 /// Files a run folder may hold from an earlier run: removed before a new
 /// run writes, so a folder never mixes two runs.
@@ -165,6 +343,8 @@ const RUN_FILES: &[&str] = &[
     "summary.json",
     "events.json",
     "recording.json",
+    "recording.jsonl",
+    TEMP_RECORDING,
     "scenario.toml",
     "snapshot.svg",
     "snapshot.png",
@@ -268,38 +448,77 @@ impl DrawArgs {
 /// Most `--times` one sheet draws.
 const MAX_TIMES: usize = 48;
 
-/// Largest `recording.json` `render` reads, bytes (2 GiB).
+/// Largest older-format `recording.json` `render` reads, bytes (2 GiB; it
+/// is read whole).
 const MAX_RECORDING_BYTES: u64 = 2 << 30;
 
-/// Loads a run folder and draws everything into it; names the files.
-pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
+/// Loads a run folder and draws the pictures `pictures` into it; names the
+/// files. `recording` is the recording to draw from (default: the folder's
+/// `recording.jsonl`, or an older `recording.json`).
+pub fn draw(
+    dir: &Path,
+    args: &DrawArgs,
+    pictures: Pictures,
+    recording: Option<&Path>,
+) -> anyhow::Result<()> {
     let bad = |m: String| anyhow::Error::new(crate::BadInput(m));
     args.check()?;
     let sc_path = dir.join("scenario.toml");
-    let rec_path = dir.join("recording.json");
-    let hint = "hint: give a folder written by `flockform run`";
+    let hint =
+        "hint: give a folder written by `flockform run` (with the recording among its --outputs)";
     let text = scenario::read_text(&sc_path, scenario::MAX_SCENARIO_BYTES)
         .map_err(|e| bad(format!("{}: cannot read: {e}\n  {hint}", sc_path.display())))?;
     let label = sc_path.display().to_string();
     let sc = scenario::parse(&text, &label).map_err(|e| bad(e.to_string()))?;
-    let rec_text = scenario::read_text(&rec_path, MAX_RECORDING_BYTES).map_err(|e| {
-        bad(format!(
-            "{}: cannot read: {e}\n  {hint}",
-            rec_path.display()
-        ))
-    })?;
-    let rec: flockform::sim::record::Recording = serde_json::from_str(&rec_text).map_err(|e| {
-        bad(format!(
-            "{}:{}:{}: not a flockform recording: {e}\n  {hint}",
-            rec_path.display(),
-            e.line(),
-            e.column()
-        ))
-    })?;
-    if rec.frames.is_empty()
-        || rec.goals.len() != sc.agents
-        || rec.frames.iter().any(|f| f.agents.len() != sc.agents)
-    {
+    let jsonl = dir.join("recording.jsonl");
+    let old = dir.join("recording.json");
+    let rec_path = match recording {
+        Some(p) => p.to_path_buf(),
+        None if !jsonl.exists() && old.exists() => old.clone(),
+        None => jsonl,
+    };
+    let mut older: Option<flockform::sim::record::Recording> = None;
+    let mut file: Option<RecordingFile> = None;
+    if rec_path == old {
+        // The format before recordings streamed: one JSON object, read whole.
+        let rec_text = scenario::read_text(&rec_path, MAX_RECORDING_BYTES).map_err(|e| {
+            bad(format!(
+                "{}: cannot read: {e}\n  {hint}",
+                rec_path.display()
+            ))
+        })?;
+        older = Some(serde_json::from_str(&rec_text).map_err(|e| {
+            bad(format!(
+                "{}:{}:{}: not a flockform recording: {e}\n  {hint}",
+                rec_path.display(),
+                e.line(),
+                e.column()
+            ))
+        })?);
+    } else {
+        if !rec_path.is_file() {
+            return Err(bad(format!(
+                "{}: cannot read: no such file\n  {hint}",
+                rec_path.display()
+            )));
+        }
+        file = Some(RecordingFile::open(&rec_path).map_err(|e| bad(format!("{e}\n  {hint}")))?);
+    }
+    let mut mem;
+    let src: &mut dyn FrameSource = match (&mut file, &older) {
+        (Some(f), _) => f,
+        (None, Some(r)) => {
+            mem = flockform::output::recording::MemorySource::new(r);
+            &mut mem
+        }
+        (None, None) => unreachable!("one recording was read"),
+    };
+    let header = src.header();
+    let agents_ok = match &older {
+        Some(r) => r.frames.iter().all(|f| f.agents.len() == sc.agents),
+        None => true, // every frame was checked against the header
+    };
+    if src.frame_count() == 0 || header.goals.len() != sc.agents || !agents_ok {
         return Err(bad(format!(
             "{}: the recording does not match {} ({} agents)\n  {hint}",
             rec_path.display(),
@@ -307,7 +526,7 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
             sc.agents
         )));
     }
-    let end = rec.frames.last().map_or(0.0, |f| f.t);
+    let end = src.span().map_or(0.0, |s| s.1);
     if let Some(t) = args
         .times
         .as_ref()
@@ -330,16 +549,21 @@ pub fn draw(dir: &Path, args: &DrawArgs) -> anyhow::Result<()> {
     }
     opts.gif.fps = args.fps;
     opts.gif.width = args.gif_width;
-    opts.skip_gif = args.no_gif;
+    opts.pictures = pictures;
+    opts.pictures.gif &= !args.no_gif;
     opts.html.title = format!("{} — {} — seed {}", sc.name, sc.method.name, sc.seed);
     opts.sheet.title = Some(format!(
         "{} - {} - seed {} - {} agents",
         sc.name, sc.method.name, sc.seed, sc.agents
     ));
     let clock = std::time::Instant::now();
-    let files = flockform::render::render_run(&world, &rec, dir, &opts)?;
-    say!("  picture: {}", files.sheet_png.display());
-    say!("  replay:  {}", files.html.display());
+    let files = flockform::render::render_source(&world, src, dir, &opts)?;
+    if let Some(p) = &files.sheet_png {
+        say!("  picture: {}", p.display());
+    }
+    if let Some(p) = &files.html {
+        say!("  replay:  {}", p.display());
+    }
     if let Some(g) = &files.gif {
         say!("  animation: {}", g.display());
     }

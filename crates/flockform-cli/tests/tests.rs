@@ -265,7 +265,7 @@ fn open_field_run_arrives_and_is_reproducible() {
     assert!(summary["time_to_goal_s"].as_f64().is_some());
     let traj = std::fs::read(a.join("trajectory.csv")).unwrap();
     let header = traj.split(|&c| c == b'\n').next().unwrap();
-    assert_eq!(header, b"t,agent,x,y,heading,v,omega");
+    assert_eq!(header, b"t,agent,group,x,y,heading,v,omega");
     let rows = traj.iter().filter(|&&c| c == b'\n').count() - 1;
     assert_eq!(rows as u64, 15 * (summary["steps"].as_u64().unwrap() + 1));
 
@@ -390,10 +390,165 @@ fn run_draws_pictures_and_render_redraws_them() {
         std::fs::read(out.join("scenario.toml")).unwrap(),
     )
     .unwrap();
+    std::fs::write(empty.join("recording.jsonl"), "{ not json").unwrap();
+    let o = run(&["render", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("recording.jsonl:1:"), "{}", stderr(&o));
+    // A recording cut short (an interrupted run) says so.
+    let text = std::fs::read_to_string(out.join("recording.jsonl")).unwrap();
+    let cut: Vec<&str> = text.lines().collect();
+    std::fs::write(
+        empty.join("recording.jsonl"),
+        cut[..cut.len() - 1].join("\n"),
+    )
+    .unwrap();
+    let o = run(&["render", empty.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("closing line"), "{}", stderr(&o));
+    // An older run folder (one recording.json object) still renders.
+    let rec =
+        flockform::output::recording::RecordingFile::load(&out.join("recording.jsonl")).unwrap();
+    std::fs::remove_file(empty.join("recording.jsonl")).unwrap();
+    std::fs::write(
+        empty.join("recording.json"),
+        serde_json::to_string(&rec).unwrap(),
+    )
+    .unwrap();
+    let o = run(&["render", empty.to_str().unwrap(), "--outputs", "sheet"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(empty.join("sheet.png").exists() && !empty.join("run.gif").exists());
     std::fs::write(empty.join("recording.json"), "{ not json").unwrap();
     let o = run(&["render", empty.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("recording.json:1:"), "{}", stderr(&o));
+}
+
+/// The default run is the tunnel (15 agents, about 3,600 steps); it writes
+/// at most 5 MB in all, and every file it promises.
+#[test]
+fn default_run_is_the_tunnel_and_writes_at_most_5_mb() {
+    let dir = tempfile::tempdir().unwrap();
+    let o = run(&["run", "--out", dir.path().to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s = summary(dir.path());
+    assert_eq!(s["scenario"], "tunnel", "{s}");
+    assert_eq!(s["agents"], 15, "{s}");
+    let toml = std::fs::read_to_string(dir.path().join("scenario.toml")).unwrap();
+    assert!(toml.contains("kind = \"polygon\""), "{toml}");
+    let mut total = 0;
+    let mut names = Vec::new();
+    for e in std::fs::read_dir(dir.path()).unwrap() {
+        let e = e.unwrap();
+        total += e.metadata().unwrap().len();
+        names.push(e.file_name().to_string_lossy().into_owned());
+    }
+    names.sort();
+    assert!(total <= 5_000_000, "{total} bytes: {names:?}");
+    for f in [
+        "trajectory.csv",
+        "timeseries.csv",
+        "recording.jsonl",
+        "summary.json",
+        "events.json",
+        "scenario.toml",
+        "sheet.png",
+        "sheet.svg",
+        "snapshot.png",
+        "run.gif",
+        "replay.html",
+        "plot_order.svg",
+    ] {
+        assert!(names.iter().any(|n| n == f), "{f} missing: {names:?}");
+    }
+    assert_eq!(names.len(), 20, "{names:?}");
+    // Numbers at their precision: no position with more than 4 decimals.
+    let traj = std::fs::read_to_string(dir.path().join("trajectory.csv")).unwrap();
+    let row = traj.lines().nth(500).unwrap();
+    let x = row.split(',').nth(3).unwrap();
+    assert!(x.split_once('.').is_none_or(|(_, d)| d.len() <= 4), "{row}");
+}
+
+/// `--outputs` writes what it names (and summary.json and scenario.toml
+/// always); pictures without the recording leave no recording behind; a
+/// name it does not know is bad input; `render --outputs` redraws a subset.
+#[test]
+fn outputs_choose_what_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let files = |d: &Path| {
+        let mut v: Vec<String> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+            .collect();
+        v.sort();
+        v
+    };
+    let out = dir.path().join("a");
+    let args = |list: &str| {
+        [
+            "run",
+            "open-field",
+            "--agents",
+            "3",
+            "--outputs",
+            list,
+            "--out",
+        ]
+        .iter()
+        .map(|s| s.to_string())
+        .chain([out.display().to_string()])
+        .collect::<Vec<_>>()
+    };
+    let go = |list: &str| {
+        let a = args(list);
+        run(&a.iter().map(String::as_str).collect::<Vec<_>>())
+    };
+    let o = go("summary");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(files(&out), ["scenario.toml", "summary.json"]);
+    let o = go("trajectory,sheet");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files(&out),
+        [
+            "scenario.toml",
+            "sheet.png",
+            "sheet.svg",
+            "summary.json",
+            "trajectory.csv"
+        ]
+    );
+    let o = go("recording,replay,gif");
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(
+        files(&out),
+        [
+            "recording.jsonl",
+            "replay.html",
+            "run.gif",
+            "scenario.toml",
+            "summary.json"
+        ]
+    );
+    // Redraw a subset from the folder.
+    let o = run(&[
+        "render",
+        out.to_str().unwrap(),
+        "--outputs",
+        "snapshot,plots",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let f = files(&out);
+    assert!(f.contains(&"snapshot.png".to_string()) && f.contains(&"plot_order.svg".to_string()));
+    assert!(!f.contains(&"sheet.png".to_string()), "{f:?}");
+    for (cmd, list) in [("run", "trajectory,movie"), ("render", "trajectory")] {
+        let o = if cmd == "run" {
+            go(list)
+        } else {
+            run(&["render", out.to_str().unwrap(), "--outputs", list])
+        };
+        assert_eq!(o.status.code(), Some(2), "{cmd} {list}: {}", stderr(&o));
+        assert!(stderr(&o).contains("is not an output") && stderr(&o).contains("hint:"));
+    }
 }
 
 /// Runs `compare corridor ARGS --out OUT`, asserts it succeeded, and returns
@@ -533,23 +688,6 @@ fn summary(dir: &Path) -> serde_json::Value {
 }
 
 /// `flockform run` without a scenario runs the tunnel generator.
-#[test]
-fn default_scenario_is_the_tunnel() {
-    let dir = tempfile::tempdir().unwrap();
-    let o = run(&[
-        "run",
-        "--agents",
-        "3",
-        "--out",
-        dir.path().to_str().unwrap(),
-    ]);
-    assert!(o.status.success(), "{}", stderr(&o));
-    let s = summary(dir.path());
-    assert_eq!(s["scenario"], "tunnel", "{s}");
-    let toml = std::fs::read_to_string(dir.path().join("scenario.toml")).unwrap();
-    assert!(toml.contains("kind = \"polygon\""), "{toml}");
-}
-
 #[test]
 fn scenarios_lists_every_builtin_with_parameters() {
     let o = run(&["scenarios"]);
@@ -793,10 +931,10 @@ fn replay_of_a_real_run_matches_its_trajectory_in_chromium() {
         let r = rows.iter().find(|r| r[1] as usize == id).unwrap();
         let (x, y) = (d["x"].as_f64().unwrap(), d["y"].as_f64().unwrap());
         assert!(
-            (x - r[2]).abs() < 1e-3 && (y - r[3]).abs() < 1e-3,
+            (x - r[3]).abs() < 1e-3 && (y - r[4]).abs() < 1e-3,
             "agent {id}: drawn ({x}, {y}), csv ({}, {})",
-            r[2],
-            r[3]
+            r[3],
+            r[4]
         );
     }
 }

@@ -1,12 +1,13 @@
-//! Renders a finished run: reads `scenario.toml` and `recording.json` from a
+//! Renders a finished run: reads `scenario.toml` and `recording.jsonl` from a
 //! `flockform run --out DIR` folder and writes the snapshot, time-lapse
-//! sheet and replay next to them (no GIF unless `--gif`).
+//! sheet, plots and replay next to them (no GIF unless `--gif`), streaming
+//! the recording.
 //!
 //! `cargo run --release -p flockform --example render_scenario -- DIR [--gif]`
 
-use flockform::render::{RenderOptions, render_run};
+use flockform::output::recording::RecordingFile;
+use flockform::render::{RenderOptions, render_source};
 use flockform::scenario;
-use flockform::sim::record::Recording;
 use std::path::PathBuf;
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
@@ -16,13 +17,12 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let text = std::fs::read_to_string(dir.join("scenario.toml"))?;
     let sc = scenario::parse(&text, "scenario.toml")?;
     let world = scenario::build_world(&sc);
-    let rec: Recording =
-        serde_json::from_str(&std::fs::read_to_string(dir.join("recording.json"))?)?;
-    let opts = RenderOptions {
-        skip_gif: !gif,
-        ..RenderOptions::default()
-    };
-    let files = render_run(&world, &rec, &dir, &opts)?;
-    println!("{}", files.sheet_png.display());
+    let mut rec = RecordingFile::open(&dir.join("recording.jsonl"))?;
+    let mut opts = RenderOptions::default();
+    opts.pictures.gif = gif;
+    let files = render_source(&world, &mut rec, &dir, &opts)?;
+    for f in files.all() {
+        println!("{}", f.display());
+    }
     Ok(())
 }

@@ -12,6 +12,7 @@ pub mod guidance;
 pub mod math;
 pub mod methods;
 pub mod metrics;
+pub mod output;
 pub mod planner;
 pub mod render;
 pub mod rng;

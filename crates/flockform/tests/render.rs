@@ -3,7 +3,7 @@
 use flockform::guidance::RouteSample;
 use flockform::math::{Aabb, PI, Real, Vec2, v2};
 use flockform::render::*;
-use flockform::sim::record::{AgentSample, BoundaryKind, Frame, GroupSample, Recording};
+use flockform::sim::record::{AgentSample, BoundaryKind, Frame, GroupInfo, GroupSample, Recording};
 use flockform::world::{Obstacle, World};
 use std::path::Path;
 
@@ -81,6 +81,11 @@ fn recording() -> Recording {
         body: (0.12, 0.08),
         sensing: (0.3, 0.2),
         goals: vec![(v2(9.4, 2.5), 0.4); 3],
+        groups: vec![GroupInfo {
+            agents: 0..3,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        }],
         frames,
         // A first route, and a re-plan at t = 1.5 s with one more vertex.
         routes: vec![
@@ -293,6 +298,39 @@ fn sheet_has_six_captioned_panels_with_agents_in_place() {
     assert!(dark > 30, "caption pixels: {dark}");
 }
 
+/// Decodes a GIF into its frames as a viewer shows them (each frame's
+/// rectangle drawn over the last, transparent pixels kept): (canvas size,
+/// RGBA canvases, rectangles `[left, top, w, h]`, delays).
+#[allow(clippy::type_complexity)]
+fn decode_gif(bytes: &[u8]) -> ((u16, u16), Vec<Vec<u8>>, Vec<[u16; 4]>, Vec<u16>) {
+    let mut dopts = ::gif::DecodeOptions::new();
+    dopts.set_color_output(::gif::ColorOutput::RGBA);
+    let mut dec = dopts.read_info(bytes).unwrap();
+    let (w, h) = (dec.width(), dec.height());
+    let mut canvas = vec![0u8; w as usize * h as usize * 4];
+    let (mut shown, mut rects, mut delays) = (Vec::new(), Vec::new(), Vec::new());
+    while let Some(f) = dec.read_next_frame().unwrap() {
+        assert!(
+            f.left + f.width <= w && f.top + f.height <= h,
+            "frame inside the canvas"
+        );
+        for y in 0..f.height as usize {
+            for x in 0..f.width as usize {
+                let i = (y * f.width as usize + x) * 4;
+                if f.buffer[i + 3] == 0 {
+                    continue;
+                }
+                let j = ((y + f.top as usize) * w as usize + x + f.left as usize) * 4;
+                canvas[j..j + 4].copy_from_slice(&f.buffer[i..i + 4]);
+            }
+        }
+        shown.push(canvas.clone());
+        rects.push([f.left, f.top, f.width, f.height]);
+        delays.push(f.delay);
+    }
+    ((w, h), shown, rects, delays)
+}
+
 #[test]
 fn gif_has_one_frame_per_tick_at_the_requested_size() {
     let (w, rec) = (world(), recording());
@@ -307,43 +345,88 @@ fn gif_has_one_frame_per_tick_at_the_requested_size() {
     assert!((50..=51).contains(&n), "{n} frames for 4.9 s at 10 fps");
     let (gw, gh) = gif_size(&w, &opts);
     assert_eq!(gw, 320);
-    let mut dopts = ::gif::DecodeOptions::new();
-    dopts.set_color_output(::gif::ColorOutput::RGBA);
-    let mut dec = dopts.read_info(bytes.as_slice()).unwrap();
-    assert_eq!((dec.width(), dec.height()), (gw, gh));
+    let (size, shown, rects, delays) = decode_gif(&bytes);
+    assert_eq!(size, (gw, gh));
+    assert_eq!(shown.len(), n);
+    assert!(delays.iter().all(|&d| d == 10));
+    // The first frame is whole; the others hold only what changed.
+    assert_eq!(rects[0], [0, 0, gw, gh]);
+    let full = gw as u32 * gh as u32;
+    assert!(
+        rects[1..]
+            .iter()
+            .all(|r| (r[2] as u32 * r[3] as u32) < full)
+    );
     let view = View::fit(
         w.bounds(),
         [0.0, 0.0, gw as f32, gh as f32],
         opts.style.margin,
     );
-    let mut count = 0;
-    let mut first_ok = false;
-    while let Some(f) = dec.read_next_frame().unwrap() {
-        assert_eq!((f.width, f.height), (gw, gh));
-        assert_eq!(f.delay, 10);
-        if count == 0 {
-            let (x, y) = view.px(v2(7.0, 1.0));
-            let i = (y as usize * gw as usize + x as usize) * 4;
-            let c = &f.buffer[i..i + 3];
-            first_ok = (c[0] as i32 - 150).abs() < 8 && (c[1] as i32 - 150).abs() < 8;
-            let (x, y) = view.px(v2(1.0 - 0.06, 2.0));
-            let i = (y as usize * gw as usize + x as usize) * 4;
-            let c = &f.buffer[i..i + 3];
-            assert!(
-                c[2] > 150 && c[0] < 110,
-                "agent 0 in first GIF frame: {c:?}"
-            );
-        }
-        count += 1;
+    let at = |k: usize, p: Vec2| {
+        let (x, y) = view.px(p);
+        let i = (y as usize * gw as usize + x as usize) * 4;
+        [shown[k][i], shown[k][i + 1], shown[k][i + 2]]
+    };
+    let c = at(0, v2(7.0, 1.0));
+    assert!(
+        (c[0] as i32 - 150).abs() < 8 && (c[1] as i32 - 150).abs() < 8,
+        "obstacle grey in the first frame: {c:?}"
+    );
+    // Agent 0 where each frame puts it, the obstacle still there.
+    for k in [0, 10, 25, n - 1] {
+        let fi = frame_at(&rec, gif_times(&rec, &opts)[k]);
+        let a = &rec.frames[fi].agents[0];
+        let c = at(k, v2(a.x - 0.06, a.y));
+        assert!(c[2] > 150 && c[0] < 110, "agent 0 in GIF frame {k}: {c:?}");
+        let c = at(k, v2(7.0, 1.0));
+        assert!(
+            (c[0] as i32 - 150).abs() < 8,
+            "obstacle in GIF frame {k}: {c:?}"
+        );
     }
-    assert!(first_ok, "obstacle grey in first frame");
-    assert_eq!(count, n);
+}
+
+/// Each GIF frame, as shown after composing the changed rectangles, is the
+/// frame drawn whole (up to the quantiser's rounding).
+#[test]
+fn gif_frames_compose_to_the_whole_frames() {
+    let (w, rec) = (world(), recording());
+    let opts = GifOptions {
+        fps: 10.0,
+        width: 240,
+        ..GifOptions::default()
+    };
+    let mut bytes = Vec::new();
+    let n = write_gif(&w, &rec, &opts, &mut bytes).unwrap();
+    let (_, shown, _, _) = decode_gif(&bytes);
+    let times = gif_times(&rec, &opts);
+    for k in [1, n / 2, n - 1] {
+        // A one-frame animation of frame k is drawn whole.
+        let mut one = Vec::new();
+        let mut g = GifStream::new(&w, &rec, &opts, &mut one).unwrap();
+        g.frame(&rec, frame_at(&rec, times[k])).unwrap();
+        g.finish().unwrap();
+        let (_, whole, _, _) = decode_gif(&one);
+        let off = shown[k]
+            .chunks_exact(4)
+            .zip(whole[0].chunks_exact(4))
+            .filter(|(a, b)| (0..3).any(|c| (a[c] as i32 - b[c] as i32).abs() > 24))
+            .count();
+        assert!(
+            off * 1000 < shown[k].len() / 4,
+            "frame {k}: {off} pixels differ"
+        );
+    }
 }
 
 #[test]
 fn replay_html_is_self_contained_and_embeds_the_run() {
     let (w, rec) = (world(), recording());
-    let html = replay_html(&w, &rec, &HtmlOptions::default());
+    let every_frame = HtmlOptions {
+        interval_s: 0.1,
+        ..HtmlOptions::default()
+    };
+    let html = replay_html(&w, &rec, &every_frame);
     assert!(!html.contains("http://") && !html.contains("https://"));
     assert!(
         !html.contains("<script src")
@@ -385,6 +468,36 @@ fn replay_html_is_self_contained_and_embeds_the_run() {
     let routes = data["routes"].as_array().unwrap();
     assert_eq!(routes.len(), 2);
     assert_eq!(routes[1]["p"].as_array().unwrap().len(), 8);
+    assert_eq!(data["groups"][0]["a"], serde_json::json!([0, 3]));
+    assert_eq!(
+        data["goals"].as_array().unwrap().len(),
+        1,
+        "one circle per distinct goal"
+    );
+    assert_eq!(data["goal_of"], serde_json::json!([0, 0, 0]));
+
+    // At its own rate (0.5 s by default) the page holds fewer frames, each
+    // a recorded one, first and last included.
+    let data = replay_data(&w, &rec, &HtmlOptions::default());
+    let frames = data["frames"].as_array().unwrap();
+    let steps: Vec<u64> = frames.iter().map(|f| f["s"].as_u64().unwrap()).collect();
+    assert_eq!(
+        frames.len(),
+        11,
+        "0, 0.5, …, 4.5 s and the last, 4.9 s: {steps:?}"
+    );
+    assert_eq!(steps[0], 0);
+    assert_eq!(*steps.last().unwrap(), rec.frames.last().unwrap().step);
+    // A large run is thinned to the agent-sample budget.
+    let budget = HtmlOptions {
+        max_agent_samples: 15,
+        ..HtmlOptions::default()
+    };
+    assert_eq!(replay_times((0.0, 4.9), 3, &budget).len(), 5);
+    assert_eq!(
+        replay_times((0.0, 1e6), 10_000, &HtmlOptions::default()).len(),
+        30
+    );
 }
 
 #[test]
@@ -469,7 +582,7 @@ fn render_run_writes_every_file() {
         let meta = std::fs::metadata(p).unwrap();
         assert!(meta.len() > 200, "{}", p.display());
     }
-    let png = tiny_skia::Pixmap::load_png(&files.sheet_png).unwrap();
+    let png = tiny_skia::Pixmap::load_png(files.sheet_png.as_ref().unwrap()).unwrap();
     assert_eq!(png.width(), 600);
     // Errors name the path.
     let blocker = dir.path().join("file");
@@ -509,7 +622,11 @@ fn replay_page_draws_the_recorded_agents_in_chromium() {
     let (w, rec) = (world(), recording());
     let dir = tempfile::tempdir().unwrap();
     let page = dir.path().join("replay.html");
-    std::fs::write(&page, replay_html(&w, &rec, &HtmlOptions::default())).unwrap();
+    let every_frame = HtmlOptions {
+        interval_s: 0.1,
+        ..HtmlOptions::default()
+    };
+    std::fs::write(&page, replay_html(&w, &rec, &every_frame)).unwrap();
     let profile = dir.path().join("profile");
     let url = format!("file://{}?t=2.55&test=1", page.display());
     let out = std::process::Command::new(&bin)
@@ -556,9 +673,12 @@ fn replay_page_draws_the_recorded_agents_in_chromium() {
     assert_eq!(v["frame"].as_u64().unwrap() as usize, fi);
     let drawn = v["agents"].as_array().unwrap();
     assert_eq!(drawn.len(), 3);
+    // Between frames 25 (2.5 s) and 26 (2.6 s) the page draws the state
+    // halfway between them.
+    let mid = rec.frames[fi].interpolate(&rec.frames[fi + 1], 2.55);
     for d in drawn {
         let id = d["id"].as_u64().unwrap() as usize;
-        let a = &rec.frames[fi].agents[id];
+        let a = &mid.agents[id];
         let (x, y) = (d["x"].as_f64().unwrap(), d["y"].as_f64().unwrap());
         assert!(
             (x - a.x).abs() < 1e-3 && (y - a.y).abs() < 1e-3,

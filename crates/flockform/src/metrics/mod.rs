@@ -315,8 +315,8 @@ impl TimeSeries {
         s
     }
 
-    /// The series as CSV text (header and one line per row; an undefined
-    /// value is an empty cell; numbers in Rust's shortest round-trip form).
+    /// The series as CSV text (header and one line per row; see
+    /// [`push_csv_row`](Self::push_csv_row)).
     pub fn to_csv(&self) -> String {
         let groups = self
             .rows
@@ -326,28 +326,38 @@ impl TimeSeries {
             .unwrap_or(0);
         let mut s = Self::csv_header(groups);
         s.push('\n');
-        let opt = |s: &mut String, v: Option<Real>| {
-            s.push(',');
-            if let Some(v) = v {
-                let _ = write!(s, "{v}");
-            }
-        };
         for r in &self.rows {
-            let _ = write!(s, "{},{},{}", r.t_s, r.arrived, r.inside_boundary);
-            opt(&mut s, r.order);
-            opt(&mut s, r.spacing_cv);
-            opt(&mut s, Some(r.mean_speed_mps));
-            opt(&mut s, r.min_separation_m);
-            opt(&mut s, r.min_clearance_m);
-            let _ = write!(s, ",{}", r.travelling);
-            opt(&mut s, r.order_all);
-            opt(&mut s, r.spacing_cv_all);
-            for g in 0..groups {
-                opt(&mut s, r.area_ratio.get(g).copied());
-            }
-            s.push('\n');
+            Self::push_csv_row(&mut s, r, groups);
         }
         s
+    }
+
+    /// Appends one CSV line (with its newline) for `r` with `groups` area
+    /// columns: an undefined value is an empty cell; numbers at
+    /// [`output::PRECISION`](crate::output::PRECISION) (times 1 µs,
+    /// distances 0.1 mm, speeds 0.1 mm/s, ratios 1e-4).
+    pub fn push_csv_row(s: &mut String, r: &SeriesRow, groups: usize) {
+        use crate::output::{PRECISION as P, push_fixed};
+        let opt = |s: &mut String, v: Option<Real>, d: usize| {
+            s.push(',');
+            if let Some(v) = v {
+                push_fixed(s, v, d, "");
+            }
+        };
+        push_fixed(s, r.t_s, P.time, "");
+        let _ = write!(s, ",{},{}", r.arrived, r.inside_boundary);
+        opt(s, r.order, P.ratio);
+        opt(s, r.spacing_cv, P.ratio);
+        opt(s, Some(r.mean_speed_mps), P.speed);
+        opt(s, r.min_separation_m, P.position);
+        opt(s, r.min_clearance_m, P.position);
+        let _ = write!(s, ",{}", r.travelling);
+        opt(s, r.order_all, P.ratio);
+        opt(s, r.spacing_cv_all, P.ratio);
+        for g in 0..groups {
+            opt(s, r.area_ratio.get(g).copied(), P.ratio);
+        }
+        s.push('\n');
     }
 }
 
@@ -1160,9 +1170,17 @@ impl MetricsCollector {
         out
     }
 
-    /// The time series so far.
+    /// The time series so far (the rows not yet taken by
+    /// [`drain_series`](Self::drain_series)).
     pub fn series(&self) -> &TimeSeries {
         &self.series
+    }
+
+    /// Takes the rows kept since the last call, in time order, so a caller
+    /// that streams them (`timeseries.csv`) keeps memory flat over a run.
+    /// Call it after [`finish`](Self::finish) too, for the last row.
+    pub fn drain_series(&mut self) -> std::vec::Drain<'_, SeriesRow> {
+        self.series.rows.drain(..)
     }
 
     /// The run's metrics: per-observation measures from what was observed,

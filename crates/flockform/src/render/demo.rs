@@ -158,6 +158,11 @@ pub fn tunnel_run(
         every,
         body,
         sensing: (0.3, 0.2),
+        groups: vec![crate::sim::record::GroupInfo {
+            agents: 0..n_agents,
+            body,
+            sensing: (0.3, 0.2),
+        }],
         goals,
         frames,
         routes: Vec::new(),

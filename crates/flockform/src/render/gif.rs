@@ -1,6 +1,8 @@
 //! Animated GIF of a whole run, with a small popularity quantiser: the
 //! figures are flat colours plus anti-aliased edges, so the 255 most
-//! common 15-bit colours of a frame cover it well.
+//! common 15-bit colours of a frame cover it well. Frames are encoded one
+//! at a time ([`GifStream`]) and, after the first, only the rectangle that
+//! changed, so a run's GIF costs one frame of memory and little disk.
 
 use super::scene::{Anchor, Item, Scene, View, palette};
 use super::snapshot::{
@@ -50,10 +52,17 @@ pub struct GifError(#[from] ::gif::EncodingError);
 
 /// Simulated times of the animation frames.
 pub fn gif_times(rec: &Recording, opts: &GifOptions) -> Vec<Real> {
-    let (Some(a), Some(b)) = (rec.frames.first(), rec.frames.last()) else {
-        return vec![];
-    };
-    let dur = (b.t - a.t).max(0.0);
+    match (rec.frames.first(), rec.frames.last()) {
+        (Some(a), Some(b)) => gif_times_over((a.t, b.t), opts),
+        _ => vec![],
+    }
+}
+
+/// Simulated times of the animation frames of a run whose frames span
+/// `(first, last)`, s: real time at `fps`, sped up when needed to stay
+/// within `max_frames`, and the last frame.
+pub fn gif_times_over((t0, t1): (Real, Real), opts: &GifOptions) -> Vec<Real> {
+    let dur = (t1 - t0).max(0.0);
     let fps = opts.fps.max(0.1) as Real;
     let max = opts.max_frames.max(1);
     let mut speed = opts.speed.unwrap_or(1.0).max(1e-6);
@@ -62,9 +71,9 @@ pub fn gif_times(rec: &Recording, opts: &GifOptions) -> Vec<Real> {
     }
     let step = speed / fps;
     let n = ((dur / step + 1e-6).floor() as usize + 1).min(max);
-    let mut ts: Vec<Real> = (0..n).map(|k| a.t + k as Real * step).collect();
-    if ts.last().is_some_and(|&t| t < b.t - 1e-9) && ts.len() < max {
-        ts.push(b.t);
+    let mut ts: Vec<Real> = (0..n).map(|k| t0 + k as Real * step).collect();
+    if ts.last().is_some_and(|&t| t < t1 - 1e-9) && ts.len() < max {
+        ts.push(t1);
     }
     ts
 }
@@ -91,28 +100,75 @@ pub fn write_gif<W: Write>(
     opts: &GifOptions,
     out: W,
 ) -> Result<usize, GifError> {
-    let (w, h) = gif_size(world, opts);
-    let region = region_of(world, &opts.style);
-    let view = View::fit(region, [0.0, 0.0, w as f32, h as f32], opts.style.margin);
-    let ui = (w as f32 / 900.0).clamp(0.45, 2.5);
-    let mut bg = Scene::new(w as u32, h as u32);
-    let clip = Some([0.0, 0.0, w as f32, h as f32]);
-    bg.items = vec![Item::Group {
-        id: String::new(),
-        class: String::new(),
-        clip,
-        items: static_items(world, rec, &view, &opts.style.layers, ui),
-    }];
-    let background = bg.to_pixmap();
-    let mut enc = ::gif::Encoder::new(out, w, h, &[])?;
-    enc.set_repeat(::gif::Repeat::Infinite)?;
-    let delay = (100.0 / opts.fps.max(0.1)).round().max(2.0) as u16;
-    let times = gif_times(rec, opts);
-    let mut q = Quantiser::new();
-    for &t in &times {
-        let fi = frame_at(rec, t);
+    let mut g = GifStream::new(world, rec, opts, out)?;
+    for t in gif_times(rec, opts) {
+        g.frame(rec, frame_at(rec, t))?;
+    }
+    g.finish()
+}
+
+/// An animated GIF written one frame at a time, so a run's frames need
+/// not be held together. After the first, each frame stores only the
+/// rectangle that changed, its unchanged pixels transparent.
+pub struct GifStream<W: Write> {
+    enc: ::gif::Encoder<W>,
+    opts: GifOptions,
+    view: View,
+    ui: f32,
+    size: (u16, u16),
+    background: Pixmap,
+    /// The last frame drawn (what a viewer shows now, before quantising).
+    shown: Option<Pixmap>,
+    delay: u16,
+    q: Quantiser,
+    frames: usize,
+}
+
+impl<W: Write> GifStream<W> {
+    /// Starts an animation of `world` (its static layers from `header`:
+    /// goals) with `opts`.
+    pub fn new(
+        world: &World,
+        header: &Recording,
+        opts: &GifOptions,
+        out: W,
+    ) -> Result<Self, GifError> {
+        let (w, h) = gif_size(world, opts);
+        let region = region_of(world, &opts.style);
+        let view = View::fit(region, [0.0, 0.0, w as f32, h as f32], opts.style.margin);
+        let ui = (w as f32 / 900.0).clamp(0.45, 2.5);
+        let mut bg = Scene::new(w as u32, h as u32);
+        bg.items = vec![Item::Group {
+            id: String::new(),
+            class: String::new(),
+            clip: Some([0.0, 0.0, w as f32, h as f32]),
+            items: static_items(world, header, &view, &opts.style.layers, ui),
+        }];
+        let background = bg.to_pixmap();
+        let mut enc = ::gif::Encoder::new(out, w, h, &[])?;
+        enc.set_repeat(::gif::Repeat::Infinite)?;
+        Ok(Self {
+            enc,
+            opts: opts.clone(),
+            view,
+            ui,
+            size: (w, h),
+            background,
+            shown: None,
+            delay: (100.0 / opts.fps.max(0.1)).round().max(2.0) as u16,
+            q: Quantiser::new(),
+            frames: 0,
+        })
+    }
+
+    /// Draws frame `fi` of `rec` (with the trails the frames before it in
+    /// `rec` give) as the next animation frame.
+    pub fn frame(&mut self, rec: &Recording, fi: usize) -> Result<(), GifError> {
+        let (w, h) = self.size;
+        let (ui, opts) = (self.ui, &self.opts);
+        let clip = Some([0.0, 0.0, w as f32, h as f32]);
         let mut s = Scene::new(w as u32, h as u32);
-        let items = dynamic_items(rec, fi, &view, &opts.style, ui);
+        let items = dynamic_items(rec, fi, &self.view, &opts.style, ui);
         s.items = if opts.style.region.is_some() {
             vec![Item::Group {
                 id: String::new(),
@@ -123,9 +179,11 @@ pub fn write_gif<W: Write>(
         } else {
             items
         };
-        if opts.style.layers.label {
+        if opts.style.layers.label
+            && let Some(f) = rec.frames.get(fi)
+        {
             let size = (14.0 * ui).max(11.0);
-            let txt = format!("t = {:.1} s", rec.frames[fi].t);
+            let txt = format!("t = {:.1} s", f.t);
             s.push(Item::Rect {
                 r: [4.0, 4.0, size * 0.62 * txt.len() as f32 + 8.0, size * 1.35],
                 style: super::scene::Style::fill(palette::BACKGROUND.fade(0.85)),
@@ -138,17 +196,88 @@ pub fn write_gif<W: Write>(
                 txt,
             ));
         }
-        let mut pm = background.clone();
+        let mut pm = self.background.clone();
         s.draw_onto(&mut pm);
-        let (pal, idx) = q.quantise(&pm);
-        let mut f = ::gif::Frame::from_palette_pixels(w, h, idx, pal, None);
-        f.delay = delay;
-        enc.write_frame(&f)?;
+        let f = match &self.shown {
+            None => {
+                let (pal, idx) = self.q.quantise(&pm, [0, 0, w as u32, h as u32], None);
+                ::gif::Frame::from_palette_pixels(w, h, idx, pal, None)
+            }
+            Some(prev) => match changed_rect(prev, &pm) {
+                // Nothing moved: one transparent pixel keeps the timing.
+                None => {
+                    let mut f =
+                        ::gif::Frame::from_palette_pixels(1, 1, vec![0], vec![0; 3], Some(0));
+                    f.dispose = ::gif::DisposalMethod::Keep;
+                    f
+                }
+                Some(r) => {
+                    let (pal, idx) = self.q.quantise(&pm, r, Some(prev));
+                    let mut f = ::gif::Frame::from_palette_pixels(
+                        r[2] as u16,
+                        r[3] as u16,
+                        idx,
+                        pal,
+                        Some(TRANSPARENT),
+                    );
+                    f.left = r[0] as u16;
+                    f.top = r[1] as u16;
+                    f
+                }
+            },
+        };
+        let mut f = f;
+        f.delay = self.delay;
+        f.dispose = ::gif::DisposalMethod::Keep;
+        self.enc.write_frame(&f)?;
+        self.shown = Some(pm);
+        self.frames += 1;
+        Ok(())
     }
-    let mut w = enc.into_inner()?;
-    w.flush().map_err(::gif::EncodingError::from)?;
-    Ok(times.len())
+
+    /// Ends the animation; returns the frame count.
+    pub fn finish(self) -> Result<usize, GifError> {
+        let mut w = self.enc.into_inner()?;
+        w.flush().map_err(::gif::EncodingError::from)?;
+        Ok(self.frames)
+    }
 }
+
+/// The smallest rectangle `[x, y, w, h]` holding every pixel that differs
+/// between `a` and `b` (same size), or `None` when none does.
+fn changed_rect(a: &Pixmap, b: &Pixmap) -> Option<[u32; 4]> {
+    let w = a.width() as usize;
+    let (pa, pb) = (a.pixels(), b.pixels());
+    let (mut x0, mut y0, mut x1, mut y1) = (usize::MAX, usize::MAX, 0, 0);
+    for (y, (ra, rb)) in pa.chunks_exact(w).zip(pb.chunks_exact(w)).enumerate() {
+        if ra == rb {
+            continue;
+        }
+        let first = ra.iter().zip(rb).position(|(p, q)| p != q).unwrap_or(0);
+        let last = w
+            - 1
+            - ra.iter()
+                .rev()
+                .zip(rb.iter().rev())
+                .position(|(p, q)| p != q)
+                .unwrap_or(0);
+        x0 = x0.min(first);
+        x1 = x1.max(last);
+        y0 = y0.min(y);
+        y1 = y;
+    }
+    (x0 != usize::MAX).then(|| {
+        [
+            x0 as u32,
+            y0 as u32,
+            (x1 - x0 + 1) as u32,
+            (y1 - y0 + 1) as u32,
+        ]
+    })
+}
+
+/// Palette index of transparent pixels in frames after the first.
+const TRANSPARENT: u8 = 255;
 
 /// Popularity quantiser over 15-bit colour bins (reused between frames).
 struct Quantiser {
@@ -168,12 +297,19 @@ impl Quantiser {
         }
     }
 
-    /// Palette (≤ 256 RGB triples) and per-pixel indices of an opaque pixmap.
-    fn quantise(&mut self, pm: &Pixmap) -> (Vec<u8>, Vec<u8>) {
+    /// Palette (≤ 256 RGB triples) and per-pixel indices of the rectangle
+    /// `r` (x, y, w, h) of an opaque pixmap. With `prev`, pixels equal to
+    /// `prev`'s get [`TRANSPARENT`] and the palette holds at most 255 colours.
+    fn quantise(&mut self, pm: &Pixmap, r: [u32; 4], prev: Option<&Pixmap>) -> (Vec<u8>, Vec<u8>) {
         self.count.iter_mut().for_each(|c| *c = 0);
         self.sum.iter_mut().for_each(|s| *s = [0; 3]);
         self.map.iter_mut().for_each(|m| *m = UNMAPPED);
+        let stride = pm.width() as usize;
         let px = pm.pixels();
+        let old = prev.map(|p| p.pixels());
+        let [x0, y0, w, h] = r.map(|v| v as usize);
+        let rows = || (y0..y0 + h).map(move |y| y * stride + x0..y * stride + x0 + w);
+        let same = |i: usize| old.is_some_and(|o| o[i] == px[i]);
         let rgb = |p: &tiny_skia::PremultipliedColorU8| {
             // Opaque background: premultiplied == straight.
             let c = p.demultiply();
@@ -182,8 +318,11 @@ impl Quantiser {
         let bin = |c: [u8; 3]| {
             ((c[0] as usize >> 3) << 10) | ((c[1] as usize >> 3) << 5) | (c[2] as usize >> 3)
         };
-        for p in px {
-            let c = rgb(p);
+        for i in rows().flatten() {
+            if same(i) {
+                continue;
+            }
+            let c = rgb(&px[i]);
             let b = bin(c);
             self.count[b] += 1;
             let s = &mut self.sum[b];
@@ -195,8 +334,9 @@ impl Quantiser {
             .filter(|&b| self.count[b] > 0)
             .collect();
         used.sort_unstable_by(|&a, &b| self.count[b].cmp(&self.count[a]).then(a.cmp(&b)));
-        let keep = used.len().min(256);
-        let mut pal = Vec::with_capacity(keep * 3);
+        let slots = if prev.is_some() { 255 } else { 256 };
+        let keep = used.len().min(slots);
+        let mut pal = Vec::with_capacity(256 * 3);
         for (i, &b) in used[..keep].iter().enumerate() {
             let n = self.count[b];
             let s = self.sum[b];
@@ -216,7 +356,20 @@ impl Quantiser {
             }
             self.map[b] = best.1;
         }
-        let idx = px.iter().map(|p| self.map[bin(rgb(p))] as u8).collect();
+        if prev.is_some() {
+            // Pad to 256 entries so the transparent index exists.
+            pal.resize(256 * 3, 0);
+        }
+        let idx = rows()
+            .flatten()
+            .map(|i| {
+                if same(i) {
+                    TRANSPARENT
+                } else {
+                    self.map[bin(rgb(&px[i]))] as u8
+                }
+            })
+            .collect();
         (pal, idx)
     }
 }

@@ -1,10 +1,13 @@
 //! Pictures of recorded runs: snapshots, time-lapse sheets, animated GIFs,
 //! a self-contained HTML replay and metric plots.
 //!
-//! Everything here reads a finished [`Recording`] and the [`World`]; nothing
-//! is called from the step loop. Figures are built once as a [`Scene`]
-//! (a display list in pixels) and written by two back ends: SVG text
-//! ([`Scene::to_svg`]) and a tiny-skia raster ([`Scene::to_pixmap`]).
+//! Everything here reads recorded frames and the [`World`]; nothing is
+//! called from the step loop. [`render_source`] draws every picture in one
+//! pass over a [`FrameSource`](crate::output::recording::FrameSource) (a
+//! recording file, or one in memory) with bounded memory; the single-figure
+//! functions take a [`Recording`] in memory. Figures are built once as a [`Scene`] (a display list in pixels)
+//! and written by two back ends: SVG text ([`Scene::to_svg`]) and a
+//! tiny-skia raster ([`Scene::to_pixmap`]).
 
 #[doc(hidden)]
 pub mod demo;
@@ -15,10 +18,11 @@ pub mod plots;
 mod raster;
 pub mod scene;
 pub mod snapshot;
+mod stream;
 mod svg;
 
-pub use gif::{GifError, GifOptions, gif_size, gif_times, write_gif};
-pub use html::{HtmlOptions, replay_data, replay_html};
+pub use gif::{GifError, GifOptions, GifStream, gif_size, gif_times, gif_times_over, write_gif};
+pub use html::{HtmlOptions, ReplayBuilder, replay_data, replay_html, replay_times};
 pub use plots::{LinePlot, RunMetrics, Series, bar_chart, line_plot, run_metrics, run_plots};
 pub use raster::pixel_rgba;
 pub use scene::{Anchor, Item, Rgba, Scene, Stroke, Style, View, palette};
@@ -26,10 +30,55 @@ pub use snapshot::{
     FrameStyle, Layers, SheetOptions, SnapshotOptions, even_times, frame_at, panel_caption, sheet,
     sheet_views, snapshot, snapshot_view,
 };
+pub use stream::render_source;
 
+use crate::output::recording::{MemorySource, RecordingError};
 use crate::sim::record::Recording;
 use crate::world::World;
 use std::path::{Path, PathBuf};
+
+/// Which pictures [`render_source`] draws (all by default).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Pictures {
+    /// `snapshot.svg/png`: the last frame.
+    pub snapshot: bool,
+    /// `sheet.svg/png`: the time-lapse panels.
+    pub sheet: bool,
+    /// `run.gif`.
+    pub gif: bool,
+    /// `replay.html`.
+    pub replay: bool,
+    /// `plot_*.svg/png`.
+    pub plots: bool,
+}
+
+impl Default for Pictures {
+    fn default() -> Self {
+        Self {
+            snapshot: true,
+            sheet: true,
+            gif: true,
+            replay: true,
+            plots: true,
+        }
+    }
+}
+
+impl Pictures {
+    /// No picture.
+    pub const NONE: Pictures = Pictures {
+        snapshot: false,
+        sheet: false,
+        gif: false,
+        replay: false,
+        plots: false,
+    };
+
+    /// Whether any picture is asked for.
+    pub fn any(&self) -> bool {
+        self.snapshot || self.sheet || self.gif || self.replay || self.plots
+    }
+}
 
 /// Everything [`render_run`] draws and how.
 #[derive(Clone, Debug, PartialEq, Default)]
@@ -42,25 +91,25 @@ pub struct RenderOptions {
     pub gif: GifOptions,
     /// The HTML replay.
     pub html: HtmlOptions,
-    /// Skip the GIF (the slowest output).
-    pub skip_gif: bool,
+    /// Which pictures to draw.
+    pub pictures: Pictures,
 }
 
-/// Paths of the files [`render_run`] wrote.
+/// Paths of the files [`render_run`] wrote (`None`: not asked for).
 #[derive(Clone, Debug, PartialEq, Default)]
 pub struct RenderedFiles {
     /// `snapshot.svg`.
-    pub snapshot_svg: PathBuf,
+    pub snapshot_svg: Option<PathBuf>,
     /// `snapshot.png`.
-    pub snapshot_png: PathBuf,
+    pub snapshot_png: Option<PathBuf>,
     /// `sheet.svg`.
-    pub sheet_svg: PathBuf,
+    pub sheet_svg: Option<PathBuf>,
     /// `sheet.png`.
-    pub sheet_png: PathBuf,
-    /// `run.gif` (`None` when skipped).
+    pub sheet_png: Option<PathBuf>,
+    /// `run.gif`.
     pub gif: Option<PathBuf>,
     /// `replay.html`.
-    pub html: PathBuf,
+    pub html: Option<PathBuf>,
     /// `plot_*.svg` and `plot_*.png`.
     pub plots: Vec<PathBuf>,
 }
@@ -68,14 +117,18 @@ pub struct RenderedFiles {
 impl RenderedFiles {
     /// Every path written.
     pub fn all(&self) -> Vec<&Path> {
-        let mut v: Vec<&Path> = vec![
+        let mut v: Vec<&Path> = [
             &self.snapshot_svg,
             &self.snapshot_png,
             &self.sheet_svg,
             &self.sheet_png,
-        ];
-        v.extend(self.gif.as_deref());
-        v.push(&self.html);
+            &self.gif,
+            &self.html,
+        ]
+        .into_iter()
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
         v.extend(self.plots.iter().map(PathBuf::as_path));
         v
     }
@@ -101,6 +154,9 @@ pub enum RenderError {
         /// The cause.
         message: String,
     },
+    /// The recording could not be read.
+    #[error(transparent)]
+    Recording(#[from] RecordingError),
     /// GIF encoding failed.
     #[error("cannot encode GIF {path}: {source}")]
     Gif {
@@ -112,7 +168,7 @@ pub enum RenderError {
     },
 }
 
-fn write(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
+pub(crate) fn write(path: &Path, bytes: &[u8]) -> Result<(), RenderError> {
     std::fs::write(path, bytes).map_err(|source| RenderError::Io {
         path: path.into(),
         source,
@@ -133,58 +189,15 @@ pub fn save_png(scene: &Scene, path: &Path) -> Result<(), RenderError> {
     write(path, &png)
 }
 
-/// Renders a run into `out_dir` (created if missing): `snapshot.svg/png`
-/// (last frame), `sheet.svg/png`, `run.gif`, `replay.html` and
-/// `plot_*.svg/png`.
+/// Renders a run held in memory into `out_dir` (created if missing):
+/// `snapshot.svg/png` (last frame), `sheet.svg/png`, `run.gif`,
+/// `replay.html` and `plot_*.svg/png`, as `opts.pictures` asks. The same
+/// as [`render_source`] on a recording file of the same frames.
 pub fn render_run(
     world: &World,
     rec: &Recording,
     out_dir: &Path,
     opts: &RenderOptions,
 ) -> Result<RenderedFiles, RenderError> {
-    std::fs::create_dir_all(out_dir).map_err(|source| RenderError::Io {
-        path: out_dir.into(),
-        source,
-    })?;
-    let p = |name: &str| out_dir.join(name);
-    let mut files = RenderedFiles {
-        snapshot_svg: p("snapshot.svg"),
-        snapshot_png: p("snapshot.png"),
-        sheet_svg: p("sheet.svg"),
-        sheet_png: p("sheet.png"),
-        gif: None,
-        html: p("replay.html"),
-        plots: Vec::new(),
-    };
-    let last = rec.frames.len().saturating_sub(1);
-    let snap = snapshot(world, rec, last, &opts.snapshot);
-    save_svg(&snap, &files.snapshot_svg)?;
-    save_png(&snap, &files.snapshot_png)?;
-    let sh = sheet(world, rec, &opts.sheet);
-    save_svg(&sh, &files.sheet_svg)?;
-    save_png(&sh, &files.sheet_png)?;
-    if !opts.skip_gif {
-        let path = p("run.gif");
-        let f = std::fs::File::create(&path).map_err(|source| RenderError::Io {
-            path: path.clone(),
-            source,
-        })?;
-        write_gif(world, rec, &opts.gif, std::io::BufWriter::new(f)).map_err(|source| {
-            RenderError::Gif {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        files.gif = Some(path);
-    }
-    write(&files.html, replay_html(world, rec, &opts.html).as_bytes())?;
-    for (stem, scene) in run_plots(rec) {
-        let svg = p(&format!("{stem}.svg"));
-        let png = p(&format!("{stem}.png"));
-        save_svg(&scene, &svg)?;
-        save_png(&scene, &png)?;
-        files.plots.push(svg);
-        files.plots.push(png);
-    }
-    Ok(files)
+    render_source(world, &mut MemorySource::new(rec), out_dir, opts)
 }

@@ -2,7 +2,7 @@
 
 use super::scene::{Anchor, Item, Px, Rgba, Scene, Stroke, Style, palette};
 use crate::math::{Pose, Real, Vec2};
-use crate::sim::record::Recording;
+use crate::sim::record::{Frame, Recording};
 
 /// One line of a plot.
 #[derive(Clone, Debug, PartialEq)]
@@ -46,14 +46,15 @@ pub struct RunMetrics {
     pub area: Vec<Vec<Real>>,
 }
 
-/// Computes [`RunMetrics`] from a recording.
-pub fn run_metrics(rec: &Recording) -> RunMetrics {
-    let mut m = RunMetrics::default();
-    let groups = rec.frames.iter().map(|f| f.groups.len()).max().unwrap_or(0);
-    m.area = vec![Vec::with_capacity(rec.frames.len()); groups];
-    for f in &rec.frames {
-        m.t.push(f.t);
-        m.inside
+impl RunMetrics {
+    /// Appends frame `f`'s measures.
+    pub fn push(&mut self, f: &Frame) {
+        if self.area.len() < f.groups.len() {
+            let n = self.t.len();
+            self.area.resize(f.groups.len(), vec![Real::NAN; n]);
+        }
+        self.t.push(f.t);
+        self.inside
             .push(f.agents.iter().filter(|a| !a.outside).count() as Real);
         let n = f.agents.len().max(1) as Real;
         // One formula for the order parameter: the metrics module's travel
@@ -67,22 +68,62 @@ pub fn run_metrics(rec: &Recording) -> RunMetrics {
         let speeds: Vec<Real> = f.agents.iter().map(|a| a.v).collect();
         let on_goal: Vec<bool> = f.agents.iter().map(|a| a.arrived).collect();
         let moving = crate::metrics::MetricsParams::default().moving_speed_mps;
-        m.order.push(
+        self.order.push(
             crate::metrics::travel_order_parameter(&poses, &speeds, &on_goal, moving)
                 .unwrap_or(Real::NAN),
         );
-        m.mean_speed
+        self.mean_speed
             .push(f.agents.iter().map(|a| a.v).sum::<Real>() / n);
-        for (g, a) in m.area.iter_mut().enumerate() {
+        for (g, a) in self.area.iter_mut().enumerate() {
             a.push(f.groups.get(g).map_or(Real::NAN, |s| s.area_ratio));
         }
+    }
+
+    /// Number of frames held.
+    pub fn len(&self) -> usize {
+        self.t.len()
+    }
+
+    /// Whether no frame is held.
+    pub fn is_empty(&self) -> bool {
+        self.t.is_empty()
+    }
+
+    /// Keeps every other frame (the first, third, …): how a streamed run
+    /// keeps its plots within a fixed number of points.
+    pub fn halve(&mut self) {
+        fn every_other(v: &mut Vec<Real>) {
+            let mut i = 0;
+            v.retain(|_| {
+                i += 1;
+                i % 2 == 1
+            });
+        }
+        every_other(&mut self.t);
+        every_other(&mut self.inside);
+        every_other(&mut self.order);
+        every_other(&mut self.mean_speed);
+        self.area.iter_mut().for_each(every_other);
+    }
+}
+
+/// Computes [`RunMetrics`] from a recording.
+pub fn run_metrics(rec: &Recording) -> RunMetrics {
+    let mut m = RunMetrics::default();
+    for f in &rec.frames {
+        m.push(f);
     }
     m
 }
 
 /// The standard plots of a run: (file stem, figure).
 pub fn run_plots(rec: &Recording) -> Vec<(&'static str, Scene)> {
-    let m = run_metrics(rec);
+    let agents = rec.frames.iter().map(|f| f.agents.len()).max().unwrap_or(0);
+    plots_of(&run_metrics(rec), agents)
+}
+
+/// The standard plots of the measures `m` of a run of `agents` agents.
+pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
     let zip = |y: &[Real]| {
         m.t.iter()
             .copied()
@@ -96,7 +137,7 @@ pub fn run_plots(rec: &Recording) -> Vec<(&'static str, Scene)> {
             points: zip(y),
         }]
     };
-    let n = rec.frames.iter().map(|f| f.agents.len()).max().unwrap_or(0) as Real;
+    let n = agents as Real;
     let size = (640, 400);
     let mk = |title: &str, y_label: &str, series, y_range| LinePlot {
         title: title.into(),

@@ -376,19 +376,31 @@ pub fn dynamic_items(
 /// Body ellipses (group `agents`, one ellipse per agent) and heading ticks
 /// (group `headings`).
 fn agent_items(rec: &Recording, frame: &Frame, view: &View, ui: f32) -> Vec<Item> {
-    let (a, b) = rec.body;
-    // Keep bodies visible at small scales.
+    // Each group's robots at their own size, kept visible at small scales.
     let min = 2.2 * ui;
-    let (mut rx, mut ry) = (view.len(a).max(min), view.len(b).max(min * 0.65));
-    if a == b {
-        ry = rx;
-    } else if ry >= rx {
-        rx = ry * 1.01;
-    }
+    let radii = |(a, b): (Real, Real)| {
+        let (mut rx, mut ry) = (view.len(a).max(min), view.len(b).max(min * 0.65));
+        if a == b {
+            ry = rx;
+        } else if ry >= rx {
+            rx = ry * 1.01;
+        }
+        (rx, ry)
+    };
+    let default = radii(rec.body);
+    let sizes: Vec<_> = rec
+        .groups
+        .iter()
+        .map(|g| (g.agents.clone(), radii(g.body)))
+        .collect();
     let mut bodies = Vec::with_capacity(frame.agents.len());
     let mut ticks = Vec::with_capacity(frame.agents.len());
     let edge = Stroke::solid(palette::AGENT_EDGE, 0.9 * ui);
-    for s in &frame.agents {
+    for (id, s) in frame.agents.iter().enumerate() {
+        let (rx, ry) = sizes
+            .iter()
+            .find(|(r, _)| r.contains(&id))
+            .map_or(default, |g| g.1);
         let c = view.px(Vec2::new(s.x, s.y));
         let fill = agent_color(s.arrived, s.outside);
         bodies.push(Item::Ellipse {

@@ -539,6 +539,7 @@ impl Simulation {
             body: (self.robot.body_a, self.robot.body_b),
             sensing: (self.robot.sense_a, self.robot.sense_b),
             goals: self.goal.iter().map(|&g| (g, self.goal_radius)).collect(),
+            groups: record::GroupInfo::of(&self.groups, &self.robot),
             frames: Vec::new(),
             routes: self.routes(),
         }
