@@ -577,6 +577,7 @@ impl Simulation {
                 .zip(&self.goal_radius)
                 .map(|(&g, &r)| (g, r))
                 .collect(),
+            groups: record::GroupInfo::of(&self.groups),
             frames: Vec::new(),
             routes: self.routes(),
         }
