@@ -36,7 +36,11 @@ pub fn run_one(sc: &Scenario) -> RunRecord {
     let mut sim = sc.build();
     sim.set_parallel_threshold(usize::MAX);
     let mut collector = MetricsCollector::default();
-    sim.run(|s| collector.observe(s));
+    sim.run(|s| {
+        collector.observe(s);
+        // The time series is not part of a record: keep memory flat.
+        collector.drain_series().for_each(drop);
+    });
     RunRecord {
         method: sc.method.name.clone(),
         seed: sc.seed,
