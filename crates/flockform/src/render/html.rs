@@ -126,6 +126,14 @@ impl ReplayBuilder {
     /// The embedded JSON: world geometry, `header`'s constant data and
     /// routes, and the frames added.
     pub fn data(&self, world: &World, header: &Recording, opts: &HtmlOptions) -> String {
+        let mut d = self.data_head(world, header, opts);
+        d.push_str(&self.frames);
+        d.push_str("]}");
+        d
+    }
+
+    /// The embedded JSON up to the frames (which follow, then `]}`).
+    fn data_head(&self, world: &World, header: &Recording, opts: &HtmlOptions) -> String {
         let p = PAGE.position;
         let mut d = String::with_capacity(self.frames.len() + 4096);
         let num = |d: &mut String, x: Real| push_fixed(d, x, p, "null");
@@ -230,14 +238,38 @@ impl ReplayBuilder {
             push_route(&mut d, r, &PAGE);
         }
         d.push_str("],\"frames\":[");
-        d.push_str(&self.frames);
-        d.push_str("]}");
         d
     }
 
-    /// The page.
+    /// Writes the page to `out`, the frames straight from where they were
+    /// gathered (no copy of them is made).
+    pub fn write_page<W: std::io::Write>(
+        &self,
+        world: &World,
+        header: &Recording,
+        opts: &HtmlOptions,
+        mut out: W,
+    ) -> std::io::Result<()> {
+        // `</` cannot appear inside a script element; `<\/` is the same
+        // JSON. Frames hold numbers and boundary kinds only.
+        let head = self.data_head(world, header, opts).replace("</", "<\\/");
+        debug_assert!(!self.frames.contains('<'));
+        out.write_all(HEAD.replace("{{TITLE}}", &esc_html(&opts.title)).as_bytes())?;
+        out.write_all(b"<script id=\"flockform-data\" type=\"application/json\">")?;
+        out.write_all(head.as_bytes())?;
+        out.write_all(self.frames.as_bytes())?;
+        out.write_all(b"]}</script>\n<script>\n")?;
+        out.write_all(SCRIPT.as_bytes())?;
+        out.write_all(b"</script>\n</body>\n</html>\n")?;
+        out.flush()
+    }
+
+    /// The page as one string.
     pub fn finish(&self, world: &World, header: &Recording, opts: &HtmlOptions) -> String {
-        page(&self.data(world, header, opts), &opts.title)
+        let mut v = Vec::with_capacity(self.frames.len() + 40_000);
+        // Writing to memory cannot fail; the page is UTF-8 throughout.
+        let _ = self.write_page(world, header, opts, &mut v);
+        String::from_utf8(v).unwrap_or_default()
     }
 }
 
@@ -265,19 +297,6 @@ fn esc_html(s: &str) -> String {
 /// The replay page of a recording in memory, as one HTML string.
 pub fn replay_html(world: &World, rec: &Recording, opts: &HtmlOptions) -> String {
     builder_of(rec, opts).finish(world, rec, opts)
-}
-
-fn page(data: &str, title: &str) -> String {
-    // `</` cannot appear inside a script element; `<\/` is the same JSON.
-    let data = data.replace("</", "<\\/");
-    let mut page = String::with_capacity(data.len() + 20_000);
-    page.push_str(HEAD.replace("{{TITLE}}", &esc_html(title)).as_str());
-    page.push_str("<script id=\"flockform-data\" type=\"application/json\">");
-    page.push_str(&data);
-    page.push_str("</script>\n<script>\n");
-    page.push_str(SCRIPT);
-    page.push_str("</script>\n</body>\n</html>\n");
-    page
 }
 
 const HEAD: &str = r##"<!DOCTYPE html>

@@ -13,7 +13,7 @@ use super::gif::{GifStream, gif_times_over};
 use super::html::{ReplayBuilder, replay_times};
 use super::plots::{RunMetrics, plots_of};
 use super::snapshot::{sheet, snapshot};
-use super::{Pictures, RenderError, RenderOptions, RenderedFiles, save_png, save_svg, write};
+use super::{Pictures, RenderError, RenderOptions, RenderedFiles, save_png, save_svg};
 use crate::math::Real;
 use crate::output::recording::FrameSource;
 use crate::sim::record::{Frame, Recording};
@@ -270,7 +270,14 @@ pub fn render_source(
     }
     if want.replay {
         let path = p("replay.html");
-        write(&path, replay.finish(world, &header, &opts.html).as_bytes())?;
+        let io = |source| RenderError::Io {
+            path: path.clone(),
+            source,
+        };
+        let f = std::fs::File::create(&path).map_err(io)?;
+        replay
+            .write_page(world, &header, &opts.html, std::io::BufWriter::new(f))
+            .map_err(io)?;
         files.html = Some(path);
     }
     if want.plots {
