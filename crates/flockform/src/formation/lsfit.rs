@@ -235,6 +235,33 @@ impl LsBoundary {
         }
     }
 
+    /// Whether every point within `r` m of `p` is strictly inside, with a
+    /// margin far above rounding: `classify(q) < 0` for every such `q`.
+    /// Conservative (`false` when unsure). Bounds each quartic over the
+    /// disc's `u`-range by its value at the centre plus a Lipschitz bound
+    /// on its derivative there. Lets range sensing skip marching the rays
+    /// of agents that cannot see the boundary.
+    pub fn disc_inside(&self, p: Vec2, r: Real) -> bool {
+        let t = self.to_t(p);
+        let rho = r / self.l * (1.0 + 1e-9) + 1e-9;
+        let (u0, v0) = (t.x, t.y);
+        if !(u0 - rho > self.u_rear && u0 + rho < self.u_front && rho.is_finite()) {
+            return false;
+        }
+        let w = u0.abs() + rho;
+        let lip = |a: &[Real; 5]| {
+            a[1].abs() + w * (2.0 * a[2].abs() + w * (3.0 * a[3].abs() + w * 4.0 * a[4].abs()))
+        };
+        let (fu, fl) = (self.upper(u0), self.lower(u0));
+        let (hi, lo, l_hi, l_lo) = if fu >= fl {
+            (fu, fl, lip(&self.upper), lip(&self.lower))
+        } else {
+            (fl, fu, lip(&self.lower), lip(&self.upper))
+        };
+        let m = 1e-9 * (1.0 + hi.abs() + lo.abs() + v0.abs());
+        hi - l_hi * rho - m > v0 + rho && lo + l_lo * rho + m < v0 - rho
+    }
+
     /// Whether `p` (body frame) is strictly inside: `classify(p) < 0`.
     #[inline]
     pub fn contains(&self, p: Vec2) -> bool {
@@ -433,6 +460,34 @@ mod tests {
     use crate::formation::spline::{SplineParams, spline_points};
     use crate::geometry::{Polygon, Segment, distance_segment, point_in_polygon};
     use proptest::prelude::*;
+
+    #[test]
+    fn disc_inside_is_conservative_and_useful() {
+        let mut nodes = nominal_nodes(1.1, 1.0);
+        nodes[2] *= 0.6;
+        nodes[6] *= 0.8;
+        let ls = LsBoundary::fit(&nodes, DEFAULT_EPS);
+        let (mut yes, mut total) = (0, 0);
+        for ix in -30..=30 {
+            for iy in -30..=30 {
+                let p = v2(ix as Real * 0.04, iy as Real * 0.04);
+                total += 1;
+                if !ls.disc_inside(p, 0.11) {
+                    continue;
+                }
+                yes += 1;
+                for k in 0..64 {
+                    for r in [0.0, 0.05, 0.11] {
+                        let q = p + crate::math::unit(k as Real * 0.1) * r;
+                        assert!(ls.classify(q) < 0.0, "{p:?} claimed inside; {q:?} is not");
+                    }
+                }
+            }
+        }
+        // The centre of the formation certainly qualifies, and many points do.
+        assert!(ls.disc_inside(v2(0.0, 0.0), 0.11));
+        assert!(yes * 4 > total / 10, "{yes} of {total}");
+    }
 
     const A_F: Real = 1.10;
     const B_F: Real = 1.00;

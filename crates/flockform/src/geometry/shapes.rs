@@ -186,7 +186,7 @@ pub fn ray_circle(o: Vec2, d: Vec2, c: &Circle) -> Option<Real> {
 
 /// Ray against a disc of radius `r` centred at the origin (origin-relative
 /// `o`); an origin with `|o|² − r² ≤ on_tol` counts as on the disc.
-fn ray_unit_disc(o: Vec2, d: Vec2, r: Real, on_tol: Real) -> Option<Real> {
+pub fn ray_unit_disc(o: Vec2, d: Vec2, r: Real, on_tol: Real) -> Option<Real> {
     let c0 = o.length_squared() - r * r;
     if c0 <= on_tol {
         return Some(0.0);

@@ -554,6 +554,12 @@ impl Shaping for Mdrrf {
             Fitted::Spline { .. } => None,
         }
     }
+    fn disc_inside(&self, p: Vec2, r: Real) -> bool {
+        match &self.fitted {
+            Fitted::Ls(ls) => ls.disc_inside(p, r),
+            Fitted::Spline { .. } => false,
+        }
+    }
     fn extra_force(&self, agent: Vec2, steer_point: Vec2, escape: Option<Vec2>) -> Vec2 {
         match &self.fitted {
             Fitted::Spline { border, .. } => bounding_force(

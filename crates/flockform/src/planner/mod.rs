@@ -8,7 +8,7 @@
 //! (held for T_h after contact ends) gets it around concave obstacles.
 
 use crate::math::{PI, Pose, Real, Vec2, angle_of, normalize_or, perp, wrap_angle};
-use crate::robot::RobotParams;
+use crate::robot::{RayFan, RobotParams};
 use serde::{Deserialize, Serialize};
 
 /// Gains of the agent planner. Defaults are ALGORITHM §2's measured values.
@@ -125,6 +125,13 @@ pub trait Shaping: Sync {
     fn implicit(&self, _p: Vec2) -> Option<Real> {
         None
     }
+    /// Whether every point within `r` m of `p` is certainly inside the
+    /// virtual boundary (`implicit` < 0 there), so rays from `p` no longer
+    /// than `r` cannot cross it. Conservative: `false` when unsure (the
+    /// default).
+    fn disc_inside(&self, _p: Vec2, _r: Real) -> bool {
+        false
+    }
     /// Force added to the steer force (CC bounding force, eq. 6). `escape`
     /// is the agent's obstacle escape normal when it senses something.
     fn extra_force(&self, _agent: Vec2, _steer_point: Vec2, _escape: Option<Vec2>) -> Vec2 {
@@ -158,7 +165,9 @@ pub struct Command {
 /// Plans one agent. `dist[k]` is the distance ray k measured (its reach
 /// r_E(β_k) when free), the virtual boundary included; `solid[k]`, when
 /// given, the distance to walls and robots only; `v_a` the agent's
-/// reference speed (m/s).
+/// reference speed (m/s). Tabulates the rays itself: the step loop calls
+/// [`plan_rays`] with the robot's [`RayFan`] and the ray directions its
+/// sensing already computed (same result).
 #[allow(clippy::too_many_arguments)]
 pub fn plan(
     pose: &Pose,
@@ -172,6 +181,45 @@ pub fn plan(
     mem: &mut AgentMemory,
     dt: Real,
 ) -> Command {
+    let fan = RayFan::new(robot);
+    let mut dirs = Vec::new();
+    fan.directions(pose.theta, &mut dirs);
+    let rays = Rays {
+        fan: &fan,
+        dirs: &dirs,
+        dist,
+        solid,
+    };
+    plan_rays(pose, guidance, &rays, robot, p, v_a, shaping, mem, dt)
+}
+
+/// What one agent's range sensing measured, ray by ray.
+#[derive(Clone, Copy)]
+pub struct Rays<'a> {
+    /// The robot's ray table.
+    pub fan: &'a RayFan,
+    /// World-frame unit direction of each ray.
+    pub dirs: &'a [Vec2],
+    /// Distance each ray measured, virtual boundary included, m.
+    pub dist: &'a [Real],
+    /// Distance to walls and robots only, m (`None`: same as `dist`).
+    pub solid: Option<&'a [Real]>,
+}
+
+/// [`plan`] from tabulated rays and precomputed ray directions.
+#[allow(clippy::too_many_arguments)]
+pub fn plan_rays(
+    pose: &Pose,
+    guidance: Guidance,
+    rays: &Rays<'_>,
+    robot: &RobotParams,
+    p: &PlannerParams,
+    v_a: Real,
+    shaping: Option<&dyn Shaping>,
+    mem: &mut AgentMemory,
+    dt: Real,
+) -> Command {
+    let (fan, dist, solid) = (rays.fan, rays.dist, rays.solid);
     let heading = pose.heading();
     let (u_g, ref_dist, ref_speed) = match guidance {
         Guidance::Reference { p: r, v } => {
@@ -197,21 +245,18 @@ pub fn plan(
     let (radius, keep) = (robot.body_reach(), p.swept_margin + v_a * dt);
     let mut advance = Real::INFINITY;
     for (k, &d) in dist.iter().enumerate() {
-        let beta = robot.ray_angle(k);
-        let r = robot.sense_radius(beta);
+        let r = fan.reach[k];
         let eta = 1.0 - d / r;
         if eta > 1e-12 {
             let w = eta * eta;
-            let dir = crate::math::unit(pose.theta + beta);
+            let dir = rays.dirs[k];
             c_o += (pose.p + dir * d) * w;
             wsum += w;
             hits += 1;
             intr = intr.max(eta);
             match p.safety {
                 Safety::Sector => {
-                    if wrap_angle(beta).abs() <= sector
-                        && d < robot.body_radius(beta) + p.stop_margin
-                    {
+                    if fan.abs_wrapped[k] <= sector && d < fan.body[k] + p.stop_margin {
                         front_block = true;
                     }
                 }
@@ -223,7 +268,7 @@ pub fn plan(
                     // The hit point at (d cos β, d sin β) in the body frame
                     // meets the disc swept along +x once it has advanced
                     // d cos β − √(R'² − (d sin β)²), R' = R + keep.
-                    let (sb, cb) = beta.sin_cos();
+                    let (cb, sb) = (fan.cos_sin[k].x, fan.cos_sin[k].y);
                     let (ahead, lat, r) = (d * cb, (d * sb).abs(), radius + keep);
                     if ahead > 0.0 && lat < r {
                         advance = advance.min(ahead - (r * r - lat * lat).sqrt());

@@ -3,7 +3,7 @@
 //! sensing zone swept by range rays.
 
 use crate::geometry::{Ellipse, ellipse_radius};
-use crate::math::{Pose, Real, TAU, unit, v2};
+use crate::math::{Pose, Real, TAU, Vec2, unit, v2};
 use serde::{Deserialize, Serialize};
 
 /// Physical robot parameters. Every field has a default; valid ranges are
@@ -66,6 +66,64 @@ impl RobotParams {
     }
 }
 
+/// A robot's ray layout, tabulated once: per ray k its body-frame angle
+/// β_k, its reach r_E(β_k), (cos β_k, sin β_k), the body radius in that
+/// direction and |wrap(β_k)|. Every entry is computed by the same function
+/// the per-ray code used, so using the table changes no result.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RayFan {
+    /// Body-frame angle β_k, rad.
+    pub beta: Vec<Real>,
+    /// Sensing reach r_E(β_k), m.
+    pub reach: Vec<Real>,
+    /// (cos β_k, sin β_k).
+    pub cos_sin: Vec<Vec2>,
+    /// Body radius in direction β_k, m.
+    pub body: Vec<Real>,
+    /// |wrap_angle(β_k)|, rad.
+    pub abs_wrapped: Vec<Real>,
+    /// Largest sensing semi-axis, m.
+    pub reach_max: Real,
+}
+
+impl RayFan {
+    /// The table of `robot`'s rays.
+    pub fn new(robot: &RobotParams) -> Self {
+        let beta: Vec<Real> = (0..robot.rays).map(|k| robot.ray_angle(k)).collect();
+        Self {
+            reach: beta.iter().map(|&b| robot.sense_radius(b)).collect(),
+            cos_sin: beta
+                .iter()
+                .map(|&b| {
+                    let (s, c) = b.sin_cos();
+                    v2(c, s)
+                })
+                .collect(),
+            body: beta.iter().map(|&b| robot.body_radius(b)).collect(),
+            abs_wrapped: beta
+                .iter()
+                .map(|&b| crate::math::wrap_angle(b).abs())
+                .collect(),
+            reach_max: robot.sense_a.max(robot.sense_b),
+            beta,
+        }
+    }
+    /// Number of rays.
+    pub fn len(&self) -> usize {
+        self.beta.len()
+    }
+    /// Whether there are no rays.
+    pub fn is_empty(&self) -> bool {
+        self.beta.is_empty()
+    }
+    /// World-frame unit direction of every ray of a robot heading `theta`
+    /// (rad), into `out` (cleared first).
+    pub fn directions(&self, theta: Real, out: &mut Vec<Vec2>) {
+        out.clear();
+        out.extend(self.beta.iter().map(|&b| unit(theta + b)));
+    }
+}
+
 /// Exact unicycle integration over `dt` s at constant `v` (m/s) and `omega`
 /// (rad/s): a straight line for ω = 0, a circular arc otherwise.
 pub fn integrate(pose: Pose, v: Real, omega: Real, dt: Real) -> Pose {
@@ -86,7 +144,7 @@ pub fn integrate(pose: Pose, v: Real, omega: Real, dt: Real) -> Pose {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{PI, Vec2};
+    use crate::math::PI;
 
     #[test]
     fn straight_line_moves_v_dt() {

@@ -14,8 +14,8 @@ use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
 use crate::methods::{GroupContext, GroupMethod};
-use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, plan};
-use crate::robot::{RobotParams, integrate};
+use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
+use crate::robot::{RayFan, RobotParams, integrate};
 use crate::world::{Candidates, World};
 use rayon::prelude::*;
 use record::{AgentSample, Frame, GroupSample, Recording};
@@ -23,7 +23,10 @@ use serde::Serialize;
 use std::ops::Range;
 use std::sync::Arc;
 
-pub use sense::{AgentIndex, Bodies, sense_agent};
+pub use sense::{AgentIndex, Bodies, SenseScratch, inverse_rotation, sense_agent};
+
+/// Agents per phase-one work unit (each has its own scratch).
+const CHUNK: usize = 64;
 
 /// Fixed settings of a run.
 #[derive(Clone, Debug, PartialEq)]
@@ -92,12 +95,10 @@ pub struct Counters {
     pub max_outside_at_once: u64,
 }
 
-/// Per-thread scratch for phase one.
+/// Scratch for contacts (the step's serial part).
 #[derive(Default)]
 struct Scratch {
     cand: Candidates,
-    dist: Vec<Real>,
-    solid: Vec<Real>,
     near: Vec<u32>,
 }
 
@@ -121,12 +122,16 @@ pub struct Simulation {
     /// Each group's robot parameters, by group (copied out of `groups` so
     /// that sensing can read other agents' bodies while methods are borrowed).
     robots: Vec<RobotParams>,
+    /// Each group's ray table, by group.
+    fans: Vec<RayFan>,
     /// Largest body reach of any group's robot, m.
     body_reach: Real,
     cfg: SimConfig,
     groups: Vec<Group>,
     // Per-agent state (struct of arrays, indexed by agent id).
     poses: Vec<Pose>,
+    /// (cos, sin) of minus each heading, for body ray tests.
+    rot: Vec<Vec2>,
     speed: Vec<Real>,
     omega: Vec<Real>,
     memory: Vec<AgentMemory>,
@@ -142,6 +147,8 @@ pub struct Simulation {
     commands: Vec<Command>,
     index: AgentIndex,
     scratch: Scratch,
+    /// Phase-one scratch, one per chunk of agents (reused every step).
+    sense: Vec<SenseScratch>,
     touching: Vec<(u32, u32)>,
     touching_next: Vec<(u32, u32)>,
     // Bookkeeping.
@@ -184,6 +191,7 @@ impl Simulation {
             }
         }
         let robots: Vec<RobotParams> = groups.iter().map(|g| g.robot.clone()).collect();
+        let fans: Vec<RayFan> = robots.iter().map(RayFan::new).collect();
         let body_reach = robots.iter().map(|r| r.body_reach()).fold(0.0, Real::max);
         let sense_reach = robots
             .iter()
@@ -193,6 +201,7 @@ impl Simulation {
             index: AgentIndex::new(sense_reach + body_reach),
             world,
             robots,
+            fans,
             body_reach,
             cfg,
             groups,
@@ -208,8 +217,10 @@ impl Simulation {
             outside: vec![false; n],
             guidance: vec![Guidance::default(); n],
             commands: vec![Command::default(); n],
+            rot: poses.iter().map(|p| inverse_rotation(p.theta)).collect(),
             poses,
             scratch: Scratch::default(),
+            sense: Vec::new(),
             touching: Vec::new(),
             touching_next: Vec::new(),
             t: 0.0,
@@ -246,8 +257,8 @@ impl Simulation {
             };
             g.method.update(&ctx, &mut self.guidance[r]);
         }
-        // Phase 1: every agent senses and plans from the same snapshot.
-        self.index.rebuild(&self.poses);
+        // Phase 1: every agent senses and plans from the same snapshot (the
+        // agent index was built from these poses after the last commit).
         let n = self.poses.len();
         let world = &*self.world;
         let bodies = Bodies {
@@ -255,38 +266,62 @@ impl Simulation {
             group_of: &self.group_of,
             reach: self.body_reach,
         };
-        let (poses, index, groups, group_of, guidance) = (
+        let (poses, rot, index, groups, group_of, guidance, fans) = (
             &self.poses,
+            &self.rot,
             &self.index,
             &self.groups,
             &self.group_of,
             &self.guidance,
+            &self.fans,
         );
-        let plan_one = |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut Scratch| {
-            let g = &groups[group_of[i] as usize];
-            let shaping = g.method.shaping();
-            sense_agent(world, index, poses, bodies, i, shaping, s_parts(s));
-            *cmd = plan(
-                &poses[i],
-                guidance[i],
-                &s.dist,
-                Some(&s.solid),
-                &g.robot,
-                &g.planner,
-                g.method.agent_speed(),
-                shaping,
-                mem,
-                dt,
-            );
-        };
-        if n >= self.cfg.parallel_threshold {
-            self.commands
-                .par_iter_mut()
-                .zip(self.memory.par_iter_mut())
-                .enumerate()
-                .for_each_init(Scratch::default, |s, (i, (c, m))| plan_one(i, c, m, s));
+        let plan_one =
+            |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut SenseScratch| {
+                let gi = group_of[i] as usize;
+                let g = &groups[gi];
+                let fan = &fans[gi];
+                let shaping = g.method.shaping();
+                sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
+                let rays = Rays {
+                    fan,
+                    dirs: &s.dirs,
+                    dist: &s.dist,
+                    solid: Some(&s.solid),
+                };
+                *cmd = plan_rays(
+                    &poses[i],
+                    guidance[i],
+                    &rays,
+                    &g.robot,
+                    &g.planner,
+                    g.method.agent_speed(),
+                    shaping,
+                    mem,
+                    dt,
+                );
+            };
+        // Fixed chunks, each with its own reused scratch: which thread runs
+        // a chunk changes nothing (each agent writes only its own slots).
+        let parallel = n >= self.cfg.parallel_threshold;
+        let chunks = if parallel {
+            n.div_ceil(CHUNK).max(1)
         } else {
-            let s = &mut self.scratch;
+            1
+        };
+        self.sense.resize_with(chunks, SenseScratch::default);
+        if parallel {
+            self.commands
+                .par_chunks_mut(CHUNK)
+                .zip(self.memory.par_chunks_mut(CHUNK))
+                .zip(self.sense.par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((cmds, mems), s))| {
+                    for (k, (cmd, mem)) in cmds.iter_mut().zip(mems.iter_mut()).enumerate() {
+                        plan_one(c * CHUNK + k, cmd, mem, s);
+                    }
+                });
+        } else {
+            let s = &mut self.sense[0];
             for (i, (c, m)) in self
                 .commands
                 .iter_mut()
@@ -300,6 +335,7 @@ impl Simulation {
         for i in 0..n {
             let c = self.commands[i];
             self.poses[i] = integrate(self.poses[i], c.v, c.omega, dt);
+            self.rot[i] = inverse_rotation(self.poses[i].theta);
             self.speed[i] = c.v;
             self.omega[i] = c.omega;
         }
@@ -582,15 +618,4 @@ impl Simulation {
             routes: self.routes(),
         }
     }
-}
-
-type SenseParts<'a> = (
-    &'a mut Candidates,
-    &'a mut Vec<Real>,
-    &'a mut Vec<Real>,
-    &'a mut Vec<u32>,
-);
-
-fn s_parts(s: &mut Scratch) -> SenseParts<'_> {
-    (&mut s.cand, &mut s.dist, &mut s.solid, &mut s.near)
 }

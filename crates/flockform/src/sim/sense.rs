@@ -2,10 +2,12 @@
 //! bodies (agents do not communicate; neighbours are just obstacles) and, in
 //! LS mode, the formation boundary as a virtual obstacle.
 
-use crate::geometry::{Ellipse, ray_ellipse};
-use crate::math::{Aabb, Pose, Real, unit};
+#[cfg(doc)]
+use crate::geometry::ray_ellipse;
+use crate::geometry::{Ellipse, ray_unit_disc};
+use crate::math::{Aabb, Pose, Real, Vec2, cross, v2};
 use crate::planner::Shaping;
-use crate::robot::RobotParams;
+use crate::robot::{RayFan, RobotParams};
 use crate::world::{Candidates, Grid, World};
 
 /// A uniform grid over agent positions, rebuilt every step by counting sort
@@ -95,59 +97,150 @@ impl Bodies<'_> {
     }
 }
 
-/// Fills `dist` with the distance each of agent `i`'s rays measured (its
+/// Per-thread scratch of [`sense_agent`], reused from agent to agent.
+#[derive(Clone, Debug, Default)]
+pub struct SenseScratch {
+    /// World primitives near the agent.
+    pub cand: Candidates,
+    /// Ids of agents near the agent.
+    pub near: Vec<u32>,
+    /// The near agents' bodies, prepared for ray tests.
+    bodies: Vec<NearBody>,
+    /// World-frame unit direction of each ray.
+    pub dirs: Vec<Vec2>,
+    /// Distance each ray measured, the LS boundary included, m.
+    pub dist: Vec<Real>,
+    /// Distance to walls and robots only, m.
+    pub solid: Vec<Real>,
+}
+
+/// A neighbour's body prepared for many rays from one origin: the origin
+/// in the body's unit frame, and what [`ray_ellipse`] computes once per
+/// ray-independent part (same arithmetic, so the same bits).
+#[derive(Clone, Copy, Debug)]
+struct NearBody {
+    /// Centre, m.
+    c: Vec2,
+    /// Radius of a circle that certainly holds the body, m (with margin).
+    cull: Real,
+    /// (cos, sin) of minus the body's heading.
+    rot: Vec2,
+    a: Real,
+    b: Real,
+    /// The ray origin in the body's unit frame.
+    ou: Vec2,
+    /// `2·EPS / min(a, b)`: the on-surface tolerance of [`ray_ellipse`].
+    tol: Real,
+}
+
+impl NearBody {
+    fn new(e: &Ellipse, rot: Vec2, o: Vec2) -> Self {
+        let l = rotate_by(o - e.c, rot);
+        Self {
+            c: e.c,
+            cull: e.a.max(e.b) * (1.0 + 1e-9) + 1e-12,
+            rot,
+            a: e.a,
+            b: e.b,
+            ou: v2(l.x / e.a, l.y / e.b),
+            tol: 2.0 * crate::geometry::EPS / e.a.min(e.b),
+        }
+    }
+    /// [`ray_ellipse`] from the prepared origin along unit `d`.
+    #[inline]
+    fn ray(&self, d: Vec2) -> Option<Real> {
+        let l = rotate_by(d, self.rot);
+        ray_unit_disc(self.ou, v2(l.x / self.a, l.y / self.b), 1.0, self.tol)
+    }
+}
+
+/// [`crate::math::rotate`] by an angle given as its (cos, sin): the same
+/// arithmetic.
+#[inline]
+fn rotate_by(v: Vec2, cs: Vec2) -> Vec2 {
+    let (s, c) = (cs.y, cs.x);
+    v2(c * v.x - s * v.y, s * v.x + c * v.y)
+}
+
+/// (cos, sin) of minus a heading: what [`Ellipse::to_unit`] rotates by.
+#[inline]
+pub fn inverse_rotation(theta: Real) -> Vec2 {
+    let (s, c) = (-theta).sin_cos();
+    v2(c, s)
+}
+
+/// Fills `s.dist` with the distance each of agent `i`'s rays measured (its
 /// reach r_E(β_k) when nothing is hit), the LS boundary sensed as a virtual
-/// obstacle included, and `solid` with the distance to walls and robots
-/// only.
+/// obstacle included, `s.solid` with the distance to walls and robots
+/// only, and `s.dirs` with the rays' world directions. `rot[j]` is
+/// [`inverse_rotation`] of agent j's heading; `index` must hold `poses`.
+#[allow(clippy::too_many_arguments)]
 pub fn sense_agent(
     world: &World,
     index: &AgentIndex,
     poses: &[Pose],
+    rot: &[Vec2],
     bodies: Bodies<'_>,
+    fan: &RayFan,
     i: usize,
     shaping: Option<&dyn Shaping>,
-    (cand, dist, solid, near): (
-        &mut Candidates,
-        &mut Vec<Real>,
-        &mut Vec<Real>,
-        &mut Vec<u32>,
-    ),
+    s: &mut SenseScratch,
 ) {
     let pose = poses[i];
-    let robot = &bodies.robots[bodies.group_of[i] as usize];
-    let reach = robot.sense_a.max(robot.sense_b);
+    let reach = fan.reach_max;
     let area = Aabb::around(pose.p, reach);
-    world.query(&area, cand);
-    index.near(area.inflate(bodies.reach), near);
-    near.retain(|&j| {
-        j as usize != i && (poses[j as usize].p - pose.p).length() <= reach + bodies.reach
+    world.query(&area, &mut s.cand);
+    index.near(area.inflate(bodies.reach), &mut s.near);
+    s.bodies.clear();
+    let mut inside_body = false;
+    for &j in &s.near {
+        let j = j as usize;
+        if j == i || (poses[j].p - pose.p).length() > reach + bodies.reach {
+            continue;
+        }
+        let nb = NearBody::new(&bodies.body(j, &poses[j]), rot[j], pose.p);
+        // The origin inside (or on) a body: every ray measures 0.
+        inside_body |= nb.ou.length_squared() - 1.0 <= nb.tol;
+        s.bodies.push(nb);
+    }
+    // The boundary is a virtual obstacle only for agents inside it, and
+    // only rays that can reach it need marching.
+    let implicit = shaping.filter(|sh| {
+        sh.implicit(pose.p).is_some_and(|f| f < 0.0) && !sh.disc_inside(pose.p, reach)
     });
-    // The boundary is a virtual obstacle only for agents inside it.
-    let implicit = shaping.filter(|s| s.implicit(pose.p).is_some_and(|f| f < 0.0));
-    let blocked = world.origin_blocked(cand, pose.p);
-    dist.clear();
-    solid.clear();
-    for k in 0..robot.rays {
-        let beta = robot.ray_angle(k);
-        let r = robot.sense_radius(beta);
-        let dir = unit(pose.theta + beta);
+    let blocked = world.origin_blocked(&s.cand, pose.p) || inside_body;
+    fan.directions(pose.theta, &mut s.dirs);
+    s.dist.clear();
+    s.solid.clear();
+    for k in 0..fan.len() {
+        let r = fan.reach[k];
+        let dir = s.dirs[k];
         let mut d = if blocked {
             0.0
         } else {
-            world.ray_cast_free(cand, pose.p, dir, r).unwrap_or(r)
+            world.ray_cast_free(&s.cand, pose.p, dir, r).unwrap_or(r)
         };
-        for &j in near.iter() {
-            if let Some(t) = ray_ellipse(pose.p, dir, &bodies.body(j as usize, &poses[j as usize]))
-                && t < d
-            {
-                d = t;
+        if d > 0.0 {
+            for nb in &s.bodies {
+                // Skip bodies the ray's line misses or that lie behind it or
+                // beyond `d`: their hit could not lower `d`.
+                let w = nb.c - pose.p;
+                let along = w.dot(dir);
+                if along < -nb.cull || along - nb.cull > d || cross(dir, w).abs() > nb.cull {
+                    continue;
+                }
+                if let Some(t) = nb.ray(dir)
+                    && t < d
+                {
+                    d = t;
+                }
             }
         }
-        solid.push(d);
-        if let Some(s) = implicit {
-            d = d.min(boundary_hit(s, pose.p, dir, d));
+        s.solid.push(d);
+        if let Some(sh) = implicit {
+            d = d.min(boundary_hit(sh, pose.p, dir, d));
         }
-        dist.push(d);
+        s.dist.push(d);
     }
 }
 
