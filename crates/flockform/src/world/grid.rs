@@ -41,7 +41,53 @@ impl Grid {
     pub fn cell(&self) -> Real {
         self.cell
     }
-    fn ix(&self, x: Real) -> usize {
+    /// Centre of cell `c`, m.
+    pub(crate) fn center(&self, c: usize) -> (Real, Real) {
+        let (x, y) = (c % self.nx, c / self.nx);
+        (
+            self.origin_x + (x as Real + 0.5) * self.cell,
+            self.origin_y + (y as Real + 0.5) * self.cell,
+        )
+    }
+    /// Calls `f` for every cell the segment `a`–`b` passes within about
+    /// `m` m of (a superset: each row's span of the segment, widened by
+    /// `m`), row by row. A segment meets O(length / cell) cells, not every
+    /// cell of its bounding box.
+    pub(crate) fn for_segment_cells(
+        &self,
+        a: crate::math::Vec2,
+        b: crate::math::Vec2,
+        m: Real,
+        mut f: impl FnMut(usize),
+    ) {
+        let (lo, hi) = (a.min(b), a.max(b));
+        let (y0, y1) = (self.iy(lo.y - m), self.iy(hi.y + m));
+        let dy = b.y - a.y;
+        for y in y0..=y1 {
+            let band_lo = self.origin_y + y as Real * self.cell;
+            let (ya, yb) = (
+                (band_lo - m).max(lo.y - m),
+                (band_lo + self.cell + m).min(hi.y + m),
+            );
+            let (xa, xb) = if dy.abs() <= 1e-9 * (hi - lo).length().max(1e-300)
+                || y == 0
+                || y + 1 == self.ny
+            {
+                (lo.x, hi.x)
+            } else {
+                let x_at = |yy: Real| {
+                    let t = ((yy - a.y) / dy).clamp(0.0, 1.0);
+                    a.x + (b.x - a.x) * t
+                };
+                let (p, q) = (x_at(ya), x_at(yb));
+                (p.min(q), p.max(q))
+            };
+            for x in self.ix(xa - m)..=self.ix(xb + m) {
+                f(y * self.nx + x);
+            }
+        }
+    }
+    pub(crate) fn ix(&self, x: Real) -> usize {
         let i = ((x - self.origin_x) / self.cell).floor();
         if i.is_nan() || i < 0.0 {
             0
@@ -49,7 +95,7 @@ impl Grid {
             (i as usize).min(self.nx - 1)
         }
     }
-    fn iy(&self, y: Real) -> usize {
+    pub(crate) fn iy(&self, y: Real) -> usize {
         let i = ((y - self.origin_y) / self.cell).floor();
         if i.is_nan() || i < 0.0 {
             0

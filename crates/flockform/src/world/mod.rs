@@ -61,11 +61,19 @@ pub struct World {
     /// Grid cell → primitives, as a CSR list.
     cell_start: Vec<u32>,
     cell_items: Vec<Prim>,
+    /// One bit per cell: the cell is wholly inside a polygon (none of that
+    /// polygon's edges passes through it).
+    solid: Vec<u64>,
 }
 
 /// Grid cell size, m: a little above the agents' sensing reach so a ray
 /// query touches few cells.
 const CELL: Real = 0.25;
+
+/// Primitives are binned into every cell they pass within this distance
+/// of (m): far above rounding, so a query never misses a primitive that
+/// could answer it.
+const BIN_MARGIN: Real = 1e-6;
 
 impl World {
     /// Builds a world from its boundary and obstacles. Invalid obstacles are
@@ -91,33 +99,57 @@ impl World {
         }
         let grid = Grid::new(bounds.inflate(CELL), CELL);
         // Bin primitives into cells (two passes: count, then fill) so the
-        // layout is deterministic and flat.
-        let mut boxes: Vec<(Aabb, Prim)> = Vec::with_capacity(edges.len() + circles.len());
+        // layout is deterministic and flat. An edge goes only to the cells
+        // it passes through (a bounded number per obstacle, whatever its
+        // bounding box); a polygon's interior is a bit per cell (`solid`)
+        // where none of its edges passes, and a `Poly` entry (for an exact
+        // containment test) where one does.
+        let mut cell_prims: Vec<(usize, Prim)> = Vec::new();
         for (i, s) in edges.iter().enumerate() {
-            boxes.push((s.aabb(), Prim::Edge(i as u32)));
+            grid.for_segment_cells(s.a, s.b, BIN_MARGIN, |c| {
+                cell_prims.push((c, Prim::Edge(i as u32)))
+            });
         }
         for (i, c) in circles.iter().enumerate() {
-            boxes.push((Aabb::around(c.c, c.r), Prim::Disc(i as u32)));
+            grid.for_cells(&Aabb::around(c.c, c.r).inflate(BIN_MARGIN), |cell| {
+                cell_prims.push((cell, Prim::Disc(i as u32)))
+            });
         }
         // Inflated by the on-boundary tolerance of `point_in_polygon`.
         let poly_boxes: Vec<Aabb> = polygons.iter().map(|p| p.aabb().inflate(EPS)).collect();
-        for (i, b) in poly_boxes.iter().enumerate() {
-            boxes.push((*b, Prim::Poly(i as u32)));
+        let mut solid = vec![0u64; grid.len().div_ceil(64)];
+        let mut mark = vec![u32::MAX; grid.len()];
+        for (i, poly) in polygons.iter().enumerate() {
+            for e in poly.edges() {
+                grid.for_segment_cells(e.a, e.b, BIN_MARGIN, |c| {
+                    if mark[c] != i as u32 {
+                        mark[c] = i as u32;
+                        cell_prims.push((c, Prim::Poly(i as u32)));
+                    }
+                });
+            }
+            // Cells the polygon's edges miss are wholly inside or outside.
+            grid.for_cells(&poly_boxes[i], |c| {
+                if mark[c] != i as u32 {
+                    let (x, y) = grid.center(c);
+                    if point_in_polygon(v2(x, y), poly) {
+                        solid[c / 64] |= 1 << (c % 64);
+                    }
+                }
+            });
         }
         let mut counts = vec![0u32; grid.len() + 1];
-        for (b, _) in &boxes {
-            grid.for_cells(b, |cell| counts[cell + 1] += 1);
+        for &(c, _) in &cell_prims {
+            counts[c + 1] += 1;
         }
         for i in 1..counts.len() {
             counts[i] += counts[i - 1];
         }
         let mut fill = counts.clone();
-        let mut cell_items = vec![Prim::Edge(0); *counts.last().unwrap_or(&0) as usize];
-        for (b, prim) in &boxes {
-            grid.for_cells(b, |cell| {
-                cell_items[fill[cell] as usize] = *prim;
-                fill[cell] += 1;
-            });
+        let mut cell_items = vec![Prim::Edge(0); cell_prims.len()];
+        for &(c, prim) in &cell_prims {
+            cell_items[fill[c] as usize] = prim;
+            fill[c] += 1;
         }
         Self {
             bounds,
@@ -128,6 +160,7 @@ impl World {
             grid,
             cell_start: counts,
             cell_items,
+            solid,
         }
     }
 
@@ -150,7 +183,6 @@ impl World {
     pub fn query(&self, area: &Aabb, out: &mut Candidates) {
         out.edges.clear();
         out.discs.clear();
-        out.polys.clear();
         self.grid.for_cells(area, |cell| {
             for p in
                 &self.cell_items[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
@@ -158,7 +190,7 @@ impl World {
                 match *p {
                     Prim::Edge(i) => out.edges.push(i),
                     Prim::Disc(i) => out.discs.push(i),
-                    Prim::Poly(i) => out.polys.push(i),
+                    Prim::Poly(_) => {}
                 }
             }
         });
@@ -166,8 +198,6 @@ impl World {
         out.edges.dedup();
         out.discs.sort_unstable();
         out.discs.dedup();
-        out.polys.sort_unstable();
-        out.polys.dedup();
     }
 
     /// Nearest hit of the ray `o + t·d` (d unit) within `max` m against the
@@ -186,7 +216,8 @@ impl World {
     /// inside a candidate polygon. Test it once per origin and cast many rays
     /// with [`World::ray_cast_free`] (what agent sensing does).
     pub fn origin_blocked(&self, c: &Candidates, o: Vec2) -> bool {
-        !self.bounds.contains(o) || self.inside_candidate_polygon(c, o)
+        let _ = c;
+        !self.bounds.contains(o) || self.inside_polygon(o)
     }
 
     /// [`World::ray_cast_in`] for an origin already known to be free
@@ -221,12 +252,24 @@ impl World {
         self.ray_cast_in(&c, o, d, max)
     }
 
-    /// Whether `p` is inside (or on) one of the candidate polygons.
-    fn inside_candidate_polygon(&self, c: &Candidates, p: Vec2) -> bool {
-        c.polys.iter().any(|&i| {
-            self.poly_boxes[i as usize].contains(p)
-                && point_in_polygon(p, &self.polygons[i as usize])
-        })
+    /// Whether `p` is inside (or on) a polygon: the bit of its cell, or an
+    /// exact test of the polygons whose edges pass through its cell (the
+    /// same answer as testing every polygon: elsewhere in the cell a
+    /// polygon's containment cannot change).
+    fn inside_polygon(&self, p: Vec2) -> bool {
+        let cell = self.grid.cell_of(p.x, p.y);
+        if self.solid[cell / 64] >> (cell % 64) & 1 == 1 {
+            return true;
+        }
+        self.cell_items[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+            .iter()
+            .any(|prim| match *prim {
+                Prim::Poly(i) => {
+                    self.poly_boxes[i as usize].contains(p)
+                        && point_in_polygon(p, &self.polygons[i as usize])
+                }
+                _ => false,
+            })
     }
 
     /// Whether `p` lies inside (or on) an obstacle or outside the boundary.
@@ -236,7 +279,7 @@ impl World {
         }
         let mut c = Candidates::default();
         self.query(&Aabb::around(p, 0.0), &mut c);
-        if self.inside_candidate_polygon(&c, p) {
+        if self.inside_polygon(p) {
             return true;
         }
         c.discs
@@ -301,7 +344,7 @@ impl World {
             return true;
         }
         // A body wholly inside a polygon touches no edge: test its centre.
-        self.inside_candidate_polygon(c, e.c) || !self.bounds.contains(e.c)
+        self.inside_polygon(e.c) || !self.bounds.contains(e.c)
     }
 
     /// Whether a solid ellipse overlaps any obstacle (queries the grid itself).
@@ -309,6 +352,12 @@ impl World {
         let mut c = Candidates::default();
         self.query(&e.aabb(), &mut c);
         self.ellipse_overlaps_in(&c, e)
+    }
+
+    /// Number of (cell, primitive) entries in the grid (for tests: bounded
+    /// per obstacle by its perimeter, not its bounding box).
+    pub fn binned_entries(&self) -> usize {
+        self.cell_items.len()
     }
 
     /// Number of primitive edges and discs (for tests and benches).
@@ -322,8 +371,6 @@ impl World {
 pub struct Candidates {
     edges: Vec<u32>,
     discs: Vec<u32>,
-    /// Polygons whose bounding box meets the area (for containment).
-    polys: Vec<u32>,
 }
 
 impl Candidates {

@@ -529,7 +529,6 @@ fn candidate_count_is_independent_of_far_obstacles() {
     assert_eq!(c1.len(), 4, "the near rectangle's edges");
     assert_eq!(c1.len(), c1000.len());
     assert_eq!(c1.edges, c1000.edges);
-    assert_eq!(c1.polys, c1000.polys);
     // And the answers agree.
     for k in 0..16 {
         let d = unit(k as Real * PI / 8.0);
@@ -648,4 +647,45 @@ fn capped_distance_is_exact_below_the_cap_and_the_cap_above() {
         }
     }
     assert!((w.distance(v2(0.0, 0.0)) - 9.5).abs() < 1e-12);
+}
+
+#[test]
+fn big_concave_polygons_bin_by_perimeter_and_contain_exactly() {
+    // A 40 m long diagonal thin wall and a large concave comb polygon.
+    let mut comb = vec![v2(-9.0, -9.0), v2(9.0, -9.0), v2(9.0, 9.0)];
+    for k in 0..12 {
+        let x = 9.0 - 1.5 * k as Real;
+        comb.push(v2(x - 0.5, -7.0));
+        comb.push(v2(x - 1.0, 9.0));
+    }
+    comb.push(v2(-9.0, 9.0));
+    let obstacles = [
+        Obstacle::Wall {
+            points: vec![v2(-9.5, -9.5), v2(9.5, 9.5)],
+            thickness: 0.05,
+        },
+        Obstacle::Polygon(comb),
+    ];
+    let w = World::new(bounds(10.0), &obstacles);
+    // Bounding-box binning would put the wall alone in ~6,000 cells.
+    let cells_per_m = 1.0 / CELL;
+    let perimeter = 2.0 * 27.0 + 4.0 * 18.0 + 24.0 * 16.0 + 4.0 * 20.0;
+    assert!(
+        (w.binned_entries() as Real) < 12.0 * perimeter * cells_per_m,
+        "{} entries",
+        w.binned_entries()
+    );
+    let mut rng = crate::rng::Rng::new(7);
+    for _ in 0..20_000 {
+        let p = v2(rng.range(-10.2, 10.2), rng.range(-10.2, 10.2));
+        assert_eq!(w.inside_obstacle(p), brute_inside(&w, p), "{p:?}");
+    }
+    // Points on cell borders and on edges.
+    for k in 0..400 {
+        let p = v2(
+            -9.0 + 0.25 * (k % 20) as Real,
+            -9.0 + 0.25 * (k / 20) as Real,
+        );
+        assert_eq!(w.inside_obstacle(p), brute_inside(&w, p), "{p:?}");
+    }
 }
