@@ -8,72 +8,186 @@ use crate::geometry::{Ellipse, ray_unit_disc};
 use crate::math::{Aabb, Pose, Real, Vec2, cross, v2};
 use crate::planner::Shaping;
 use crate::robot::{RayFan, RobotParams};
-use crate::world::{Candidates, Grid, World};
+use crate::world::{Candidates, World};
 
-/// A uniform grid over agent positions, rebuilt every step by counting sort
-/// (flat arrays, ids ascending within a cell: deterministic).
+/// The agent index: agents sorted by the cell of a uniform grid (cells the
+/// size of the sensing reach plus a body), rebuilt once per step. Only the
+/// occupied cells are stored (sorted, with a hash table from cell to its
+/// agents), so memory and rebuild time are O(agents) whatever the area the
+/// agents are spread over. Ids ascend within a cell and a query visits
+/// cells row by row: the order is deterministic.
 #[derive(Clone, Debug)]
 pub struct AgentIndex {
     cell: Real,
-    grid: Option<Grid>,
-    start: Vec<u32>,
+    /// Cell side in use, m (`cell`, doubled while the spread is absurd).
+    h: Real,
+    ox: Real,
+    oy: Real,
+    nx: u64,
+    ny: u64,
+    /// Cell key of each agent, by id (scratch).
+    keys: Vec<u64>,
+    /// Agent ids sorted by (cell, id).
     items: Vec<u32>,
-    cell_of: Vec<usize>,
+    tmp: Vec<u32>,
+    hist: Vec<u32>,
+    /// Occupied cells' keys, ascending, and where their agents start in
+    /// `items` (one more entry than cells).
+    cell_keys: Vec<u64>,
+    cell_start: Vec<u32>,
+    /// Open-addressed table: cell key hash → index into `cell_keys`.
+    table: Vec<u32>,
 }
+
+const EMPTY: u32 = u32::MAX;
+/// Radix digit width of the rebuild's sort, bits.
+const DIGIT: u32 = 11;
 
 impl AgentIndex {
     /// An empty index with cells of `cell` m (the sensing reach).
     pub fn new(cell: Real) -> Self {
+        let cell = cell.max(1e-3);
         Self {
-            cell: cell.max(1e-3),
-            grid: None,
-            start: Vec::new(),
+            cell,
+            h: cell,
+            ox: 0.0,
+            oy: 0.0,
+            nx: 1,
+            ny: 1,
+            keys: Vec::new(),
             items: Vec::new(),
-            cell_of: Vec::new(),
+            tmp: Vec::new(),
+            hist: Vec::new(),
+            cell_keys: Vec::new(),
+            cell_start: vec![0],
+            table: Vec::new(),
         }
     }
-    /// Rebuilds the index over `poses`.
+    /// Cell side in use, m.
+    pub fn cell_size(&self) -> Real {
+        self.h
+    }
+    fn ix(&self, x: Real) -> u64 {
+        let i = ((x - self.ox) / self.h).floor();
+        if i.is_nan() || i < 0.0 {
+            0
+        } else {
+            (i as u64).min(self.nx - 1)
+        }
+    }
+    fn iy(&self, y: Real) -> u64 {
+        let i = ((y - self.oy) / self.h).floor();
+        if i.is_nan() || i < 0.0 {
+            0
+        } else {
+            (i as u64).min(self.ny - 1)
+        }
+    }
+    fn slot(&self, key: u64) -> usize {
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & (self.table.len() - 1)
+    }
+    /// Rebuilds the index over `poses` (no allocation once the buffers have
+    /// grown to the agent count).
     pub fn rebuild(&mut self, poses: &[Pose]) {
+        let n = poses.len();
         let area = poses.iter().fold(Aabb::EMPTY, |b, p| b.include(p.p));
-        let area = if poses.is_empty() {
+        let area = if n == 0 || !area.min.is_finite() || !area.max.is_finite() {
             Aabb::around(Default::default(), 1.0)
         } else {
             area.inflate(self.cell)
         };
-        let grid = Grid::new(area, self.cell);
-        self.start.clear();
-        self.start.resize(grid.len() + 1, 0);
-        self.cell_of.clear();
+        let (w, hgt) = (
+            (area.max.x - area.min.x).max(self.cell),
+            (area.max.y - area.min.y).max(self.cell),
+        );
+        self.h = self.cell;
+        // Keys must fit comfortably in 64 bits.
+        while (w / self.h).ceil() * (hgt / self.h).ceil() > 1e15 {
+            self.h *= 2.0;
+        }
+        self.ox = area.min.x;
+        self.oy = area.min.y;
+        self.nx = ((w / self.h).ceil() as u64).max(1);
+        self.ny = ((hgt / self.h).ceil() as u64).max(1);
+        self.keys.clear();
         for p in poses {
-            let c = grid.cell_of(p.p.x, p.p.y);
-            self.cell_of.push(c);
-            self.start[c + 1] += 1;
+            let k = self.iy(p.p.y) * self.nx + self.ix(p.p.x);
+            self.keys.push(k);
         }
-        for i in 1..self.start.len() {
-            self.start[i] += self.start[i - 1];
-        }
+        // Stable LSD radix sort of the ids by key: ids ascend within a cell.
         self.items.clear();
-        self.items.resize(poses.len(), 0);
-        // Fill using the prefix sums as cursors, then restore them.
-        for (id, &c) in self.cell_of.iter().enumerate() {
-            self.items[self.start[c] as usize] = id as u32;
-            self.start[c] += 1;
+        self.items.extend(0..n as u32);
+        self.tmp.resize(n, 0);
+        let bits = 64 - (self.nx * self.ny - 1).leading_zeros();
+        let mut shift = 0;
+        while shift < bits {
+            self.hist.clear();
+            self.hist.resize((1 << DIGIT) + 1, 0);
+            let digit = |k: u64| ((k >> shift) & ((1 << DIGIT) - 1)) as usize;
+            for &id in &self.items {
+                self.hist[digit(self.keys[id as usize]) + 1] += 1;
+            }
+            for d in 1..self.hist.len() {
+                self.hist[d] += self.hist[d - 1];
+            }
+            for &id in &self.items {
+                let d = digit(self.keys[id as usize]);
+                self.tmp[self.hist[d] as usize] = id;
+                self.hist[d] += 1;
+            }
+            std::mem::swap(&mut self.items, &mut self.tmp);
+            shift += DIGIT;
         }
-        for c in (1..self.start.len()).rev() {
-            self.start[c] = self.start[c - 1];
+        // Occupied cells.
+        self.cell_keys.clear();
+        self.cell_start.clear();
+        for (pos, &id) in self.items.iter().enumerate() {
+            let k = self.keys[id as usize];
+            if self.cell_keys.last() != Some(&k) {
+                self.cell_keys.push(k);
+                self.cell_start.push(pos as u32);
+            }
         }
-        self.start[0] = 0;
-        self.grid = Some(grid);
+        self.cell_start.push(n as u32);
+        let cap = (2 * self.cell_keys.len()).next_power_of_two().max(8);
+        self.table.clear();
+        self.table.resize(cap, EMPTY);
+        for (c, &k) in self.cell_keys.iter().enumerate() {
+            let mut s = self.slot(k);
+            while self.table[s] != EMPTY {
+                s = (s + 1) & (cap - 1);
+            }
+            self.table[s] = c as u32;
+        }
     }
-    /// Ids of agents whose centres lie in cells meeting `area`.
+    /// The agents of the cell with key `key` (empty if none).
+    fn cell_items(&self, key: u64) -> &[u32] {
+        if self.table.is_empty() {
+            return &[];
+        }
+        let mut s = self.slot(key);
+        loop {
+            let c = self.table[s];
+            if c == EMPTY {
+                return &[];
+            }
+            if self.cell_keys[c as usize] == key {
+                let c = c as usize;
+                return &self.items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            }
+            s = (s + 1) & (self.table.len() - 1);
+        }
+    }
+    /// Ids of agents whose centres lie in cells meeting `area` (cells row
+    /// by row, ids ascending within a cell), into `out` (cleared first).
     pub fn near(&self, area: Aabb, out: &mut Vec<u32>) {
         out.clear();
-        if let Some(g) = &self.grid {
-            g.for_cells(&area, |c| {
-                out.extend_from_slice(
-                    &self.items[self.start[c] as usize..self.start[c + 1] as usize],
-                )
-            });
+        let (x0, x1) = (self.ix(area.min.x), self.ix(area.max.x));
+        let (y0, y1) = (self.iy(area.min.y), self.iy(area.max.y));
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                out.extend_from_slice(self.cell_items(y * self.nx + x));
+            }
         }
     }
 }
@@ -267,4 +381,59 @@ fn boundary_hit(s: &dyn Shaping, o: crate::math::Vec2, dir: crate::math::Vec2, m
         prev = t;
     }
     max
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    #[test]
+    fn agent_index_finds_every_agent_in_an_area_and_only_near_ones() {
+        let mut rng = Rng::new(3);
+        // Clustered agents far apart: a sparse spread over ~1 km.
+        let poses: Vec<Pose> = (0..3000)
+            .map(|k| {
+                let c = [(0.0, 0.0), (900.0, -400.0), (-300.0, 700.0)][k % 3];
+                Pose::new(
+                    v2(c.0 + rng.range(-5.0, 5.0), c.1 + rng.range(-5.0, 5.0)),
+                    0.0,
+                )
+            })
+            .collect();
+        let mut index = AgentIndex::new(0.14);
+        index.rebuild(&poses);
+        let mut out = Vec::new();
+        for _ in 0..300 {
+            let c = poses[(rng.next_u64() % 3000) as usize].p + v2(rng.range(-1.0, 1.0), 0.3);
+            let area = Aabb::around(c, rng.range(0.0, 0.6));
+            index.near(area, &mut out);
+            let mut want: Vec<u32> = (0..poses.len() as u32)
+                .filter(|&j| area.contains(poses[j as usize].p))
+                .collect();
+            let mut got = out.clone();
+            got.sort_unstable();
+            got.dedup();
+            assert_eq!(got.len(), out.len(), "no duplicates");
+            want.retain(|j| got.binary_search(j).is_ok());
+            let inside = (0..poses.len() as u32)
+                .filter(|&j| area.contains(poses[j as usize].p))
+                .count();
+            assert_eq!(want.len(), inside, "every agent in the area is found");
+            for &j in &got {
+                assert!(
+                    area.inflate(index.cell_size())
+                        .contains(poses[j as usize].p)
+                );
+            }
+        }
+        // A fresh index over the same poses gives the same order.
+        let mut again = AgentIndex::new(0.14);
+        again.rebuild(&poses);
+        let area = Aabb::around(poses[7].p, 0.5);
+        let (mut a, mut b) = (Vec::new(), Vec::new());
+        index.near(area, &mut a);
+        again.near(area, &mut b);
+        assert_eq!(a, b);
+    }
 }
