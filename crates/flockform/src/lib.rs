@@ -5,6 +5,7 @@
 //! Formations for Efficient Flocking Behavior in Complex Environments*
 //! (MDRRF). See `ARCHITECTURE.md` for the map of modules.
 
+pub mod bench;
 pub mod experiment;
 pub mod formation;
 pub mod geometry;

@@ -198,7 +198,9 @@ impl Simulation {
             .map(|r| r.sense_a.max(r.sense_b))
             .fold(0.0, Real::max);
         let mut sim = Self {
-            index: AgentIndex::new(sense_reach + body_reach),
+            // Cells of twice the sensing query's half-width: a query meets
+            // at most 2 × 2 cells.
+            index: AgentIndex::new(2.0 * (sense_reach + body_reach)),
             world,
             robots,
             fans,
@@ -352,7 +354,12 @@ impl Simulation {
         let mut cand = std::mem::take(&mut self.scratch.cand);
         for i in 0..n {
             let body = self.robots[self.group_of[i] as usize].body(&self.poses[i]);
-            self.world.query(&body.aabb(), &mut cand);
+            // A box around the body's reach holds its bounding box (extra
+            // candidates are tested exactly, so the answer is the same).
+            self.world.query(
+                &Aabb::around(body.c, body.a.max(body.b) * (1.0 + 1e-9)),
+                &mut cand,
+            );
             let hit = self.world.ellipse_overlaps_in(&cand, &body);
             if hit {
                 self.counters.agent_obstacle_overlap_steps += 1;
@@ -464,6 +471,10 @@ impl Simulation {
         self.cfg.parallel_threshold = agents;
     }
 
+    /// Step length Δt, s.
+    pub fn dt(&self) -> Real {
+        self.cfg.dt
+    }
     /// Simulated time, s.
     pub fn time(&self) -> Real {
         self.t

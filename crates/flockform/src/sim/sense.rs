@@ -68,19 +68,21 @@ impl AgentIndex {
         self.h
     }
     fn ix(&self, x: Real) -> u64 {
-        let i = ((x - self.ox) / self.h).floor();
-        if i.is_nan() || i < 0.0 {
-            0
-        } else {
+        // Truncation is the floor for the non-negative values it sees.
+        let i = (x - self.ox) / self.h;
+        if i >= 0.0 {
             (i as u64).min(self.nx - 1)
+        } else {
+            0
         }
     }
     fn iy(&self, y: Real) -> u64 {
-        let i = ((y - self.oy) / self.h).floor();
-        if i.is_nan() || i < 0.0 {
-            0
-        } else {
+        // Truncation is the floor for the non-negative values it sees.
+        let i = (y - self.oy) / self.h;
+        if i >= 0.0 {
             (i as u64).min(self.ny - 1)
+        } else {
+            0
         }
     }
     fn slot(&self, key: u64) -> usize {

@@ -88,19 +88,23 @@ impl Grid {
         }
     }
     pub(crate) fn ix(&self, x: Real) -> usize {
-        let i = ((x - self.origin_x) / self.cell).floor();
-        if i.is_nan() || i < 0.0 {
-            0
-        } else {
+        // Truncation is the floor for the non-negative values it sees
+        // (and NaN, like negatives, goes to cell 0).
+        let i = (x - self.origin_x) / self.cell;
+        if i >= 0.0 {
             (i as usize).min(self.nx - 1)
+        } else {
+            0
         }
     }
     pub(crate) fn iy(&self, y: Real) -> usize {
-        let i = ((y - self.origin_y) / self.cell).floor();
-        if i.is_nan() || i < 0.0 {
-            0
-        } else {
+        // Truncation is the floor for the non-negative values it sees
+        // (and NaN, like negatives, goes to cell 0).
+        let i = (y - self.origin_y) / self.cell;
+        if i >= 0.0 {
             (i as usize).min(self.ny - 1)
+        } else {
+            0
         }
     }
     /// Index of the cell holding a point (clamped to the grid).
