@@ -117,10 +117,17 @@ impl RayFan {
         self.beta.is_empty()
     }
     /// World-frame unit direction of every ray of a robot heading `theta`
-    /// (rad), into `out` (cleared first).
+    /// (rad), into `out` (cleared first): the fixed fan (cos β_k, sin β_k)
+    /// rotated by the heading, one `sin_cos` per agent instead of one per
+    /// ray (the directions differ from `unit(θ + β_k)` by rounding only).
     pub fn directions(&self, theta: Real, out: &mut Vec<Vec2>) {
         out.clear();
-        out.extend(self.beta.iter().map(|&b| unit(theta + b)));
+        let (s, c) = theta.sin_cos();
+        out.extend(
+            self.cos_sin
+                .iter()
+                .map(|f| v2(c * f.x - s * f.y, s * f.x + c * f.y)),
+        );
     }
 }
 
