@@ -36,9 +36,9 @@ pub fn workload(name: &str, steps: Option<u64>) -> Option<Workload> {
                 sc,
             )
         }
-        "swarm-1k" => swarm_workload(10, 100, 400),
-        "swarm-10k" => swarm_workload(100, 100, 60),
-        "swarm-100k" => swarm_workload(1000, 100, 12),
+        "swarm-1k" => swarm_workload(20, 50, 400),
+        "swarm-10k" => swarm_workload(200, 50, 60),
+        "swarm-100k" => swarm_workload(2000, 50, 12),
         _ => return None,
     };
     let steps = steps.unwrap_or(default_steps).max(1);
@@ -54,7 +54,7 @@ pub fn workload(name: &str, steps: Option<u64>) -> Option<Workload> {
 fn swarm_workload(k: usize, m: usize, steps: u64) -> (String, u64, Scenario) {
     (
         format!(
-            "{k} mdrrf-ls formations x {m} agents ({} agents, 32 rays each) in opposing streams among posts",
+            "swarm --param formations={k} per_formation={m}: {} mdrrf-ls agents, 32 rays each, lanes of opposing streams among posts",
             k * m
         ),
         steps,
@@ -62,56 +62,13 @@ fn swarm_workload(k: usize, m: usize, steps: u64) -> (String, u64, Scenario) {
     )
 }
 
-/// `k` formations of `m` agents each (mdrrf-ls, no route guidance) in a
-/// field: formations on a grid of rows, alternate rows heading east and
-/// west 15 m, posts between the rows. A stand-in for the `swarm`
-/// generator with the same shape of work: every agent senses 32 rays
-/// against its neighbours, the posts and the world's sides.
+/// The built-in `swarm` generator with `k` formations of `m` agents (seed 1).
 pub fn swarm_scenario(k: usize, m: usize) -> Scenario {
-    let (a_f, b_f) = crate::scenario::FormationSpec::default().size(m);
-    let cols = (k as f64).sqrt().ceil() as usize;
-    let rows = k.div_ceil(cols);
-    let (px, py) = (2.0 * a_f + 2.0, 2.0 * b_f + 2.0);
-    let travel = 15.0;
-    let width = cols as f64 * px + 2.0 * travel;
-    let height = rows as f64 * py;
-    let mut toml = format!(
-        "name = \"swarm-{k}x{m}\"\n\
-         description = \"{k} formations x {m} agents in opposing streams\"\n\
-         seed = 1\ndt = 0.05\ntime_limit = 3600.0\nagents = {m}\n\n\
-         [world]\nmin = [{:.3}, {:.3}]\nmax = [{:.3}, {:.3}]\n\n",
-        -2.0,
-        -2.0,
-        width + 2.0,
-        height + 2.0
-    );
-    for r in 1..rows {
-        let y = r as f64 * py;
-        let mut x = 3.0;
-        while x < width {
-            toml += &format!(
-                "[[world.obstacles]]\nkind = \"circle\"\ncenter = [{x:.3}, {y:.3}]\nradius = 0.3\n\n"
-            );
-            x += 6.0;
-        }
-    }
-    toml += "[method]\nname = \"mdrrf-ls\"\n\n[guidance]\nmode = \"none\"\n\n";
-    for g in 0..k {
-        let (r, c) = (g / cols, g % cols);
-        let y = (r as f64 + 0.5) * py;
-        let east = r % 2 == 0;
-        let x0 = travel + (c as f64 + 0.5) * px;
-        let (x1, heading) = if east {
-            (x0 + travel, 0.0)
-        } else {
-            (x0 - travel, 180.0)
-        };
-        toml += &format!(
-            "[[groups]]\nstart = {{ position = [{x0:.3}, {y:.3}], heading_deg = {heading} }}\n\
-             goal = {{ position = [{x1:.3}, {y:.3}], heading_deg = {heading} }}\n\n"
-        );
-    }
-    scenario::parse(&toml, "swarm").expect("the swarm stand-in parses")
+    let params = [
+        ("formations".to_string(), k.to_string()),
+        ("per_formation".to_string(), m.to_string()),
+    ];
+    scenario::generate("swarm", &params, 1).expect("the swarm generator takes these")
 }
 
 /// What one timed run of a workload measured.

@@ -158,3 +158,27 @@ fn a_wall_ahead_is_never_crossed() {
     // The goal circles lie beyond the wall: nobody arrives.
     assert!(sim.arrived().iter().all(|&a| !a));
 }
+
+#[test]
+fn many_groups_serial_and_parallel_are_bit_identical() {
+    // Phase 0 (groups in parallel), phase 1 and the contact pass in
+    // parallel against everything in order.
+    let params = [
+        ("formations".to_string(), "6".to_string()),
+        ("per_formation".to_string(), "15".to_string()),
+        ("spacing".to_string(), "0.3".to_string()),
+    ];
+    let sc = scenario::generate("swarm", &params, 3).expect("swarm generates");
+    let mut serial = sc.build();
+    serial.set_parallel_threshold(usize::MAX);
+    let mut parallel = sc.build();
+    parallel.set_parallel_threshold(0);
+    for step in 0..200 {
+        serial.step();
+        parallel.step();
+        assert_eq!(serial.state_hash(), parallel.state_hash(), "step {step}");
+    }
+    assert_eq!(serial.events(), parallel.events());
+    assert_eq!(serial.counters(), parallel.counters());
+    assert_eq!(serial.arrived(), parallel.arrived());
+}

@@ -16,7 +16,7 @@ use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
 use crate::methods::{GroupContext, GroupMethod};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::robot::{RayFan, RobotParams, integrate};
-use crate::world::{Candidates, World};
+use crate::world::World;
 use rayon::prelude::*;
 use record::{AgentSample, Frame, GroupSample, Recording};
 use serde::Serialize;
@@ -95,13 +95,6 @@ pub struct Counters {
     pub max_outside_at_once: u64,
 }
 
-/// Scratch for contacts (the step's serial part).
-#[derive(Default)]
-struct Scratch {
-    cand: Candidates,
-    near: Vec<u32>,
-}
-
 /// Everything a simulation starts from.
 pub struct SimSetup {
     /// The static world, shared.
@@ -141,13 +134,14 @@ pub struct Simulation {
     arrived: Vec<bool>,
     ever_arrived: Vec<bool>,
     in_obstacle: Vec<bool>,
+    /// Obstacle overlap now (scratch of the contact pass).
+    hit_now: Vec<bool>,
     outside: Vec<bool>,
     // Phase-one outputs and scratch.
     guidance: Vec<Guidance>,
     commands: Vec<Command>,
     index: AgentIndex,
-    scratch: Scratch,
-    /// Phase-one scratch, one per chunk of agents (reused every step).
+    /// Phase-one and contact scratch, one per chunk of agents (reused every step).
     sense: Vec<SenseScratch>,
     touching: Vec<(u32, u32)>,
     touching_next: Vec<(u32, u32)>,
@@ -158,6 +152,57 @@ pub struct Simulation {
     counters: Counters,
     all_arrived_at: Option<Real>,
     step_seconds: Vec<f64>,
+}
+
+/// What every group method reads in phase 0.
+struct Phase0<'a> {
+    world: &'a World,
+    t: Real,
+    dt: Real,
+    poses: &'a [Pose],
+    speeds: &'a [Real],
+}
+
+/// Phase 0 over `groups`, whose agents start at id `base` and whose
+/// guidance is `guidance`: split in halves and run in parallel (no
+/// allocation), or in order.
+fn update_groups(
+    groups: &mut [Group],
+    guidance: &mut [Guidance],
+    base: usize,
+    s: &Phase0<'_>,
+    parallel: bool,
+) {
+    if parallel && groups.len() > 1 {
+        let mid = groups.len() / 2;
+        let (ga, gb) = groups.split_at_mut(mid);
+        let split = gb[0].agents.start - base;
+        let (a, b) = guidance.split_at_mut(split);
+        rayon::join(
+            || update_groups(ga, a, base, s, true),
+            || update_groups(gb, b, base + split, s, true),
+        );
+        return;
+    }
+    for g in groups {
+        let r = g.agents.clone();
+        let aim = g.guide.as_mut().map(|guide| {
+            let c = g.method.guide_point(&s.poses[r.clone()]);
+            guide.update(c, s.t)
+        });
+        let ctx = GroupContext {
+            world: s.world,
+            t: s.t,
+            dt: s.dt,
+            poses: &s.poses[r.clone()],
+            speeds: &s.speeds[r.clone()],
+            robot: &g.robot,
+            aim,
+            guide: g.guide.as_ref(),
+        };
+        g.method
+            .update(&ctx, &mut guidance[r.start - base..r.end - base]);
+    }
 }
 
 /// Why a run stopped.
@@ -171,8 +216,9 @@ pub enum StopReason {
 }
 
 impl Simulation {
-    /// A simulation from its setup (whose group ranges must cover the
-    /// agents exactly once; the scenario layer guarantees it).
+    /// A simulation from its setup, whose group ranges must cover the
+    /// agents exactly once, contiguous and in id order (the scenario layer
+    /// guarantees it; panics otherwise).
     pub fn new(setup: SimSetup) -> Self {
         let SimSetup {
             world,
@@ -184,6 +230,15 @@ impl Simulation {
         let n = poses.len();
         let mut group_of = vec![0u32; n];
         let mut goal_radius = vec![0.0; n];
+        let mut next = 0;
+        for g in &groups {
+            assert!(
+                g.agents.start == next,
+                "group agent ranges must be contiguous and in id order"
+            );
+            next = g.agents.end;
+        }
+        assert_eq!(next, n, "group agent ranges must cover every agent");
         for (gi, g) in groups.iter().enumerate() {
             for a in g.agents.clone() {
                 group_of[a] = gi as u32;
@@ -216,12 +271,12 @@ impl Simulation {
             arrived: vec![false; n],
             ever_arrived: vec![false; n],
             in_obstacle: vec![false; n],
+            hit_now: vec![false; n],
             outside: vec![false; n],
             guidance: vec![Guidance::default(); n],
             commands: vec![Command::default(); n],
             rot: poses.iter().map(|p| inverse_rotation(p.theta)).collect(),
             poses,
-            scratch: Scratch::default(),
             sense: Vec::new(),
             touching: Vec::new(),
             touching_next: Vec::new(),
@@ -240,25 +295,17 @@ impl Simulation {
     pub fn step(&mut self) {
         let clock = std::time::Instant::now();
         let dt = self.cfg.dt;
-        // Phase 0: group methods plan their frames from the snapshot.
-        for g in &mut self.groups {
-            let r = g.agents.clone();
-            let aim = g.guide.as_mut().map(|guide| {
-                let c = g.method.guide_point(&self.poses[r.clone()]);
-                guide.update(c, self.t)
-            });
-            let ctx = GroupContext {
-                world: &self.world,
-                t: self.t,
-                dt,
-                poses: &self.poses[r.clone()],
-                speeds: &self.speed[r.clone()],
-                robot: &g.robot,
-                aim,
-                guide: g.guide.as_ref(),
-            };
-            g.method.update(&ctx, &mut self.guidance[r]);
-        }
+        // Phase 0: group methods plan their frames from the snapshot (groups
+        // in parallel: each writes only its own agents' guidance).
+        let parallel0 = self.poses.len() >= self.cfg.parallel_threshold && self.groups.len() > 1;
+        let shared = Phase0 {
+            world: &self.world,
+            t: self.t,
+            dt,
+            poses: &self.poses,
+            speeds: &self.speed,
+        };
+        update_groups(&mut self.groups, &mut self.guidance, 0, &shared, parallel0);
         // Phase 1: every agent senses and plans from the same snapshot (the
         // agent index was built from these poses after the last commit).
         let n = self.poses.len();
@@ -351,16 +398,86 @@ impl Simulation {
     fn update_contacts(&mut self, initial: bool) {
         let n = self.poses.len();
         let t = self.t;
-        let mut cand = std::mem::take(&mut self.scratch.cand);
-        for i in 0..n {
-            let body = self.robots[self.group_of[i] as usize].body(&self.poses[i]);
+        // The one agent index of the step: built from the committed poses,
+        // used here for contacts and by the next step's sensing.
+        self.index.rebuild(&self.poses);
+        // Per agent (in parallel above the threshold; each agent writes its
+        // own slots and its chunk's pair list): obstacle overlap, boundary
+        // exit, and overlaps with higher-numbered agents.
+        let parallel = n >= self.cfg.parallel_threshold;
+        let chunks = if parallel {
+            n.div_ceil(CHUNK).max(1)
+        } else {
+            1
+        };
+        if self.sense.len() < chunks {
+            self.sense.resize_with(chunks, SenseScratch::default);
+        }
+        let (world, poses, index, groups, group_of) = (
+            &*self.world,
+            &self.poses,
+            &self.index,
+            &self.groups,
+            &self.group_of,
+        );
+        let bodies = Bodies {
+            robots: &self.robots,
+            group_of: &self.group_of,
+            reach: self.body_reach,
+        };
+        let reach = 2.0 * self.body_reach;
+        let one = |i: usize, hit: &mut bool, outside: &mut bool, s: &mut SenseScratch| {
+            let body = bodies.body(i, &poses[i]);
             // A box around the body's reach holds its bounding box (extra
             // candidates are tested exactly, so the answer is the same).
-            self.world.query(
+            world.query(
                 &Aabb::around(body.c, body.a.max(body.b) * (1.0 + 1e-9)),
-                &mut cand,
+                &mut s.cand,
             );
-            let hit = self.world.ellipse_overlaps_in(&cand, &body);
+            *hit = world.ellipse_overlaps_in(&s.cand, &body);
+            *outside = groups[group_of[i] as usize]
+                .method
+                .outside(poses[i].p)
+                .unwrap_or(false);
+            index.near(Aabb::around(poses[i].p, reach), &mut s.near);
+            for &j in &s.near {
+                let j = j as usize;
+                if j <= i || (poses[j].p - poses[i].p).length() > reach {
+                    continue;
+                }
+                if ellipses_overlap(&body, &bodies.body(j, &poses[j])) {
+                    s.pairs.push((i as u32, j as u32));
+                }
+            }
+        };
+        for s in &mut self.sense[..chunks] {
+            s.pairs.clear();
+        }
+        if parallel {
+            self.hit_now
+                .par_chunks_mut(CHUNK)
+                .zip(self.outside.par_chunks_mut(CHUNK))
+                .zip(self.sense[..chunks].par_iter_mut())
+                .enumerate()
+                .for_each(|(c, ((hits, outs), s))| {
+                    for (k, (h, o)) in hits.iter_mut().zip(outs.iter_mut()).enumerate() {
+                        one(c * CHUNK + k, h, o, s);
+                    }
+                });
+        } else {
+            let s = &mut self.sense[0];
+            for (i, (h, o)) in self
+                .hit_now
+                .iter_mut()
+                .zip(self.outside.iter_mut())
+                .enumerate()
+            {
+                one(i, h, o, s);
+            }
+        }
+        // In id order: counters and events.
+        for i in 0..n {
+            let hit = self.hit_now[i];
             if hit {
                 self.counters.agent_obstacle_overlap_steps += 1;
                 if !self.in_obstacle[i] && !initial {
@@ -377,32 +494,11 @@ impl Simulation {
             }
             self.arrived[i] = arrived;
         }
-        self.scratch.cand = cand;
-        // Agent–agent overlaps via the agent grid (pairs in (min, max) order).
-        self.index.rebuild(&self.poses);
+        // Agent–agent overlaps (pairs in (min, max) order).
         self.touching_next.clear();
-        let reach = 2.0 * self.body_reach;
-        let mut near = std::mem::take(&mut self.scratch.near);
-        let bodies = Bodies {
-            robots: &self.robots,
-            group_of: &self.group_of,
-            reach: self.body_reach,
-        };
-        for i in 0..n {
-            let bi = bodies.body(i, &self.poses[i]);
-            self.index
-                .near(Aabb::around(self.poses[i].p, reach), &mut near);
-            for &j in &near {
-                let j = j as usize;
-                if j <= i || (self.poses[j].p - self.poses[i].p).length() > reach {
-                    continue;
-                }
-                if ellipses_overlap(&bi, &bodies.body(j, &self.poses[j])) {
-                    self.touching_next.push((i as u32, j as u32));
-                }
-            }
+        for s in &self.sense[..chunks] {
+            self.touching_next.extend_from_slice(&s.pairs);
         }
-        self.scratch.near = near;
         self.touching_next.sort_unstable();
         self.counters.agent_agent_overlap_steps += 2 * self.touching_next.len() as u64;
         for &(a, b) in &self.touching_next {
@@ -417,14 +513,7 @@ impl Simulation {
         }
         std::mem::swap(&mut self.touching, &mut self.touching_next);
         // Boundary exits.
-        let mut outside_now = 0;
-        for g in &self.groups {
-            for a in g.agents.clone() {
-                let o = g.method.outside(self.poses[a].p).unwrap_or(false);
-                self.outside[a] = o;
-                outside_now += o as u64;
-            }
-        }
+        let outside_now = self.outside.iter().filter(|&&o| o).count() as u64;
         if !initial {
             self.counters.agent_steps_outside_boundary += outside_now;
             self.counters.max_outside_at_once = self.counters.max_outside_at_once.max(outside_now);

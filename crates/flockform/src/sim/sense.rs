@@ -86,7 +86,9 @@ impl AgentIndex {
         }
     }
     fn slot(&self, key: u64) -> usize {
-        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> 32) as usize & (self.table.len() - 1)
+        // Fibonacci hashing: the top bits of the product.
+        let bits = self.table.len().trailing_zeros();
+        (key.wrapping_mul(0x9E37_79B9_7F4A_7C15) >> (64 - bits)) as usize
     }
     /// Rebuilds the index over `poses` (no allocation once the buffers have
     /// grown to the agent count).
@@ -228,6 +230,8 @@ pub struct SenseScratch {
     pub dist: Vec<Real>,
     /// Distance to walls and robots only, m.
     pub solid: Vec<Real>,
+    /// Overlapping agent pairs found by this chunk (contacts).
+    pub pairs: Vec<(u32, u32)>,
 }
 
 /// A neighbour's body prepared for many rays from one origin: the origin
@@ -328,6 +332,12 @@ pub fn sense_agent(
     fan.directions(pose.theta, &mut s.dirs);
     s.dist.clear();
     s.solid.clear();
+    if !blocked && s.cand.is_empty() && s.bodies.is_empty() && implicit.is_none() {
+        // Nothing within reach: every ray measures its reach.
+        s.dist.extend_from_slice(&fan.reach);
+        s.solid.extend_from_slice(&fan.reach);
+        return;
+    }
     for k in 0..fan.len() {
         let r = fan.reach[k];
         let dir = s.dirs[k];
@@ -354,7 +364,11 @@ pub fn sense_agent(
         }
         s.solid.push(d);
         if let Some(sh) = implicit {
-            d = d.min(boundary_hit(sh, pose.p, dir, d));
+            // A ray whose whole length lies certainly inside cannot cross.
+            let half = 0.5 * d;
+            if !sh.disc_inside(pose.p + dir * half, half) {
+                d = d.min(boundary_hit(sh, pose.p, dir, d));
+            }
         }
         s.dist.push(d);
     }
