@@ -19,6 +19,7 @@ macro_rules! say_raw {
     }};
 }
 
+mod bench;
 mod compare;
 mod output;
 
@@ -163,23 +164,39 @@ enum Command {
         #[arg(long)]
         threads: Option<usize>,
     },
-    /// Time the step loop: steps per second at several thread counts, and a
-    /// check that every thread count gives the same poses bit for bit.
+    /// Time the step loop. Without a scenario: the fixed workloads (tunnel,
+    /// swarm at 1k, 10k and 100k agents), each configuration in its own
+    /// process; with one: that scenario, as before. Prints agents, steps,
+    /// agent-steps/s, ns per agent-step, real-time factor and peak memory
+    /// per workload and thread count, and checks every thread count gives
+    /// the same poses bit for bit.
     Bench {
-        /// A scenario file or built-in name (default: the default scenario).
+        /// A scenario file or built-in name (default: the fixed workloads).
         scenario: Option<String>,
+        /// Set a generator parameter of the scenario, NAME=VALUE (repeatable).
+        #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
+        params: Vec<(String, String)>,
         /// Number of agents (overrides the scenario's).
         #[arg(long)]
         agents: Option<usize>,
         /// Group method (overrides the scenario's).
         #[arg(long)]
         method: Option<String>,
-        /// Steps to time per configuration.
-        #[arg(long, default_value_t = 400)]
-        steps: u64,
+        /// Steps to time per configuration (default: each workload's own; 400 for a scenario).
+        #[arg(long)]
+        steps: Option<u64>,
         /// Thread counts to compare, comma-separated (default: 1 and all cores).
         #[arg(long, value_delimiter = ',')]
         threads: Option<Vec<usize>>,
+        /// Fixed workloads to run, comma-separated (default: all).
+        #[arg(long, value_delimiter = ',', conflicts_with = "scenario")]
+        workload: Option<Vec<String>>,
+        /// Print the measurements as JSON.
+        #[arg(long)]
+        json: bool,
+        /// Internal: run one workload at one thread count, print one JSON row.
+        #[arg(long, hide = true)]
+        child: bool,
     },
     /// Check a scenario file without running it.
     Validate {
@@ -416,24 +433,30 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Bench {
             scenario,
+            params,
             agents,
             method,
             steps,
             threads,
+            workload,
+            json,
+            child,
         } => {
-            let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
-            let sc = load_checked(
-                &arg,
-                &[],
-                Overrides {
-                    method,
-                    seed: None,
-                    agents,
-                    guidance: None,
-                    speeds: None,
-                },
-                None,
-            )?;
+            let sc = match scenario {
+                Some(arg) => Some(load_checked(
+                    &arg,
+                    &params,
+                    Overrides {
+                        method,
+                        seed: None,
+                        agents,
+                        guidance: None,
+                        speeds: None,
+                    },
+                    None,
+                )?),
+                None => None,
+            };
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads =
                 threads.unwrap_or_else(|| if cores > 1 { vec![1, cores] } else { vec![1] });
@@ -442,53 +465,22 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     BadInput("--threads: every thread count must be at least 1".into()).into(),
                 );
             }
-            if steps == 0 || steps > MAX_BENCH_STEPS {
+            if let Some(steps) = steps
+                && (steps == 0 || steps > MAX_BENCH_STEPS)
+            {
                 return Err(BadInput(format!(
                     "--steps {steps} is out of range\n  hint: give 1–{MAX_BENCH_STEPS}; the default is 400"
                 ))
                 .into());
             }
-            say!(
-                "bench: {} with {}, {} agents, {} steps (machine: {} cores)",
-                sc.name,
-                sc.method_label(),
-                sc.total_agents(),
+            bench::run(bench::Args {
+                scenario: sc,
+                workloads: workload,
                 steps,
-                cores
-            );
-            let mut base: Option<(f64, u64)> = None;
-            for t in threads {
-                let pool = rayon::ThreadPoolBuilder::new()
-                    .num_threads(t)
-                    .build()
-                    .context("starting worker threads")?;
-                let (secs, hash) = pool.install(|| {
-                    let mut sim = sc.build();
-                    // Force the parallel path whenever more than one thread is asked for.
-                    sim.set_parallel_threshold(if t > 1 { 0 } else { usize::MAX });
-                    let clock = std::time::Instant::now();
-                    for _ in 0..steps {
-                        sim.step();
-                    }
-                    (clock.elapsed().as_secs_f64(), sim.state_hash())
-                });
-                let per = 1e3 * secs / steps as f64;
-                let (b_secs, b_hash) = *base.get_or_insert((secs, hash));
-                say!(
-                    "  threads {t:>2}: {per:8.3} ms/step  {:10.0} agent-steps/s  speed-up x{:.2}  poses {}",
-                    (sc.total_agents() as f64 * steps as f64) / secs,
-                    b_secs / secs,
-                    if hash == b_hash {
-                        "identical"
-                    } else {
-                        "DIFFERENT"
-                    }
-                );
-                if hash != b_hash {
-                    anyhow::bail!("thread count {t} changed the result: determinism is broken");
-                }
-            }
-            Ok(())
+                threads,
+                json,
+                child,
+            })
         }
         Command::Validate { file } => {
             let (sc, label) = scenario::load(&file).map_err(bad)?;

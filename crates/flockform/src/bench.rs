@@ -4,7 +4,7 @@
 
 use crate::scenario::{self, Scenario};
 use crate::sim::Simulation;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 /// One of the fixed workloads `flockform bench` runs.
 #[derive(Clone, Debug)]
@@ -72,7 +72,7 @@ pub fn swarm_scenario(k: usize, m: usize) -> Scenario {
 }
 
 /// What one timed run of a workload measured.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct Measurement {
     /// Workload (or scenario) name.
     pub workload: String,
