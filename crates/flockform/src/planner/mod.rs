@@ -189,6 +189,7 @@ pub fn plan(
         dirs: &dirs,
         dist,
         solid,
+        all_free: false,
     };
     plan_rays(pose, guidance, &rays, robot, p, v_a, shaping, mem, dt)
 }
@@ -204,6 +205,9 @@ pub struct Rays<'a> {
     pub dist: &'a [Real],
     /// Distance to walls and robots only, m (`None`: same as `dist`).
     pub solid: Option<&'a [Real]>,
+    /// Whether every ray measured exactly its reach (nothing sensed): the
+    /// planner then skips the ray loop, which would find no hit.
+    pub all_free: bool,
 }
 
 /// [`plan`] from tabulated rays and precomputed ray directions.
@@ -244,6 +248,7 @@ pub fn plan_rays(
     // Swept safety: the farthest the body may advance this step, m.
     let (radius, keep) = (robot.body_reach(), p.swept_margin + v_a * dt);
     let mut advance = Real::INFINITY;
+    let dist = if rays.all_free { &[][..] } else { dist };
     for (k, &d) in dist.iter().enumerate() {
         let r = fan.reach[k];
         let eta = 1.0 - d / r;

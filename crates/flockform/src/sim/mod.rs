@@ -336,6 +336,7 @@ impl Simulation {
                     dirs: &s.dirs,
                     dist: &s.dist,
                     solid: Some(&s.solid),
+                    all_free: s.all_free,
                 };
                 *cmd = plan_rays(
                     &poses[i],

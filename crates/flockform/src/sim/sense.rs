@@ -190,7 +190,10 @@ impl AgentIndex {
         let (y0, y1) = (self.iy(area.min.y), self.iy(area.max.y));
         for y in y0..=y1 {
             for x in x0..=x1 {
-                out.extend_from_slice(self.cell_items(y * self.nx + x));
+                // Cells hold a few agents: a loop beats a memcpy call.
+                for &id in self.cell_items(y * self.nx + x) {
+                    out.push(id);
+                }
             }
         }
     }
@@ -230,6 +233,8 @@ pub struct SenseScratch {
     pub dist: Vec<Real>,
     /// Distance to walls and robots only, m.
     pub solid: Vec<Real>,
+    /// Whether every ray measured its full reach (nothing within reach).
+    pub all_free: bool,
     /// Overlapping agent pairs found by this chunk (contacts).
     pub pairs: Vec<(u32, u32)>,
 }
@@ -332,7 +337,8 @@ pub fn sense_agent(
     fan.directions(pose.theta, &mut s.dirs);
     s.dist.clear();
     s.solid.clear();
-    if !blocked && s.cand.is_empty() && s.bodies.is_empty() && implicit.is_none() {
+    s.all_free = !blocked && s.cand.is_empty() && s.bodies.is_empty() && implicit.is_none();
+    if s.all_free {
         // Nothing within reach: every ray measures its reach.
         s.dist.extend_from_slice(&fan.reach);
         s.solid.extend_from_slice(&fan.reach);

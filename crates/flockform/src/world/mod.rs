@@ -194,10 +194,15 @@ impl World {
                 }
             }
         });
-        out.edges.sort_unstable();
-        out.edges.dedup();
-        out.discs.sort_unstable();
-        out.discs.dedup();
+        // Lists of one cell are already sorted and distinct.
+        if out.edges.len() > 1 {
+            out.edges.sort_unstable();
+            out.edges.dedup();
+        }
+        if out.discs.len() > 1 {
+            out.discs.sort_unstable();
+            out.discs.dedup();
+        }
     }
 
     /// Nearest hit of the ray `o + t·d` (d unit) within `max` m against the
