@@ -36,18 +36,13 @@ def main():
         for j in range(side):
             for sx, sy in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
                 p = (sx * (off + i * 10.0), sy * (off + j * 10.0))
-                sim.add_agent(pyrvo.Vector2(*p))
+                sim.add_agent(p)
                 goals.append((-p[0], -p[1]))
     # Four square obstacles, counter-clockwise vertices (Blocks.cpp).
     for sx, sy in ((1, 1), (-1, 1), (1, -1), (-1, -1)):
         xs = sorted((sx * 10.0, sx * 40.0))
         ys = sorted((sy * 10.0, sy * 40.0))
-        sim.add_obstacle([
-            pyrvo.Vector2(xs[0], ys[0]),
-            pyrvo.Vector2(xs[1], ys[0]),
-            pyrvo.Vector2(xs[1], ys[1]),
-            pyrvo.Vector2(xs[0], ys[1]),
-        ])
+        sim.add_obstacle([(xs[0], ys[0]), (xs[1], ys[0]), (xs[1], ys[1]), (xs[0], ys[1])])
     sim.process_obstacles()
     n = sim.get_num_agents()
 
@@ -58,7 +53,7 @@ def main():
             d = math.hypot(gx, gy)
             if d > 1.0:
                 gx, gy = gx / d, gy / d
-            sim.set_agent_pref_velocity(k, pyrvo.Vector2(gx, gy))
+            sim.set_agent_pref_velocity(k, (gx, gy))
 
     for _ in range(a.warmup):
         prefer()

@@ -21,6 +21,7 @@ use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_angle};
 use crate::planner::{Guidance, Shaping};
 use crate::sim::record::{BoundaryKind, GroupSample};
+use crate::world::Candidates;
 use serde::{Deserialize, Serialize};
 
 /// Which boundary the formation fits through its control nodes.
@@ -142,6 +143,8 @@ pub struct Mdrrf {
     prev_refs: Vec<Vec2>,
     waypoint: usize,
     settled: bool,
+    /// Scratch of the sensor ray casts.
+    cand: Candidates,
 }
 
 impl Mdrrf {
@@ -185,6 +188,7 @@ impl Mdrrf {
             prev_refs: Vec::with_capacity(n),
             waypoint: 0,
             settled: false,
+            cand: Candidates::default(),
             p,
         };
         m.fit_boundary();
@@ -262,7 +266,7 @@ impl Mdrrf {
             let dir = rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta);
             self.readings[i] = ctx
                 .world
-                .ray_cast(self.frame.p, dir, self.reach[i])
+                .ray_cast_with(&mut self.cand, self.frame.p, dir, self.reach[i])
                 .filter(|&d| d < self.reach[i]);
         }
     }

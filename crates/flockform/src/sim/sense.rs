@@ -118,12 +118,18 @@ impl AgentIndex {
             let k = self.iy(p.p.y) * self.nx + self.ix(p.p.x);
             self.keys.push(k);
         }
-        // Stable LSD radix sort of the ids by key: ids ascend within a cell.
+        // Sorted by (key, id): ids ascend within a cell. Few agents: a
+        // comparison sort; many: a stable LSD radix sort from id order.
         self.items.clear();
         self.items.extend(0..n as u32);
         self.tmp.resize(n, 0);
         let bits = 64 - (self.nx * self.ny - 1).leading_zeros();
-        let mut shift = 0;
+        let mut shift = if n <= 512 { bits } else { 0 };
+        if n <= 512 {
+            let keys = &self.keys;
+            self.items
+                .sort_unstable_by_key(|&id| (keys[id as usize], id));
+        }
         while shift < bits {
             self.hist.clear();
             self.hist.resize((1 << DIGIT) + 1, 0);

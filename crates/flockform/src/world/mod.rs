@@ -250,11 +250,35 @@ impl World {
     }
 
     /// One-off ray cast (queries the grid itself). Prefer [`World::query`] +
-    /// [`World::ray_cast_in`] in loops.
+    /// [`World::ray_cast_in`] in loops, or [`World::ray_cast_with`].
     pub fn ray_cast(&self, o: Vec2, d: Vec2, max: Real) -> Option<Real> {
-        let mut c = Candidates::default();
-        self.query(&Aabb::from_corners(o, o + d * max), &mut c);
-        self.ray_cast_in(&c, o, d, max)
+        self.ray_cast_with(&mut Candidates::default(), o, d, max)
+    }
+
+    /// [`World::ray_cast`] with reused scratch `c`: the candidates are the
+    /// primitives of the cells the ray passes through (not of its bounding
+    /// box; the same answer, as a primitive the ray hits is binned in a cell
+    /// the ray passes through).
+    pub fn ray_cast_with(&self, c: &mut Candidates, o: Vec2, d: Vec2, max: Real) -> Option<Real> {
+        c.edges.clear();
+        c.discs.clear();
+        self.grid
+            .for_segment_cells(o, o + d * max, BIN_MARGIN, |cell| {
+                for p in &self.cell_items
+                    [self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
+                {
+                    match *p {
+                        Prim::Edge(i) => c.edges.push(i),
+                        Prim::Disc(i) => c.discs.push(i),
+                        Prim::Poly(_) => {}
+                    }
+                }
+            });
+        c.edges.sort_unstable();
+        c.edges.dedup();
+        c.discs.sort_unstable();
+        c.discs.dedup();
+        self.ray_cast_in(c, o, d, max)
     }
 
     /// Whether `p` is inside (or on) a polygon: the bit of its cell, or an
