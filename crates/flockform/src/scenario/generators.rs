@@ -9,9 +9,9 @@
 //! every method.
 
 use super::{
-    FormationSpec, GoalSpec, JitterSpec, MAX_PERTURB, MethodSpec, ObstacleSpec, PoseSpec, Problem,
-    Scenario, ScenarioError, WorldSpec, displace, displace_obstacles, perturbed_description,
-    validate,
+    FormationSpec, GoalSpec, JitterSpec, MAX_PERTURB, MethodSpec, ObstacleSpec, PointBins,
+    PoseSpec, Problem, Scenario, ScenarioError, WorldSpec, displace, displace_obstacles,
+    perturbed_description, validate,
 };
 use crate::geometry::polygon_area;
 use crate::math::{Vec2, rotate, v2};
@@ -296,24 +296,15 @@ pub fn swarm(p: &SwarmParams, seed: u64) -> Scenario {
     let area = (max[0] - min[0]) * (max[1] - min[1]);
     let count = (p.density * area).round() as usize;
     let keep = a_f.max(b_f) + 0.4;
-    let cell = 2.0 * keep;
-    let key = |q: Vec2| ((q.x / cell).floor() as i64, (q.y / cell).floor() as i64);
-    let mut bins: std::collections::BTreeMap<(i64, i64), Vec<Vec2>> = Default::default();
+    let mut bins: PointBins<()> = PointBins::new(2.0 * keep);
     for &c in &centres {
-        bins.entry(key(c)).or_default().push(c);
+        bins.insert(c, ());
     }
-    let near = |bins: &std::collections::BTreeMap<(i64, i64), Vec<Vec2>>, q: Vec2, d: f64| {
-        let (kx, ky) = key(q);
-        (kx - 1..=kx + 1).any(|x| {
-            (ky - 1..=ky + 1).any(|y| {
-                bins.get(&(x, y))
-                    .is_some_and(|v| v.iter().any(|&o| (o - q).length() < d))
-            })
-        })
-    };
+    let near =
+        |bins: &PointBins<()>, q: Vec2, d: f64| bins.any_near(q, |o, _| (o - q).length() < d);
     let mut rng = Rng::stream(seed, 7);
     let mut posts: Vec<(Vec2, f64)> = Vec::with_capacity(count);
-    let mut post_bins: std::collections::BTreeMap<(i64, i64), Vec<Vec2>> = Default::default();
+    let mut post_bins: PointBins<()> = PointBins::new(2.0 * keep);
     let mut tries = 0;
     while posts.len() < count && tries < 20 * count.max(1) {
         tries += 1;
@@ -325,7 +316,7 @@ pub fn swarm(p: &SwarmParams, seed: u64) -> Scenario {
         if near(&bins, c, keep + r) || near(&post_bins, c, 2.0 * 0.3 + 0.5) {
             continue;
         }
-        post_bins.entry(key(c)).or_default().push(c);
+        post_bins.insert(c, ());
         posts.push((c, r));
     }
     let obstacles = posts

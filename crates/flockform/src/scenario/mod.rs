@@ -756,7 +756,6 @@ fn validate_group(
     bounds: Aabb,
     world: Option<&World>,
 ) {
-    let _ = sc;
     let w = &sc.world;
     // Poses.
     let start_ok = c.point("start.position", g.start.position)
@@ -1170,56 +1169,28 @@ fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
                 .map(|q| (start.to_world(q), g.index, r)),
         );
     }
+    // Points of earlier groups within r_a + r_b of each point, in order.
     let reach = pts.iter().map(|p| p.2).fold(0.0, Real::max) * 2.0;
+    let mut bins: PointBins<(usize, Real)> = PointBins::new(reach);
     let mut clash: Vec<(usize, usize)> = Vec::new();
-    for_close_pairs(
-        &pts,
-        |p| p.0,
-        reach,
-        |a, b| {
-            if a.1 != b.1 && (a.0 - b.0).length() < a.2 + b.2 {
-                let pair = (a.1.min(b.1), a.1.max(b.1));
+    for &(p, g, r) in &pts {
+        bins.any_near(p, |q, &(h, rh)| {
+            if h != g && (q - p).length() < r + rh {
+                let pair = (h.min(g), h.max(g));
                 if !clash.contains(&pair) && clash.len() < 10 {
                     clash.push(pair);
                 }
             }
-        },
-    );
+            false
+        });
+        bins.insert(p, (g, r));
+    }
     for (a, b) in clash {
         c.push(
             format!("groups[{b}].start.position"),
             format!("groups {a} and {b} would start on each other's agents"),
             "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
         );
-    }
-}
-
-/// Calls `f` on every pair of items whose keys lie within `reach` of each
-/// other in x (sorted sweep: about O(n log n) for spread-out points).
-fn for_close_pairs<T>(
-    items: &[T],
-    key: impl Fn(&T) -> Vec2,
-    reach: Real,
-    mut f: impl FnMut(&T, &T),
-) {
-    let mut order: Vec<usize> = (0..items.len()).collect();
-    order.sort_by(|&i, &j| {
-        key(&items[i])
-            .x
-            .total_cmp(&key(&items[j]).x)
-            .then(i.cmp(&j))
-    });
-    for (k, &i) in order.iter().enumerate() {
-        let pi = key(&items[i]);
-        for &j in &order[k + 1..] {
-            let pj = key(&items[j]);
-            if pj.x - pi.x > reach {
-                break;
-            }
-            if (pj.y - pi.y).abs() <= reach {
-                f(&items[i], &items[j]);
-            }
-        }
     }
 }
 
@@ -1708,20 +1679,20 @@ impl ResolvedGroup {
     }
 }
 
-/// Agents placed so far (all groups), binned by position for the
-/// start-clash test.
-struct Placed {
+/// Points binned in square cells of `cell` m, for questions about what lies
+/// within `cell` of a point (the 3 × 3 cells around it). Deterministic (a
+/// `BTreeMap`); items come back in cell, then insertion, order.
+pub(crate) struct PointBins<T> {
     cell: Real,
-    bins: std::collections::BTreeMap<(i64, i64), Vec<(Pose, usize)>>,
-    robots: Vec<crate::robot::RobotParams>,
+    bins: std::collections::BTreeMap<(i64, i64), Vec<(Vec2, T)>>,
 }
 
-impl Placed {
-    fn new(reach: Real) -> Self {
+impl<T> PointBins<T> {
+    /// Empty bins of `cell` m (at least 1 mm).
+    pub(crate) fn new(cell: Real) -> Self {
         Self {
-            cell: (2.0 * reach).max(1e-3),
+            cell: cell.max(1e-3),
             bins: Default::default(),
-            robots: Vec::new(),
         }
     }
     fn key(&self, p: Vec2) -> (i64, i64) {
@@ -1730,22 +1701,50 @@ impl Placed {
             (p.y / self.cell).floor() as i64,
         )
     }
-    fn clashes(&self, body: &crate::geometry::Ellipse, p: Vec2) -> bool {
+    /// Adds `item` at `p`.
+    pub(crate) fn insert(&mut self, p: Vec2, item: T) {
+        let k = self.key(p);
+        self.bins.entry(k).or_default().push((p, item));
+    }
+    /// Whether `f` holds for some item in the cells around `p` (every item
+    /// within `cell` of `p` is among them).
+    pub(crate) fn any_near(&self, p: Vec2, mut f: impl FnMut(Vec2, &T) -> bool) -> bool {
         let (kx, ky) = self.key(p);
         (kx - 1..=kx + 1).any(|x| {
             (ky - 1..=ky + 1).any(|y| {
-                self.bins.get(&(x, y)).is_some_and(|v| {
-                    v.iter().any(|(o, r)| {
-                        (o.p - p).length() < self.cell
-                            && crate::geometry::ellipses_overlap(body, &self.robots[*r].body(o))
-                    })
-                })
+                self.bins
+                    .get(&(x, y))
+                    .is_some_and(|v| v.iter().any(|(q, t)| f(*q, t)))
             })
         })
     }
+}
+
+/// Agents placed so far (all groups), binned by position for the
+/// start-clash test: (pose, index of its robot in `robots`).
+struct Placed {
+    bins: PointBins<(Pose, usize)>,
+    reach: Real,
+    robots: Vec<crate::robot::RobotParams>,
+}
+
+impl Placed {
+    fn new(reach: Real) -> Self {
+        let bins = PointBins::new(2.0 * reach);
+        Self {
+            reach: bins.cell,
+            bins,
+            robots: Vec::new(),
+        }
+    }
+    fn clashes(&self, body: &crate::geometry::Ellipse, p: Vec2) -> bool {
+        self.bins.any_near(p, |q, (o, r)| {
+            (q - p).length() < self.reach
+                && crate::geometry::ellipses_overlap(body, &self.robots[*r].body(o))
+        })
+    }
     fn add(&mut self, pose: Pose, robot: usize) {
-        let k = self.key(pose.p);
-        self.bins.entry(k).or_default().push((pose, robot));
+        self.bins.insert(pose.p, (pose, robot));
     }
 }
 
