@@ -376,6 +376,15 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
 /// Most agents a scenario may hold, all groups together.
 pub const MAX_AGENTS: usize = 100_000;
 
+/// Most obstacles a scenario's world may hold.
+pub const MAX_OBSTACLES: usize = 100_000;
+
+/// Most points one polygon or wall may have.
+pub const MAX_OBSTACLE_POINTS: usize = 20_000;
+
+/// Most polygon and wall points in the whole world.
+pub const MAX_WORLD_POINTS: usize = 1_000_000;
+
 /// The scenario text as a TOML value whose `[[groups]]` entries hold the
 /// top-level tables they inherit ([`GROUP_INHERITED`]), merged field by
 /// field under their own (a group's values win).
@@ -656,8 +665,36 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
         );
     }
     let bounds = Aabb::from_corners(vec(w.min), vec(w.max));
+    let points_of = |o: &ObstacleSpec| match o {
+        ObstacleSpec::Polygon { points } | ObstacleSpec::Wall { points, .. } => points.len(),
+        _ => 0,
+    };
+    let world_points: usize = w.obstacles.iter().map(points_of).sum();
+    if w.obstacles.len() > MAX_OBSTACLES || world_points > MAX_WORLD_POINTS {
+        // Checking each of them would take long and say little more.
+        c.push(
+            "world.obstacles",
+            format!(
+                "{} obstacles with {world_points} polygon and wall points in all",
+                w.obstacles.len()
+            ),
+            format!(
+                "use at most {MAX_OBSTACLES} obstacles and {MAX_WORLD_POINTS} points \
+                 (merge small obstacles, or simplify outlines)"
+            ),
+        );
+        return c.0;
+    }
     for (i, o) in w.obstacles.iter().enumerate() {
         let base = format!("world.obstacles[{i}]");
+        if points_of(o) > MAX_OBSTACLE_POINTS {
+            c.push(
+                format!("{base}.points"),
+                format!("{} points in one obstacle", points_of(o)),
+                format!("use at most {MAX_OBSTACLE_POINTS} (simplify the outline, or split it)"),
+            );
+            continue;
+        }
         match o {
             ObstacleSpec::Polygon { points } => {
                 if points.len() < 3 {
@@ -1256,25 +1293,56 @@ pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
     out
 }
 
-/// The first pair of non-adjacent polygon edges that cross, if any.
+/// The first pair (lowest `a`, then `b`) of non-adjacent polygon edges
+/// that cross, if any. Edges are binned into a uniform grid of about one
+/// cell per edge and only edges sharing a cell are tested: near-linear for
+/// outlines whose edges are of similar length (a 100,000-point circle takes
+/// milliseconds), quadratic only when many long edges crowd one cell, which
+/// [`MAX_OBSTACLE_POINTS`] bounds.
 fn self_crossing(pts: &[Vec2]) -> Option<(usize, usize)> {
     let n = pts.len();
     let seg = |i: usize| (pts[i], pts[(i + 1) % n]);
     let orient = |a: Vec2, b: Vec2, c: Vec2| crate::math::cross(b - a, c - a);
+    let crosses = |i: usize, j: usize| {
+        let (i, j) = (i.min(j), i.max(j));
+        if j < i + 2 || (i == 0 && j == n - 1) {
+            return false; // the same edge, or neighbours
+        }
+        let ((a, b), (c, d)) = (seg(i), seg(j));
+        let (d1, d2) = (orient(c, d, a), orient(c, d, b));
+        let (d3, d4) = (orient(a, b, c), orient(a, b, d));
+        d1 * d2 < 0.0 && d3 * d4 < 0.0
+    };
+    let mut area = Aabb::around(pts[0], 0.0);
+    for &p in pts {
+        area = area.union(Aabb::around(p, 0.0));
+    }
+    let size = area.max - area.min;
+    let perimeter: Real = (0..n).map(|i| (seg(i).1 - seg(i).0).length()).sum();
+    // About one cell per edge, and at most 4n cells over the box.
+    let cell = (perimeter / n as Real)
+        .max((size.x * size.y / (4.0 * n as Real)).sqrt())
+        .max(1e-9);
+    let grid = crate::world::Grid::new(area.inflate(cell), cell);
+    let mut binned: Vec<(usize, u32)> = Vec::with_capacity(2 * n);
     for i in 0..n {
-        for j in i + 2..n {
-            if i == 0 && j == n - 1 {
-                continue; // neighbours through the closing edge
-            }
-            let ((a, b), (c, d)) = (seg(i), seg(j));
-            let (d1, d2) = (orient(c, d, a), orient(c, d, b));
-            let (d3, d4) = (orient(a, b, c), orient(a, b, d));
-            if d1 * d2 < 0.0 && d3 * d4 < 0.0 {
-                return Some((i, j));
+        let (a, b) = seg(i);
+        grid.for_segment_cells(a, b, 1e-9 * cell, |c| binned.push((c, i as u32)));
+    }
+    binned.sort_unstable();
+    binned.dedup();
+    let mut best: Option<(usize, usize)> = None;
+    for run in binned.chunk_by(|x, y| x.0 == y.0) {
+        for (k, &(_, i)) in run.iter().enumerate() {
+            for &(_, j) in &run[k + 1..] {
+                let pair = (i.min(j) as usize, i.max(j) as usize);
+                if best.is_none_or(|b| pair < b) && crosses(pair.0, pair.1) {
+                    best = Some(pair);
+                }
             }
         }
     }
-    None
+    best
 }
 
 /// The (formation, agent) speeds in force in the first group, m/s
@@ -1782,5 +1850,63 @@ fn jittered_starts(
         }
         placed.add(chosen, r);
         out.push(chosen);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::v2;
+    use proptest::prelude::*;
+
+    /// Every pair, the definition.
+    fn brute_self_crossing(pts: &[Vec2]) -> Option<(usize, usize)> {
+        let n = pts.len();
+        let seg = |i: usize| (pts[i], pts[(i + 1) % n]);
+        let orient = |a: Vec2, b: Vec2, c: Vec2| crate::math::cross(b - a, c - a);
+        for i in 0..n {
+            for j in i + 2..n {
+                if i == 0 && j == n - 1 {
+                    continue;
+                }
+                let ((a, b), (c, d)) = (seg(i), seg(j));
+                if orient(c, d, a) * orient(c, d, b) < 0.0
+                    && orient(a, b, c) * orient(a, b, d) < 0.0
+                {
+                    return Some((i, j));
+                }
+            }
+        }
+        None
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// The binned test finds the same first crossing as the pairwise
+        /// definition, on random (mostly self-crossing) outlines.
+        #[test]
+        fn prop_binned_self_crossing_matches_every_pair(
+            pts in proptest::collection::vec((-5.0..5.0f64, -5.0..5.0f64), 3..40),
+        ) {
+            let pts: Vec<Vec2> = pts.into_iter().map(|(x, y)| v2(x, y)).collect();
+            prop_assert_eq!(self_crossing(&pts), brute_self_crossing(&pts));
+        }
+    }
+
+    #[test]
+    fn a_large_outline_is_checked_without_the_quadratic_search() {
+        // 100,000 points on a circle: simple; then one point pulled across.
+        let n = 100_000;
+        let mut pts: Vec<Vec2> = (0..n)
+            .map(|i| {
+                let a = std::f64::consts::TAU * i as f64 / n as f64;
+                v2(10.0 * a.cos(), 10.0 * a.sin())
+            })
+            .collect();
+        assert_eq!(self_crossing(&pts), None);
+        pts[50_000] = v2(20.0, 0.0); // across the circle: its edges cross many
+        let got = self_crossing(&pts).expect("crossing");
+        assert!(got.0 < 50_000 && got.1 >= 49_999, "{got:?}");
     }
 }

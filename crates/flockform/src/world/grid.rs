@@ -37,6 +37,10 @@ impl Grid {
     pub fn is_empty(&self) -> bool {
         self.len() == 0
     }
+    /// Columns and rows.
+    pub(crate) fn dims(&self) -> (usize, usize) {
+        (self.nx, self.ny)
+    }
     /// Cell side, m.
     pub fn cell(&self) -> Real {
         self.cell

@@ -64,6 +64,10 @@ pub struct World {
     /// One bit per cell: the cell is wholly inside a polygon (none of that
     /// polygon's edges passes through it).
     solid: Vec<u64>,
+    /// Per cell, the Chebyshev distance in cells to the nearest cell that
+    /// holds an edge or a disc (the boundary's sides are binned, so there
+    /// is always one): the distance search starts at that ring.
+    empty_rings: Vec<u32>,
 }
 
 /// Grid cell size, m: a little above the agents' sensing reach so a ray
@@ -151,6 +155,7 @@ impl World {
             cell_items[fill[c] as usize] = prim;
             fill[c] += 1;
         }
+        let empty_rings = chebyshev_rings(&grid, &counts, &cell_items);
         Self {
             bounds,
             polygons,
@@ -161,6 +166,7 @@ impl World {
             cell_start: counts,
             cell_items,
             solid,
+            empty_rings,
         }
     }
 
@@ -318,8 +324,10 @@ impl World {
 
     /// Distance from `p` to the nearest obstacle surface or boundary side,
     /// m; 0 when `p` is inside (or on) an obstacle or outside the boundary.
-    /// Searches the grid in growing squares around `p` (exact: a primitive
-    /// within r of `p` is binned in a cell the square of half-side r meets).
+    /// Searches the grid ring by ring around `p`'s cell, starting at the
+    /// first ring that holds a primitive and stopping once no farther ring
+    /// can hold a nearer one (exact; its cost follows the distance to the
+    /// nearest primitive in cells, not the world's size).
     pub fn distance(&self, p: Vec2) -> Real {
         self.distance_capped(p, Real::INFINITY)
     }
@@ -331,30 +339,31 @@ impl World {
         if self.inside_obstacle(p) {
             return 0.0;
         }
-        let b = self.bounds;
-        let span = (b.max - b.min).length() + CELL;
-        let mut c = Candidates::default();
-        let mut r = CELL;
-        loop {
-            self.query(&Aabb::around(p, r), &mut c);
-            let d = c
-                .edges
+        let (nx, ny) = self.grid.dims();
+        let (cx, cy) = (self.grid.ix(p.x), self.grid.iy(p.y));
+        let cell = self.grid.cell();
+        let nearest_in = |c: usize| {
+            self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
                 .iter()
-                .map(|&i| distance_segment(p, &self.edges[i as usize]))
-                .chain(
-                    c.discs
-                        .iter()
-                        .map(|&i| distance_circle(p, &self.circles[i as usize])),
-                )
-                .fold(Real::INFINITY, Real::min);
-            if d <= r || r > span {
-                return d.min(cap);
+                .map(|prim| match *prim {
+                    Prim::Edge(i) => distance_segment(p, &self.edges[i as usize]),
+                    Prim::Disc(i) => distance_circle(p, &self.circles[i as usize]),
+                    Prim::Poly(_) => Real::INFINITY,
+                })
+                .fold(Real::INFINITY, Real::min)
+        };
+        let mut best = Real::INFINITY;
+        let k0 = self.empty_rings[cy * nx + cx] as usize;
+        for k in k0..=nx.max(ny) {
+            // Every point of a cell on ring k ≥ 1 is at least k − 1 whole
+            // cells from `p` along x or y.
+            let near = k.saturating_sub(1) as Real * cell;
+            if near >= best.min(cap) {
+                break;
             }
-            if r >= cap {
-                return cap;
-            }
-            r *= 2.0;
+            ring_cells(cx, cy, k, nx, ny, |c| best = best.min(nearest_in(c)));
         }
+        best.min(cap)
     }
 
     /// Whether a solid ellipse (a robot body) overlaps any obstacle or leaves
@@ -454,4 +463,85 @@ fn lower(o: &Obstacle, polygons: &mut Vec<Polygon>, circles: &mut Vec<Circle>) {
             }
         }
     }
+}
+
+/// Calls `f` for the cells of the grid (`nx` × `ny`) at Chebyshev distance
+/// exactly `k` from cell (`cx`, `cy`).
+fn ring_cells(cx: usize, cy: usize, k: usize, nx: usize, ny: usize, mut f: impl FnMut(usize)) {
+    let (cx, cy, k, nx, ny) = (cx as i64, cy as i64, k as i64, nx as i64, ny as i64);
+    let (x0, x1) = ((cx - k).max(0), (cx + k).min(nx - 1));
+    for y in [cy - k, cy + k] {
+        if (0..ny).contains(&y) {
+            for x in x0..=x1 {
+                f((y * nx + x) as usize);
+            }
+        }
+        if k == 0 {
+            return;
+        }
+    }
+    let (y0, y1) = ((cy - k + 1).max(0), (cy + k - 1).min(ny - 1));
+    for x in [cx - k, cx + k] {
+        if (0..nx).contains(&x) {
+            for y in y0..=y1 {
+                f((y * nx + x) as usize);
+            }
+        }
+    }
+}
+
+/// Per cell, the Chebyshev distance in cells to the nearest cell holding an
+/// edge or a disc (two chamfer passes with unit weights, exact for the
+/// Chebyshev metric); `u32::MAX` where no cell holds one.
+fn chebyshev_rings(grid: &Grid, start: &[u32], items: &[Prim]) -> Vec<u32> {
+    let (nx, ny) = grid.dims();
+    let mut d: Vec<u32> = (0..nx * ny)
+        .map(|c| {
+            let held = items[start[c] as usize..start[c + 1] as usize]
+                .iter()
+                .any(|p| !matches!(p, Prim::Poly(_)));
+            if held { 0 } else { u32::MAX }
+        })
+        .collect();
+    let relax = |d: &mut Vec<u32>, c: usize, n: usize| {
+        let v = d[n].saturating_add(1);
+        if v < d[c] {
+            d[c] = v;
+        }
+    };
+    for y in 0..ny {
+        for x in 0..nx {
+            let c = y * nx + x;
+            if x > 0 {
+                relax(&mut d, c, c - 1);
+            }
+            if y > 0 {
+                relax(&mut d, c, c - nx);
+                if x > 0 {
+                    relax(&mut d, c, c - nx - 1);
+                }
+                if x + 1 < nx {
+                    relax(&mut d, c, c - nx + 1);
+                }
+            }
+        }
+    }
+    for y in (0..ny).rev() {
+        for x in (0..nx).rev() {
+            let c = y * nx + x;
+            if x + 1 < nx {
+                relax(&mut d, c, c + 1);
+            }
+            if y + 1 < ny {
+                relax(&mut d, c, c + nx);
+                if x + 1 < nx {
+                    relax(&mut d, c, c + nx + 1);
+                }
+                if x > 0 {
+                    relax(&mut d, c, c + nx - 1);
+                }
+            }
+        }
+    }
+    d
 }

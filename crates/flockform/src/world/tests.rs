@@ -627,6 +627,61 @@ proptest! {
     }
 }
 
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// The ring search finds exactly the nearest primitive: the same value
+    /// as the minimum over every edge and disc.
+    #[test]
+    fn prop_ring_distance_matches_brute_force(
+        w in cluttered_world(),
+        points in proptest::collection::vec((-2.2..2.2, -2.2..2.2, 0.0..3.0), 24),
+    ) {
+        for (x, y, cap) in points {
+            let p = v2(x, y);
+            let want = if w.inside_obstacle(p) {
+                0.0
+            } else {
+                w.edges
+                    .iter()
+                    .map(|e| distance_segment(p, e))
+                    .chain(w.circles.iter().map(|c| distance_circle(p, c)))
+                    .fold(Real::INFINITY, Real::min)
+            };
+            prop_assert_eq!(w.distance(p), want, "p = {:?}", p);
+            prop_assert_eq!(w.distance_capped(p, cap), want.min(cap), "p = {:?}", p);
+        }
+    }
+}
+
+/// A world 200 km across with nothing but two posts far apart: the search
+/// starts at the first ring holding a primitive, so it visits a few rings,
+/// not the whole grid (issue 11: this took 0.3 s per step).
+#[test]
+fn distance_search_in_a_huge_sparse_world_is_exact_and_local() {
+    let posts = [
+        Obstacle::Circle {
+            center: v2(500.0, 0.0),
+            radius: 1.0,
+        },
+        Obstacle::Circle {
+            center: v2(-90_000.0, 90_000.0),
+            radius: 1.0,
+        },
+    ];
+    let w = World::new(Aabb::from_corners(v2(-1e5, -1e5), v2(1e5, 1e5)), &posts);
+    assert!((w.distance(v2(0.0, 0.0)) - 499.0).abs() < 1e-9);
+    assert!((w.distance(v2(99_990.0, 0.0)) - 10.0).abs() < 1e-9);
+    assert_eq!(w.distance_capped(v2(0.0, 0.0), 3.0), 3.0);
+    // The ring of the nearest primitive: the post's cell, at about 499 m.
+    let cell = w.grid.cell();
+    let (nx, _) = w.grid.dims();
+    let c = w.grid.cell_of(0.0, 0.0);
+    let k0 = w.empty_rings[c] as Real;
+    assert!((k0 - 499.0 / cell).abs() <= 2.0, "k0 = {k0}, cell = {cell}");
+    assert!(k0 < nx as Real / 10.0);
+}
+
 #[test]
 fn capped_distance_is_exact_below_the_cap_and_the_cap_above() {
     // A 40 × 40 m box with one post: far from everything at the centre.
