@@ -251,6 +251,9 @@ fn main() -> ExitCode {
             if let Some(b) = e.downcast_ref::<BadInput>() {
                 eprintln!("error: {b}");
                 ExitCode::from(2)
+            } else if let Some(hint) = fixable_io(&e) {
+                eprintln!("error: {e:#}\n  hint: {hint}");
+                ExitCode::from(2)
             } else if e
                 .downcast_ref::<std::io::Error>()
                 .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
@@ -262,6 +265,26 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// The fix for an I/O failure the user can fix (a full disk, a folder they
+/// cannot write, a path through a file): those are exit 2, like bad input.
+fn fixable_io(e: &anyhow::Error) -> Option<&'static str> {
+    use std::io::ErrorKind as K;
+    let io = e.chain().find_map(|c| c.downcast_ref::<std::io::Error>())?;
+    Some(match io.kind() {
+        K::StorageFull => {
+            "the disk is full: free some space, or give --out a folder on another disk"
+        }
+        K::PermissionDenied | K::ReadOnlyFilesystem => {
+            "give --out a folder you can write (or fix the folder's permissions)"
+        }
+        K::NotADirectory => "a part of the path is a file, not a folder: give --out another path",
+        K::FileTooLarge => {
+            "the file system refuses a file this large: write fewer outputs (--outputs) or use another disk"
+        }
+        _ => return None,
+    })
 }
 
 /// Sizes the global worker pool (`None`: every core).
@@ -383,17 +406,27 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             });
             let every = record_every
                 .unwrap_or_else(|| ((output::RECORD_INTERVAL_S / sc.dt).round() as u64).max(1));
-            let rec = output::run_and_write(&sc, &out, every, &outputs)?;
-            if outputs.pictures.any() {
-                let drawn = output::draw(&out, &draw, outputs.pictures, rec.as_deref());
-                if !outputs.recording
-                    && let Some(tmp) = &rec
-                {
-                    let _ = std::fs::remove_file(tmp);
+            // Everything is written into a staging folder and moved into
+            // `out` only when the run and its pictures succeeded.
+            let stage = output::begin_run(&out)?;
+            let made = (|| -> anyhow::Result<()> {
+                let rec = output::run_and_write(&sc, &stage, every, &outputs)?;
+                if outputs.pictures.any() {
+                    output::draw(&stage, &draw, outputs.pictures, rec.as_deref(), &out)?;
                 }
-                drawn?;
+                Ok(())
+            })();
+            match made {
+                Ok(()) => {
+                    output::commit_run(&out, &stage)?;
+                    say!("  wrote {}", out.display());
+                    Ok(())
+                }
+                Err(e) => {
+                    output::abandon_run(&stage);
+                    Err(e)
+                }
             }
-            Ok(())
         }
         Command::Render {
             run_dir,
@@ -401,7 +434,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             draw,
         } => {
             let o = output::Outputs::parse(&outputs, output::PICTURE_NAMES, "--outputs")?;
-            output::draw(&run_dir, &draw, o.pictures, None)
+            output::draw(&run_dir, &draw, o.pictures, None, &run_dir)
         }
         Command::Compare {
             scenario,

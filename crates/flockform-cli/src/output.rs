@@ -117,7 +117,6 @@ pub fn run_and_write(
     outputs: &Outputs,
 ) -> anyhow::Result<Option<PathBuf>> {
     let every = every.max(1);
-    prepare_out_dir(out)?;
     let wall = std::time::Instant::now();
     let mut sim = sc.build();
     let mut collector = flockform::metrics::MetricsCollector::default();
@@ -355,7 +354,6 @@ pub fn run_and_write(
             }
         ),
     }
-    say!("  wrote {}", out.display());
     Ok(rec_path)
 }
 
@@ -363,12 +361,12 @@ pub fn run_and_write(
 /// not kept (removed after drawing).
 pub const TEMP_RECORDING: &str = ".recording.jsonl.tmp";
 
-/// Files a run folder may hold from an earlier run: removed before a new
-/// run writes, so a folder never mixes two runs.
-const RUN_FILES: &[&str] = &[
+/// Files an earlier flockform (before `summary.json` listed its files) may
+/// have left in a run folder; removed only where that run's `summary.json`
+/// shows the folder is a flockform run folder.
+const LEGACY_RUN_FILES: &[&str] = &[
     "trajectory.csv",
     "timeseries.csv",
-    "summary.json",
     "events.json",
     "recording.json",
     "recording.jsonl",
@@ -382,20 +380,117 @@ const RUN_FILES: &[&str] = &[
     "replay.html",
 ];
 
-/// Creates the output folder, or empties it of an earlier run's files.
-fn prepare_out_dir(out: &Path) -> anyhow::Result<()> {
+/// The folder inside `--out` a run writes into before its files are moved
+/// into `--out` (on the same file system, so each move is a rename).
+pub const STAGE_DIR: &str = ".partial";
+
+/// Begins a run in `out`: creates it, removes the earlier run's files (the
+/// ones its `summary.json` lists, `summary.json` first: the folder never
+/// mixes two runs, and never looks complete while a run is under way), and
+/// returns an empty staging folder to write into. Files this tool did not
+/// write are never touched.
+pub fn begin_run(out: &Path) -> anyhow::Result<PathBuf> {
     create_out_dir(out)?;
-    for entry in std::fs::read_dir(out).with_context(|| format!("reading {}", out.display()))? {
-        let path = entry?.path();
-        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
-        let stale = RUN_FILES.contains(&name)
-            || (name.starts_with("plot_") && (name.ends_with(".png") || name.ends_with(".svg")));
-        if stale {
-            std::fs::remove_file(&path)
-                .with_context(|| format!("removing the earlier run's {}", path.display()))?;
+    let summary = out.join("summary.json");
+    let earlier: Option<Vec<String>> = if summary.is_file() {
+        let listed = std::fs::read_to_string(&summary)
+            .ok()
+            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
+            .and_then(|v| {
+                v.get("files").and_then(|f| f.as_array()).map(|a| {
+                    a.iter()
+                        .filter_map(|x| x.as_str().map(String::from))
+                        .collect::<Vec<_>>()
+                })
+            });
+        Some(listed.unwrap_or_else(|| {
+            // An older run folder: its fixed names, and its plots.
+            let mut names: Vec<String> = LEGACY_RUN_FILES.iter().map(|s| s.to_string()).collect();
+            if let Ok(dir) = std::fs::read_dir(out) {
+                names.extend(dir.filter_map(|e| {
+                    let n = e.ok()?.file_name().into_string().ok()?;
+                    (n.starts_with("plot_") && (n.ends_with(".png") || n.ends_with(".svg")))
+                        .then_some(n)
+                }));
+            }
+            names
+        }))
+    } else {
+        None
+    };
+    let remove = |path: &Path| -> anyhow::Result<()> {
+        match std::fs::remove_file(path) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(anyhow::Error::new(e)
+                .context(format!("removing the earlier run's {}", path.display()))),
+            _ => Ok(()),
+        }
+    };
+    if let Some(names) = earlier {
+        remove(&summary)?;
+        for n in names {
+            // Names from the file are plain file names, never paths.
+            if !n.contains(['/', '\\']) && n != ".." && n != "." {
+                remove(&out.join(n))?;
+            }
         }
     }
-    Ok(())
+    let stage = out.join(STAGE_DIR);
+    clear_stage(&stage)?;
+    std::fs::create_dir(&stage).map_err(|e| {
+        anyhow::Error::new(crate::BadInput(format!(
+            "{}: cannot create the staging folder: {e}\n  hint: give --out a folder you can write",
+            stage.display()
+        )))
+    })?;
+    Ok(stage)
+}
+
+/// Removes a staging folder a failed or killed run left (its files, then
+/// the folder: it only ever holds this tool's files).
+fn clear_stage(stage: &Path) -> anyhow::Result<()> {
+    if !stage.exists() {
+        return Ok(());
+    }
+    for entry in std::fs::read_dir(stage).with_context(|| format!("reading {}", stage.display()))? {
+        let path = entry?.path();
+        std::fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
+    }
+    std::fs::remove_dir(stage).with_context(|| format!("removing {}", stage.display()))
+}
+
+/// Ends a run that succeeded: moves every staged file into `out`, with
+/// `summary.json` last and listing them (`files`), so a folder holding
+/// `summary.json` holds one whole run; then removes the staging folder.
+pub fn commit_run(out: &Path, stage: &Path) -> anyhow::Result<()> {
+    let _ = std::fs::remove_file(stage.join(TEMP_RECORDING));
+    let mut names: Vec<String> = std::fs::read_dir(stage)
+        .with_context(|| format!("reading {}", stage.display()))?
+        .filter_map(|e| e.ok()?.file_name().into_string().ok())
+        .filter(|n| n != "summary.json")
+        .collect();
+    names.sort();
+    for n in &names {
+        let (from, to) = (stage.join(n), out.join(n));
+        std::fs::rename(&from, &to)
+            .with_context(|| format!("moving {} to {}", from.display(), to.display()))?;
+    }
+    let staged = stage.join("summary.json");
+    let text = std::fs::read_to_string(&staged)
+        .with_context(|| format!("reading {}", staged.display()))?;
+    let mut summary: serde_json::Value = serde_json::from_str(&text)?;
+    names.push("summary.json".into());
+    summary["files"] = json!(names);
+    write_file(&staged, &serde_json::to_string_pretty(&summary)?)?;
+    let to = out.join("summary.json");
+    std::fs::rename(&staged, &to)
+        .with_context(|| format!("moving {} to {}", staged.display(), to.display()))?;
+    std::fs::remove_dir(stage).with_context(|| format!("removing {}", stage.display()))
+}
+
+/// Ends a run that failed: removes what it staged (best effort; the error
+/// that ended the run is the one to report).
+pub fn abandon_run(stage: &Path) {
+    let _ = clear_stage(stage);
 }
 
 fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
@@ -482,12 +577,14 @@ const MAX_RECORDING_BYTES: u64 = 2 << 30;
 
 /// Loads a run folder and draws the pictures `pictures` into it; names the
 /// files. `recording` is the recording to draw from (default: the folder's
-/// `recording.jsonl`, or an older `recording.json`).
+/// `recording.jsonl`, or an older `recording.json`). Messages name the
+/// files as they will be in `shown` (the run folder, when `dir` stages it).
 pub fn draw(
     dir: &Path,
     args: &DrawArgs,
     pictures: Pictures,
     recording: Option<&Path>,
+    shown: &Path,
 ) -> anyhow::Result<()> {
     let bad = |m: String| anyhow::Error::new(crate::BadInput(m));
     args.check()?;
@@ -589,14 +686,20 @@ pub fn draw(
     ));
     let clock = std::time::Instant::now();
     let files = flockform::render::render_source(&world, src, dir, &opts)?;
+    let show = |p: &Path| {
+        shown
+            .join(p.file_name().unwrap_or_default())
+            .display()
+            .to_string()
+    };
     if let Some(p) = &files.sheet_png {
-        say!("  picture: {}", p.display());
+        say!("  picture: {}", show(p));
     }
     if let Some(p) = &files.html {
-        say!("  replay:  {}", p.display());
+        say!("  replay:  {}", show(p));
     }
     if let Some(g) = &files.gif {
-        say!("  animation: {}", g.display());
+        say!("  animation: {}", show(g));
     }
     say!(
         "  ({} files drawn in {:.2} s)",

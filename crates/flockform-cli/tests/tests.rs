@@ -1142,3 +1142,66 @@ fn unusable_output_folders_and_escaping_names_exit_2() {
     }
     assert!(!dir.path().join("escape").exists());
 }
+
+/// A run writes into `OUT/.partial` and moves its files into `OUT` only
+/// when everything succeeded, `summary.json` last and listing them: a
+/// killed run leaves no `summary.json` (the folder does not look complete),
+/// the next run clears what it left, and files the user put in `OUT` are
+/// never touched, `plot_*` names included.
+#[test]
+fn run_folders_are_complete_or_visibly_not_and_keep_the_users_files() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("o");
+    std::fs::create_dir(&out).unwrap();
+    for mine in ["plot_mine.png", "notes.txt"] {
+        std::fs::write(out.join(mine), "mine").unwrap();
+    }
+    let o = out.to_str().unwrap();
+    // Killed part-way (a 32-agent open field runs for seconds).
+    let mut child = bin()
+        .args(["run", "open-field", "--agents", "32", "--out", o])
+        .current_dir(repo())
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let staged = out.join(".partial").join("trajectory.csv");
+    let t0 = std::time::Instant::now();
+    while !staged.exists() && t0.elapsed().as_secs() < 60 {
+        std::thread::sleep(std::time::Duration::from_millis(20));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    assert!(staged.exists(), "the run staged its files");
+    assert!(
+        !out.join("summary.json").exists(),
+        "a killed run looks unfinished"
+    );
+    assert!(!out.join("trajectory.csv").exists());
+    // The next run clears the staging folder and completes.
+    let r = run(&[
+        "run",
+        "corridor",
+        "--outputs",
+        "summary,trajectory",
+        "--out",
+        o,
+    ]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    assert!(!out.join(".partial").exists());
+    let s = summary(&out);
+    let files: Vec<&str> = s["files"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|f| f.as_str().unwrap())
+        .collect();
+    assert_eq!(files, ["scenario.toml", "trajectory.csv", "summary.json"]);
+    // A run that writes less removes only the earlier run's files.
+    let r = run(&["run", "corridor", "--outputs", "summary", "--out", o]);
+    assert_eq!(r.status.code(), Some(0), "{}", stderr(&r));
+    assert!(!out.join("trajectory.csv").exists());
+    for mine in ["plot_mine.png", "notes.txt"] {
+        assert_eq!(std::fs::read_to_string(out.join(mine)).unwrap(), "mine");
+    }
+}
