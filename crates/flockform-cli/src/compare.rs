@@ -5,7 +5,8 @@
 
 use crate::BadInput;
 use anyhow::Context;
-use flockform::experiment::{self, RunRecord};
+use flockform::experiment::journal::{Journal, JournalError};
+use flockform::experiment::{self, Job, RunRecord};
 use flockform::guidance::GuidanceMode;
 use flockform::methods::method_names;
 use flockform::render;
@@ -108,8 +109,10 @@ pub fn compare(
             "--methods names `{d}` twice\n  hint: list each method once"
         )));
     }
-    if seeds == 0 || seeds > 100_000 {
-        return Err(bad("--seeds must be between 1 and 100000".into()));
+    if seeds == 0 || seeds > MAX_SEEDS {
+        return Err(bad(format!(
+            "--seeds {seeds} is out of range\n  hint: give 1 to {MAX_SEEDS} seeds (split larger sweeps over several --first-seed)"
+        )));
     }
     let all_seeds: Vec<u64> = (0..seeds).map(|k| first_seed.wrapping_add(k)).collect();
     let generator = scenario::generators::generator(arg).filter(|_| !Path::new(arg).exists());
@@ -146,7 +149,9 @@ pub fn compare(
     let mut seed_list = Vec::with_capacity(all_seeds.len());
     let mut used_params: Vec<Vec<(String, String)>> = Vec::new();
     let mut refused: Vec<Refused> = Vec::new();
+    let checking = crate::output::Progress::new(all_seeds.len() as u64, "scenes checked");
     for &seed in &all_seeds {
+        checking.inc();
         let drawn = match generator {
             Some(g) if scenes.randomize => g.random_params_fixing(seed, params),
             _ => params.to_vec(),
@@ -196,6 +201,7 @@ pub fn compare(
             Err(e) => return Err(bad(e.to_string())),
         }
     }
+    checking.finish();
     if bases.is_empty() {
         return Err(bad(format!(
             "every one of the {} scenes was refused; the first: {}\n  hint: see `flockform scenarios` for the ranges and rules",
@@ -205,23 +211,85 @@ pub fn compare(
     }
     let base = bases[0].clone();
     let speeds = pair_of(settings.speeds, &base, &methods[0]);
-    let make = |method: &str, seed: u64| {
-        let k = seed_list.iter().position(|&s| s == seed).unwrap_or(0);
+    let make = |job: &Job| {
+        let k = seed_list.iter().position(|&s| s == job.seed).unwrap_or(0);
         bases[k].clone().with(&Overrides {
-            method: Some(method.into()),
-            seed: Some(seed),
+            method: Some(job.method.clone()),
+            seed: Some(job.seed),
             guidance,
             speeds,
             ..Overrides::default()
         })
     };
     crate::output::create_out_dir(out)?;
-    let total = (methods.len() * seed_list.len()) as u64;
-    let bar = crate::output::progress(total, "runs");
+    // The journal keeps each finished run; a comparison started again with
+    // the same arguments runs only what it lacks.
+    let key = comparison_key(&bases, methods, &seed_list, speeds, guidance);
+    let journal_path = out.join(JOURNAL);
+    let (journal, kept) = Journal::open(&journal_path, &key).map_err(|e| match e {
+        JournalError::Io { .. } => anyhow::Error::new(e),
+        other => bad(format!(
+            "{other}\n  hint: give another --out, or delete {} to start this comparison over",
+            journal_path.display()
+        )),
+    })?;
+    // table.md, written last, marks a finished comparison.
+    remove_if_present(&out.join("table.md"))?;
+    let jobs = experiment::jobs(methods, &seed_list);
+    let mut have: std::collections::HashMap<Job, RunRecord> = kept
+        .into_iter()
+        .map(|r| {
+            let job = Job {
+                method: r.method.clone(),
+                seed: r.seed,
+            };
+            (job, r)
+        })
+        .collect();
+    let todo: Vec<Job> = jobs
+        .iter()
+        .filter(|j| !have.contains_key(*j))
+        .cloned()
+        .collect();
+    if todo.len() < jobs.len() {
+        eprintln!(
+            "resuming: {} of {} runs already done (kept in {})",
+            jobs.len() - todo.len(),
+            jobs.len(),
+            journal_path.display()
+        );
+    }
+    let stop = crate::interrupt_flag();
+    let bar = crate::output::Progress::new(todo.len() as u64, "runs");
+    let append_err: std::sync::Mutex<Option<JournalError>> = std::sync::Mutex::new(None);
     let clock = std::time::Instant::now();
-    let runs = experiment::compare(methods, &seed_list, make, || bar.inc(1));
-    bar.finish_and_clear();
+    let fresh = experiment::run_jobs(&todo, make, stop, |_, r| {
+        if let Err(e) = journal.append(r) {
+            *append_err.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+            stop.store(true, std::sync::atomic::Ordering::Relaxed);
+        }
+        bar.inc();
+    });
+    bar.finish();
     let wall = clock.elapsed().as_secs_f64();
+    if let Some(e) = append_err.into_inner().unwrap_or_else(|p| p.into_inner()) {
+        return Err(anyhow::Error::new(e));
+    }
+    let finished = fresh.iter().flatten().count();
+    for (job, r) in todo.iter().zip(fresh) {
+        if let Some(r) = r {
+            have.insert(job.clone(), r);
+        }
+    }
+    if have.len() < jobs.len() {
+        return Err(anyhow::Error::new(crate::Interrupted(format!(
+            "interrupted: {} of {} runs done ({finished} in this session), kept in {}\n  hint: run the same command again to resume",
+            have.len(),
+            jobs.len(),
+            journal_path.display()
+        ))));
+    }
+    let runs: Vec<RunRecord> = jobs.iter().filter_map(|j| have.remove(j)).collect();
     let table = experiment::aggregate(methods, &runs);
     let paired = experiment::paired(methods, &runs);
 
@@ -479,6 +547,52 @@ fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
     Ok(s)
 }
 
+/// Writes a file whole or not at all: into `NAME.tmp`, then renamed.
 fn write(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = std::path::PathBuf::from(tmp);
+    std::fs::write(&tmp, text).with_context(|| format!("writing {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("writing {}", path.display()))
+}
+
+fn remove_if_present(path: &Path) -> anyhow::Result<()> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+            Err(anyhow::Error::new(e).context(format!("removing {}", path.display())))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// Most seeds one `compare` runs.
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// The journal's file name in the comparison's folder.
+pub const JOURNAL: &str = "journal.jsonl";
+
+/// A hash of everything a comparison's runs depend on: the program's
+/// version, each seed's scene (as TOML), the methods, seeds, speeds and
+/// guidance. A journal with another key is another comparison's.
+fn comparison_key(
+    bases: &[scenario::Scenario],
+    methods: &[String],
+    seeds: &[u64],
+    speeds: Option<(f64, f64)>,
+    guidance: Option<GuidanceMode>,
+) -> String {
+    let mut h = flockform::math::Fnv1a::default();
+    h.write(env!("CARGO_PKG_VERSION").as_bytes());
+    for b in bases {
+        h.write(b.to_toml().as_bytes());
+    }
+    for m in methods {
+        h.write(m.as_bytes());
+        h.write(b"\0");
+    }
+    for s in seeds {
+        h.write(&s.to_le_bytes());
+    }
+    h.write(format!("{speeds:?}/{guidance:?}").as_bytes());
+    format!("{:016x}", h.0)
 }

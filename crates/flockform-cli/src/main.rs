@@ -236,6 +236,37 @@ impl std::fmt::Display for BadInput {
 }
 impl std::error::Error for BadInput {}
 
+/// A command stopped by Ctrl-C, with what it kept (exit code 130).
+#[derive(Debug)]
+pub(crate) struct Interrupted(pub(crate) String);
+
+impl std::fmt::Display for Interrupted {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(&self.0)
+    }
+}
+impl std::error::Error for Interrupted {}
+
+/// Set by the first Ctrl-C (SIGINT): multi-run commands start no
+/// new run and keep what finished. A second Ctrl-C ends the process at once
+/// (what finished is already on disk).
+pub(crate) fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
+    use std::sync::atomic::{AtomicBool, Ordering};
+    static FLAG: AtomicBool = AtomicBool::new(false);
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let _ = ctrlc::set_handler(|| {
+            if FLAG.swap(true, Ordering::SeqCst) {
+                std::process::exit(130);
+            }
+            eprintln!(
+                "stopping: no new runs; the runs under way finish (Ctrl-C again to quit now)"
+            );
+        });
+    });
+    &FLAG
+}
+
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(c) => c,
@@ -251,6 +282,9 @@ fn main() -> ExitCode {
             if let Some(b) = e.downcast_ref::<BadInput>() {
                 eprintln!("error: {b}");
                 ExitCode::from(2)
+            } else if let Some(i) = e.downcast_ref::<Interrupted>() {
+                eprintln!("{i}");
+                ExitCode::from(130)
             } else if let Some(hint) = fixable_io(&e) {
                 eprintln!("error: {e:#}\n  hint: {hint}");
                 ExitCode::from(2)

@@ -121,7 +121,7 @@ pub fn run_and_write(
     let mut sim = sc.build();
     let mut collector = flockform::metrics::MetricsCollector::default();
     let total = (sc.time_limit / sc.dt).ceil() as u64;
-    let bar = progress(total, "steps");
+    let bar = Progress::new(total, "steps");
     let create = |name: &str| -> anyhow::Result<(PathBuf, std::io::BufWriter<std::fs::File>)> {
         let path = out.join(name);
         let f =
@@ -198,7 +198,7 @@ pub fn run_and_write(
             bar.set_position(s.steps());
         }
     });
-    bar.finish_and_clear();
+    bar.finish();
     if let Some(e) = write_err {
         return Err(e);
     }
@@ -497,19 +497,75 @@ fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
     std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
 }
 
-/// A progress bar on stderr, hidden when stderr is not a terminal.
-pub fn progress(total: u64, unit: &str) -> indicatif::ProgressBar {
-    use std::io::IsTerminal;
-    if !std::io::stderr().is_terminal() {
-        return indicatif::ProgressBar::hidden();
+/// Progress on stderr: a bar on a terminal; otherwise (a log, a batch
+/// job) a plain line at most every [`LOG_EVERY_S`] seconds and at the end.
+pub struct Progress {
+    bar: Option<indicatif::ProgressBar>,
+    total: u64,
+    unit: String,
+    pos: std::sync::atomic::AtomicU64,
+    last: std::sync::Mutex<std::time::Instant>,
+    start: std::time::Instant,
+}
+
+/// Seconds between plain progress lines.
+pub const LOG_EVERY_S: f64 = 10.0;
+
+impl Progress {
+    /// Progress over `total` `unit`s.
+    pub fn new(total: u64, unit: &str) -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let bar = indicatif::ProgressBar::new(total);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {unit} {{elapsed}} (eta {{eta}})"
+            )) {
+                bar.set_style(style);
+            }
+            bar
+        });
+        let now = std::time::Instant::now();
+        Self {
+            bar,
+            total,
+            unit: unit.to_string(),
+            pos: 0.into(),
+            last: std::sync::Mutex::new(now),
+            start: now,
+        }
     }
-    let bar = indicatif::ProgressBar::new(total);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-        "{{bar:40}} {{pos}}/{{len}} {unit} {{elapsed}} (eta {{eta}})"
-    )) {
-        bar.set_style(style);
+    /// Advances by one (from any thread).
+    pub fn inc(&self) {
+        let p = self.pos.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        self.show(p);
     }
-    bar
+    /// Moves to `pos`.
+    pub fn set_position(&self, pos: u64) {
+        self.pos.store(pos, std::sync::atomic::Ordering::Relaxed);
+        self.show(pos);
+    }
+    fn show(&self, pos: u64) {
+        if let Some(b) = &self.bar {
+            b.set_position(pos);
+            return;
+        }
+        let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
+        if last.elapsed().as_secs_f64() >= LOG_EVERY_S || pos == self.total {
+            *last = std::time::Instant::now();
+            eprintln!(
+                "progress: {pos}/{} {} ({:.0} s)",
+                self.total,
+                self.unit,
+                self.start.elapsed().as_secs_f64()
+            );
+        }
+    }
+    /// Clears the bar (a terminal) or says nothing more (a log).
+    pub fn finish(&self) {
+        if let Some(b) = &self.bar {
+            b.finish_and_clear();
+        }
+    }
 }
 
 /// Drawing options shared by `run` and `render`.

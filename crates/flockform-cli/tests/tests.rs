@@ -1205,3 +1205,139 @@ fn run_folders_are_complete_or_visibly_not_and_keep_the_users_files() {
         assert_eq!(std::fs::read_to_string(out.join(mine)).unwrap(), "mine");
     }
 }
+
+/// Records of runs.json without the compute-time fields (wall-clock
+/// measurements, different in every process).
+fn runs_without_timing(dir: &Path) -> serde_json::Value {
+    let text = std::fs::read_to_string(dir.join("runs.json")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&text).unwrap();
+    for r in v.as_array_mut().unwrap() {
+        let m = r["metrics"].as_object_mut().unwrap();
+        for k in ["step_mean_ms", "step_max_ms", "step_p95_ms"] {
+            assert!(m.remove(k).is_some(), "{k} present");
+        }
+    }
+    v
+}
+
+fn journal_lines(dir: &Path) -> usize {
+    std::fs::read_to_string(dir.join("journal.jsonl"))
+        .map(|t| t.matches('\n').count())
+        .unwrap_or(0)
+}
+
+/// `compare` killed (SIGKILL) part-way, then stopped by Ctrl-C (SIGINT),
+/// then started again, ends with the same records as an uninterrupted run,
+/// and recomputes nothing it had finished.
+#[test]
+fn compare_killed_and_interrupted_resumes_to_the_uninterrupted_result() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let args = |out: &Path| {
+        vec![
+            "compare".to_string(),
+            "corridor".into(),
+            "--methods".into(),
+            "frf,mdrrf-ls".into(),
+            "--seeds".into(),
+            "6".into(),
+            "--threads".into(),
+            "1".into(),
+            "--out".into(),
+            out.to_str().unwrap().into(),
+        ]
+    };
+    let o = bin().args(args(&a)).current_dir(repo()).output().unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    // 1 header + 12 records.
+    assert_eq!(journal_lines(&a), 13);
+
+    let spawn = || {
+        bin()
+            .args(args(&b))
+            .current_dir(repo())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
+    let wait_for = |lines: usize, child: &mut std::process::Child| {
+        let t0 = std::time::Instant::now();
+        while journal_lines(&b) < lines && t0.elapsed().as_secs() < 120 {
+            assert!(child.try_wait().unwrap().is_none(), "still running");
+            std::thread::sleep(std::time::Duration::from_millis(10));
+        }
+    };
+    // Killed after two runs.
+    let mut child = spawn();
+    wait_for(3, &mut child);
+    child.kill().unwrap();
+    child.wait().unwrap();
+    let after_kill = journal_lines(&b);
+    assert!((3..13).contains(&after_kill), "{after_kill}");
+    assert!(
+        !b.join("table.md").exists(),
+        "a killed comparison looks unfinished"
+    );
+    // Resumed, then Ctrl-C after one more run.
+    let mut child = spawn();
+    wait_for(after_kill + 1, &mut child);
+    let int = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(int.success());
+    let out = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(130), "{err}");
+    assert!(
+        err.contains("resuming:") && err.contains("interrupted:"),
+        "{err}"
+    );
+    assert!(err.contains("run the same command again"), "{err}");
+    let after_int = journal_lines(&b);
+    assert!(after_int > after_kill && after_int < 13, "{after_int}");
+    // Finished.
+    let o = bin().args(args(&b)).current_dir(repo()).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    assert!(
+        err.contains(&format!(
+            "resuming: {} of 12 runs already done",
+            after_int - 1
+        )),
+        "{err}"
+    );
+    assert_eq!(journal_lines(&b), 13, "nothing recomputed");
+    assert!(b.join("table.md").exists());
+    assert_eq!(runs_without_timing(&a), runs_without_timing(&b));
+    for f in ["runs.csv", "paired.csv"] {
+        let strip = |d: &Path| {
+            let t = std::fs::read_to_string(d.join(f)).unwrap();
+            let head: Vec<&str> = t.lines().next().unwrap().split(',').collect();
+            let keep: Vec<usize> = (0..head.len())
+                .filter(|&i| !head[i].starts_with("step_"))
+                .collect();
+            t.lines()
+                .map(|l| {
+                    let c: Vec<&str> = l.split(',').collect();
+                    keep.iter()
+                        .map(|&i| c.get(i).copied().unwrap_or(""))
+                        .collect::<Vec<_>>()
+                        .join(",")
+                })
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(strip(&a), strip(&b), "{f}");
+    }
+    // Another comparison in the same folder is refused, not mixed in.
+    let mut other = args(&b);
+    other[3] = "frf".into();
+    let o = bin().args(&other).current_dir(repo()).output().unwrap();
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("another comparison") && err.contains("hint:"),
+        "{err}"
+    );
+}

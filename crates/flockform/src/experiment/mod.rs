@@ -8,6 +8,7 @@
 //! [`compare`] runs a grid of them in parallel with results in a fixed order
 //! (method-major, then seed), whatever the thread count.
 
+pub mod journal;
 pub mod stats;
 
 use crate::math::{Fnv1a, Real};
@@ -15,10 +16,11 @@ use crate::metrics::{MetricsCollector, RunMetrics};
 use crate::rng::Rng;
 use crate::scenario::Scenario;
 use rayon::prelude::*;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
+use std::sync::atomic::{AtomicBool, Ordering};
 
 /// One finished run.
-#[derive(Clone, Debug, Serialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct RunRecord {
     /// Method name.
     pub method: String,
@@ -49,6 +51,51 @@ pub fn run_one(sc: &Scenario) -> RunRecord {
     }
 }
 
+/// One run of a comparison: a method on a seed.
+#[derive(Clone, Debug, PartialEq, Eq, Hash, Serialize, Deserialize)]
+pub struct Job {
+    /// Method name (as [`RunRecord::method`]).
+    pub method: String,
+    /// Seed.
+    pub seed: u64,
+}
+
+/// Every (method, seed) pair, method-major: the order of a comparison's
+/// records.
+pub fn jobs(methods: &[String], seeds: &[u64]) -> Vec<Job> {
+    methods
+        .iter()
+        .flat_map(|m| {
+            seeds.iter().map(move |&seed| Job {
+                method: m.clone(),
+                seed,
+            })
+        })
+        .collect()
+}
+
+/// Runs `jobs` in parallel; `make(job)` supplies each scenario. `done` is
+/// called once per finished run, from worker threads, as it finishes (to
+/// record it, or for a progress bar). Once `stop` is set, jobs not yet
+/// started are skipped (`None` in their place); runs under way finish.
+/// Results are in the order of `jobs` whatever the thread count.
+pub fn run_jobs<F, D>(jobs: &[Job], make: F, stop: &AtomicBool, done: D) -> Vec<Option<RunRecord>>
+where
+    F: Fn(&Job) -> Scenario + Sync,
+    D: Fn(&Job, &RunRecord) + Sync,
+{
+    jobs.par_iter()
+        .map(|job| {
+            if stop.load(Ordering::Relaxed) {
+                return None;
+            }
+            let r = run_one(&make(job));
+            done(job, &r);
+            Some(r)
+        })
+        .collect()
+}
+
 /// Runs every (method, seed) pair; `make(method, seed)` supplies each
 /// scenario (so generated content can follow the seed), `done` is called
 /// once per finished run (for a progress bar; from worker threads).
@@ -57,16 +104,16 @@ where
     F: Fn(&str, u64) -> Scenario + Sync,
     D: Fn() + Sync,
 {
-    let jobs: Vec<(usize, u64)> = (0..methods.len())
-        .flat_map(|m| seeds.iter().map(move |&s| (m, s)))
-        .collect();
-    jobs.par_iter()
-        .map(|&(m, s)| {
-            let r = run_one(&make(&methods[m], s));
-            done();
-            r
-        })
-        .collect()
+    let never = AtomicBool::new(false);
+    run_jobs(
+        &jobs(methods, seeds),
+        |j| make(&j.method, j.seed),
+        &never,
+        |_, _| done(),
+    )
+    .into_iter()
+    .flatten()
+    .collect()
 }
 
 /// The metrics the comparison table shows, in order, with their labels.
