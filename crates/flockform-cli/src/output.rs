@@ -349,8 +349,12 @@ pub fn run_and_write(
         None => say!(
             "  not every agent reached its goal ({})",
             match reason {
-                flockform::sim::StopReason::TimeLimit => "stopped at the time limit",
-                flockform::sim::StopReason::Settled => "settled",
+                flockform::sim::StopReason::TimeLimit => "stopped at the time limit".to_string(),
+                flockform::sim::StopReason::Settled => "settled".to_string(),
+                flockform::sim::StopReason::Trapped => format!(
+                    "trapped: no agent came nearer its goal for {} s",
+                    sc.stall_time
+                ),
             }
         ),
     }

@@ -545,6 +545,31 @@ impl<R: BufRead> Reader<R> {
         if h.goals.len() != h.agents {
             return Err(self.format(format!("{} goals for {} agents", h.goals.len(), h.agents)));
         }
+        if !(h.dt.is_finite() && h.dt > 0.0 && h.dt <= 1.0) {
+            return Err(self.format(format!("step length dt = {} s is not in (0, 1]", h.dt)));
+        }
+        if h.every == 0 {
+            return Err(self.format("`every` is 0: frames are every 1 or more steps".into()));
+        }
+        let size_ok = |v: (Real, Real)| {
+            [v.0, v.1]
+                .iter()
+                .all(|x| x.is_finite() && *x > 0.0 && *x < 100.0)
+        };
+        if !size_ok(h.body) || !size_ok(h.sensing) {
+            return Err(self.format(
+                "a body or sensing size that is not a positive length under 100 m".into(),
+            ));
+        }
+        if let Some(g) = h
+            .goals
+            .iter()
+            .find(|g| !g.iter().all(|x| x.is_finite() && x.abs() <= MAX_RECORDED))
+        {
+            return Err(self.format(format!(
+                "a goal at {g:?}: coordinates must be finite, within ±{MAX_RECORDED} m"
+            )));
+        }
         if h.groups.iter().any(|g| g.agents.end > h.agents) {
             return Err(self.format("a group lists agents beyond the agent count".into()));
         }
@@ -593,6 +618,16 @@ impl<R: BufRead> Reader<R> {
                 self.agents
             )));
         }
+        if let Some((k, c)) = a.chunks_exact(6).enumerate().find(|(_, c)| {
+            let (x, y) = (num(c[0]), num(c[1]));
+            let finite = num(c[2]).is_finite() && num(c[3]).is_finite() && num(c[4]).is_finite();
+            !(x.abs() <= MAX_RECORDED && y.abs() <= MAX_RECORDED && finite)
+        }) {
+            return Err(self.format(format!(
+                "agent {k} at t = {t} s has x, y, θ, v, ω = {:?}: positions must be finite and within ±{MAX_RECORDED} m, the rest finite",
+                &c[..5]
+            )));
+        }
         let agents = a
             .chunks_exact(6)
             .map(|c| {
@@ -630,6 +665,10 @@ impl<R: BufRead> Reader<R> {
         })))
     }
 }
+
+/// Largest coordinate a recording may hold, m (twice the scenario limit:
+/// robots stay inside their world).
+const MAX_RECORDED: Real = 2.0 * crate::scenario::MAX_COORD;
 
 /// A recording file read in passes: [`open`](Self::open) reads it through
 /// once, checking every line and keeping the header, the routes, the frame

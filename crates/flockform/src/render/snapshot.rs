@@ -124,13 +124,18 @@ pub fn region_of(world: &World, style: &FrameStyle) -> Aabb {
     style.region.unwrap_or_else(|| world.bounds())
 }
 
-/// Height of an image `width` px wide showing `region` with `margin`.
+/// Tallest image, in widths: a region taller than this is drawn narrower,
+/// centred (a 16 m × 200 km world asked for a 56 GB pixmap).
+pub const MAX_ASPECT: f32 = 4.0;
+
+/// Height of an image `width` px wide showing `region` with `margin`: the
+/// region's aspect, between 8 px and [`MAX_ASPECT`] × `width`.
 pub fn fitted_height(region: Aabb, width: u32, margin: f32) -> u32 {
     let s = region.max - region.min;
     let inner = (width as f32 - 2.0 * margin).max(1.0);
     ((inner * (s.y / s.x.max(1e-9)) as f32) + 2.0 * margin)
         .round()
-        .max(8.0) as u32
+        .clamp(8.0, (MAX_ASPECT * width as f32).max(8.0)) as u32
 }
 
 /// Index of the frame shown at time `t`: the last frame with `frame.t ≤ t`

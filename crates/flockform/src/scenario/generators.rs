@@ -1082,6 +1082,7 @@ fn scenario(
         seed: 1,
         dt: 0.05,
         time_limit,
+        stall_time: 600.0,
         agents: 15,
         perturb: 0.0,
         world: WorldSpec {

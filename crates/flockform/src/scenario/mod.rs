@@ -323,11 +323,48 @@ fn pair_lengths(text: &str) -> Vec<Problem> {
     out
 }
 
+/// A TOML/serde message in the user's words: Rust type names become what
+/// a file holds ("expected usize" → "expected a whole number, 0 or more"),
+/// and a date/time value (read as a map) is called one. `at` is the text
+/// at the error's place.
+fn plain_message(msg: &str, at: &str) -> String {
+    let b = at.trim_start().as_bytes();
+    let digits =
+        |r: std::ops::Range<usize>| b.len() >= r.end && b[r].iter().all(u8::is_ascii_digit);
+    let datetime =
+        (digits(0..4) && b.get(4) == Some(&b'-')) || (digits(0..2) && b.get(2) == Some(&b':'));
+    let mut m = msg.to_string();
+    if datetime {
+        m = m.replace("invalid type: map", "invalid type: a TOML date/time");
+    }
+    for (rust, plain) in [
+        ("invalid type: map", "invalid type: a table"),
+        ("invalid type: sequence", "invalid type: an array"),
+        ("expected usize", "expected a whole number, 0 or more"),
+        ("expected u64", "expected a whole number, 0 or more"),
+        ("expected u32", "expected a whole number, 0 or more"),
+        ("expected u16", "expected a whole number, 0 or more"),
+        ("expected u8", "expected a whole number, 0 or more"),
+        ("expected i64", "expected a whole number"),
+        ("expected i32", "expected a whole number"),
+        ("expected f64", "expected a number"),
+        ("expected f32", "expected a number"),
+        ("expected a sequence", "expected an array, [a, b, …]"),
+        ("expected a borrowed string", "expected a string"),
+        ("integer `", "whole number `"),
+        ("floating point `", "number `"),
+    ] {
+        m = m.replace(rust, plain);
+    }
+    m
+}
+
 /// Parses and validates scenario text; `label` names it in messages.
 pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| locate::line_col(text, s.start));
-        let msg = e.message().trim().to_string();
+        let at = e.span().and_then(|s| text.get(s)).unwrap_or("");
+        let msg = plain_message(e.message().trim(), at);
         let hint = if msg.contains("unknown field") {
             "remove the field or fix its spelling; `flockform scenarios show open-field` prints every field".into()
         } else if msg.contains("missing field") {
@@ -580,6 +617,7 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     }
     c.range("dt", sc.dt, 0.0, 1.0, false);
     c.range("time_limit", sc.time_limit, 0.0, 1e6, false);
+    c.range("stall_time", sc.stall_time, 1.0, 1e6, true);
     if sc.agents == 0 || sc.agents > MAX_AGENTS {
         c.push(
             "agents",
@@ -886,6 +924,23 @@ fn validate_group(
     if sp_ok && va < vf {
         c.push("method.agent_speed", format!("agent speed {va} is below the formation speed {vf}"), "agents must be a little faster than the formation to catch up (paper: 0.075 vs 0.07 m/s)");
     }
+    // One step may not carry a robot past what its sensing zone sees
+    // beyond its body (it would meet walls and robots unseen).
+    let r = &g.robot;
+    let seen = r.sense_a.min(r.sense_b) - r.body_reach();
+    if sp_ok && sc.dt.is_finite() && sc.dt > 0.0 && seen > 0.0 && va * sc.dt > seen {
+        c.push(
+            "dt",
+            format!(
+                "one step at the agent speed {va} m/s moves {:.4} m, farther than the sensing zone reaches beyond the body ({seen:.4} m): walls and robots would be met unseen",
+                va * sc.dt
+            ),
+            format!(
+                "lower dt to at most {:.3} s, or the agent speed (method.agent_speed), or enlarge robot.sense_a and robot.sense_b",
+                seen / va
+            ),
+        );
+    }
     let d = &m.drive;
     c.range("method.drive.k_psi", d.k_psi, 0.0, 10.0, false);
     c.range("method.drive.psi_rate_max", d.psi_rate_max, 0.0, 2.0, false);
@@ -1007,14 +1062,31 @@ fn validate_group(
                 "the waypoint lies outside the world",
                 "put every waypoint inside the world",
             );
+        } else if world.is_some_and(|wd| wd.inside_obstacle(vec(*w))) {
+            c.push(
+                path,
+                "the waypoint lies inside an obstacle: the formation would never reach it",
+                "move the waypoint into free space",
+            );
         }
     }
     let psi_max = g.drive().psi_rate_max;
-    if psi_max.is_finite() && va.is_finite() && psi_max * a_f.max(b_f) >= 0.95 * va {
+    let rho = a_f.max(b_f);
+    if psi_max.is_finite() && va.is_finite() && psi_max * rho >= 0.95 * va {
+        // Blame what the file set: the turn rate if it wrote one, else the
+        // formation's size.
+        let own_rate = psi_max != crate::methods::drive::DriveParams::default().psi_rate_max;
         c.push(
-            "method.drive.psi_rate_max",
-            "the formation would freeze whenever it turns at this rate: ψ̇_max·ρ ≥ 0.95·v_a",
-            "lower psi_rate_max (default 0.05 rad/s) or raise agent_speed",
+            if own_rate {
+                "method.drive.psi_rate_max"
+            } else {
+                "formation.a_f"
+            },
+            format!(
+                "a {a_f} × {b_f} m formation turning at ψ̇_max = {psi_max} rad/s moves its rim at ψ̇_max·ρ = {:.3} m/s, at least 0.95 × the agent speed {va} m/s: it would freeze whenever it turns",
+                psi_max * rho
+            ),
+            "shrink the formation (formation.a_f, formation.b_f), lower method.drive.psi_rate_max (default 0.05 rad/s) or raise method.agent_speed",
         );
     }
     let b = &m.boids;
@@ -1265,23 +1337,33 @@ pub fn check(sc: &Scenario) -> Vec<Problem> {
 /// where the way is blocked and how wide the narrowest gap is.
 pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
     let groups = sc.groups();
-    if groups
-        .iter()
-        .all(|g| g.guidance.mode != GuidanceMode::Route)
-    {
-        return Vec::new();
-    }
     let world = build_world(sc);
     let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
     let mut out = Vec::new();
-    for g in groups
-        .iter()
-        .filter(|g| g.guidance.mode == GuidanceMode::Route)
-    {
+    for g in &groups {
         let grid = g.clearance_grid(&world, &mut grids);
         let start = vec(g.start.position);
         let goal = vec(g.goal.position);
-        if let Err(e) = g.route_guide(grid, start, goal) {
+        let found = g.route_guide(grid, start, goal);
+        // Without route guidance a narrow way is the reactive method's to
+        // find (or not), but a start or goal walled in is never reachable.
+        if g.guidance.mode != GuidanceMode::Route {
+            if let Err(e) = found
+                && e.bottleneck.is_none()
+            {
+                out.push(Problem {
+                    path: format!("{}goal.position", g.path),
+                    line: None,
+                    message: format!(
+                        "the start [{:.2}, {:.2}] and the goal [{:.2}, {:.2}] are not connected at all: one of them is walled in",
+                        start.x, start.y, goal.x, goal.y
+                    ),
+                    hint: "open a way between them, or move the start or the goal".into(),
+                });
+            }
+            continue;
+        }
+        if let Err(e) = found {
             out.push(Problem {
                 path: format!("{}goal.position", g.path),
                 line: None,
@@ -1613,6 +1695,7 @@ impl Scenario {
         let cfg = SimConfig {
             dt: self.dt,
             time_limit: self.time_limit,
+            stall_time: self.stall_time,
             ..SimConfig::default()
         };
         Simulation::new(SimSetup {

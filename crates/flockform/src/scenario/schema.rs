@@ -30,6 +30,12 @@ pub struct Scenario {
     /// Time limit, s. Default 600; range (0, 10⁶].
     #[serde(default = "default_time_limit")]
     pub time_limit: f64,
+    /// Stall time, s: the run ends with `stop_reason` "trapped" when no
+    /// agent off its goal has come 1 cm nearer it for this long (a run that
+    /// can make no progress ends, whatever its time limit). Default 600;
+    /// range [1, 10⁶].
+    #[serde(default = "default_stall_time")]
+    pub stall_time: f64,
     /// Number of agents (of the one group, or the default of every
     /// `[[groups]]` entry). Default 15; range 1–100000 (all groups together).
     #[serde(default = "default_agents")]
@@ -177,6 +183,9 @@ fn default_dt() -> f64 {
     0.05
 }
 fn default_time_limit() -> f64 {
+    600.0
+}
+fn default_stall_time() -> f64 {
     600.0
 }
 fn default_agents() -> usize {

@@ -35,6 +35,10 @@ pub struct SimConfig {
     pub dt: Real,
     /// Time limit, s.
     pub time_limit: Real,
+    /// The run ends as [`StopReason::Trapped`] when no agent off its goal
+    /// has come [`PROGRESS_STEP`] nearer its goal for this long, s.
+    /// Default 600 (longer than the built-ins' time limits).
+    pub stall_time: Real,
     /// Agents at or above this count plan in parallel (rayon); results are
     /// bit-identical either way. Default 64.
     pub parallel_threshold: usize,
@@ -45,6 +49,7 @@ impl Default for SimConfig {
         Self {
             dt: 0.05,
             time_limit: 600.0,
+            stall_time: 600.0,
             parallel_threshold: 64,
         }
     }
@@ -133,6 +138,11 @@ pub struct Simulation {
     goal_radius: Vec<Real>,
     arrived: Vec<bool>,
     ever_arrived: Vec<bool>,
+    /// Per agent, the nearest it has come to its goal, m (progress, for
+    /// [`StopReason::Trapped`]).
+    best_goal_distance: Vec<Real>,
+    /// When an agent last made progress, s.
+    last_progress_t: Real,
     in_obstacle: Vec<bool>,
     /// Obstacle overlap now (scratch of the contact pass).
     hit_now: Vec<bool>,
@@ -213,7 +223,14 @@ pub enum StopReason {
     Settled,
     /// The time limit was reached.
     TimeLimit,
+    /// For [`SimConfig::stall_time`] no agent off its goal came nearer it:
+    /// the run can make no more progress.
+    Trapped,
 }
+
+/// Progress that counts for [`StopReason::Trapped`]: an agent's distance to
+/// its goal shrinking below its best so far by this much, m.
+pub const PROGRESS_STEP: Real = 0.01;
 
 impl Simulation {
     /// A simulation from its setup, whose group ranges must cover the
@@ -270,6 +287,8 @@ impl Simulation {
             goal_radius,
             arrived: vec![false; n],
             ever_arrived: vec![false; n],
+            best_goal_distance: vec![Real::INFINITY; n],
+            last_progress_t: 0.0,
             in_obstacle: vec![false; n],
             hit_now: vec![false; n],
             outside: vec![false; n],
@@ -488,7 +507,12 @@ impl Simulation {
                 }
             }
             self.in_obstacle[i] = hit;
-            let arrived = (self.poses[i].p - self.goal[i]).length() <= self.goal_radius[i];
+            let to_goal = (self.poses[i].p - self.goal[i]).length();
+            let arrived = to_goal <= self.goal_radius[i];
+            if to_goal < self.best_goal_distance[i] - PROGRESS_STEP || arrived != self.arrived[i] {
+                self.best_goal_distance[i] = self.best_goal_distance[i].min(to_goal);
+                self.last_progress_t = t;
+            }
             if arrived && !self.ever_arrived[i] {
                 self.ever_arrived[i] = true;
                 self.events.push(Event::Arrived { t, agent: i });
@@ -537,6 +561,8 @@ impl Simulation {
             Some(StopReason::Settled)
         } else if self.t >= self.cfg.time_limit - 1e-9 {
             Some(StopReason::TimeLimit)
+        } else if self.t - self.last_progress_t >= self.cfg.stall_time - 1e-9 {
+            Some(StopReason::Trapped)
         } else {
             None
         }
