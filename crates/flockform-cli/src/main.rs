@@ -49,6 +49,19 @@ enum Command {
     Run {
         /// A scenario file, or the name of a built-in scenario (default: tunnel).
         scenario: Option<String>,
+        /// Run on a ROS occupancy-grid map (a map_server YAML file naming a
+        /// PGM or PNG image) instead of a scenario; needs --start and --goal,
+        /// everything else defaulted (15 agents, mdrrf-ls, route guidance).
+        #[arg(long, value_name = "MAP.yaml", conflicts_with_all = ["scenario", "params", "perturb"])]
+        map: Option<String>,
+        /// The formation's start X,Y[,HEADING_DEG] (m, degrees; heading
+        /// default: towards the goal); overrides the scenario's.
+        #[arg(long, value_name = "X,Y[,HEADING_DEG]", value_parser = parse_pose, allow_hyphen_values = true)]
+        start: Option<([f64; 2], Option<f64>)>,
+        /// The formation's goal X,Y[,HEADING_DEG] (m, degrees; heading
+        /// default: the bearing from the start); overrides the scenario's.
+        #[arg(long, value_name = "X,Y[,HEADING_DEG]", value_parser = parse_pose, allow_hyphen_values = true)]
+        goal: Option<([f64; 2], Option<f64>)>,
         /// Set a generator parameter, NAME=VALUE (repeatable; `flockform scenarios` lists them).
         #[arg(long = "param", value_name = "NAME=VALUE", value_parser = parse_param)]
         params: Vec<(String, String)>,
@@ -298,6 +311,22 @@ fn parse_guidance(s: &str) -> Result<GuidanceMode, String> {
     }
 }
 
+/// Parses `X,Y` or `X,Y,HEADING_DEG` (finite numbers).
+fn parse_pose(s: &str) -> Result<([f64; 2], Option<f64>), String> {
+    let parts: Vec<&str> = s.split(',').map(str::trim).collect();
+    let nums: Option<Vec<f64>> = parts
+        .iter()
+        .map(|p| p.parse::<f64>().ok().filter(|x| x.is_finite()))
+        .collect();
+    match nums.as_deref() {
+        Some([x, y]) => Ok(([*x, *y], None)),
+        Some([x, y, h]) => Ok(([*x, *y], Some(*h))),
+        _ => Err(format!(
+            "`{s}` is not X,Y or X,Y,HEADING_DEG with finite numbers (e.g. --start 1.5,2.0 or --start 1.5,2.0,90)"
+        )),
+    }
+}
+
 fn parse_param(s: &str) -> Result<(String, String), String> {
     match s.split_once('=') {
         Some((k, v)) if !k.trim().is_empty() => Ok((k.trim().to_string(), v.trim().to_string())),
@@ -316,7 +345,25 @@ fn load_checked(
     perturb: Option<f64>,
 ) -> anyhow::Result<scenario::Scenario> {
     let (sc, label) = scenario::load_perturbed(arg, params, o.seed, perturb).map_err(bad)?;
-    let sc = sc.with(&o);
+    with_checked(sc, &label, o)
+}
+
+/// Applies command-line overrides and validates the result (the route
+/// check included): every problem is bad input.
+fn with_checked(
+    sc: scenario::Scenario,
+    label: &str,
+    o: Overrides,
+) -> anyhow::Result<scenario::Scenario> {
+    o.check(&sc)
+        .map_err(|m| BadInput(format!("{label}: {m}")))?;
+    let mut sc = sc.with(&o);
+    if let Err(p) = scenario::attach_map(&mut sc, None) {
+        return Err(bad(ScenarioError::Invalid {
+            file: label.into(),
+            problems: vec![p],
+        }));
+    }
     let problems = scenario::check(&sc);
     if problems.is_empty() {
         // The files written hold the scene that ran, perturbation applied.
@@ -337,6 +384,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
     match cli.command {
         Command::Run {
             scenario,
+            map,
+            start,
+            goal,
             params,
             method,
             seed,
@@ -351,19 +401,31 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             no_render,
             draw,
         } => {
-            let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
-            let sc = load_checked(
-                &arg,
-                &params,
-                Overrides {
-                    method,
-                    seed,
-                    agents,
-                    guidance,
-                    speeds: None,
-                },
-                perturb,
-            )?;
+            let o = Overrides {
+                method,
+                seed,
+                agents,
+                guidance,
+                speeds: None,
+                start,
+                goal,
+            };
+            let sc = match map {
+                Some(map) => {
+                    let (Some(s), Some(g)) = (start, goal) else {
+                        return Err(BadInput(format!(
+                            "--map {map}: a map run needs both --start X,Y and --goal X,Y\n  hint: e.g. `flockform run --map {map} --start 1.0,2.0 --goal 8.0,2.0` (metres, in the map's frame)"
+                        ))
+                        .into());
+                    };
+                    let sc = scenario::Scenario::on_map(&map, s, g);
+                    with_checked(sc, &format!("--map {map}"), o)?
+                }
+                None => {
+                    let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
+                    load_checked(&arg, &params, o, perturb)?
+                }
+            };
             let mut outputs = output::Outputs::parse(&outputs, output::OUTPUT_NAMES, "--outputs")?;
             if no_render && !render {
                 outputs.pictures = flockform::render::Pictures::NONE;
@@ -451,7 +513,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         seed: None,
                         agents,
                         guidance: None,
-                        speeds: None,
+                        ..Overrides::default()
                     },
                     None,
                 )?),

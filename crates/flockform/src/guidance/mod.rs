@@ -177,6 +177,10 @@ pub struct NoRoute {
     /// The narrowest point of the widest way, or `None` when no free way
     /// connects the two at all.
     pub bottleneck: Option<Bottleneck>,
+    /// When no free way connects them: the point of the start's free
+    /// region nearest the goal, where that region is closed off, m
+    /// ([`search::reach_end`]).
+    pub closed_at: Option<Vec2>,
 }
 
 impl std::fmt::Display for NoRoute {
@@ -194,11 +198,21 @@ impl std::fmt::Display for NoRoute {
                 b.width,
                 2.0 * self.need
             ),
-            None => write!(
-                f,
-                "no route for the formation from [{:.2}, {:.2}] to [{:.2}, {:.2}]: no free way connects them at all (one of them is walled in)",
-                self.from.x, self.from.y, self.to.x, self.to.y
-            ),
+            None => {
+                write!(
+                    f,
+                    "no route for the formation from [{:.2}, {:.2}] to [{:.2}, {:.2}]: no free way connects them at all",
+                    self.from.x, self.from.y, self.to.x, self.to.y
+                )?;
+                match self.closed_at {
+                    Some(p) => write!(
+                        f,
+                        "; the way is blocked near [{:.2}, {:.2}], where the free space around the start ends closest to the goal",
+                        p.x, p.y
+                    ),
+                    None => write!(f, " (one of them is walled in)"),
+                }
+            }
         }
     }
 }
@@ -222,6 +236,7 @@ pub fn plan(
                 to: b,
                 need: spec.need,
                 bottleneck: search::widest(grid, a, b, spec),
+                closed_at: search::reach_end(grid, a, b),
             });
         };
         let leg = search::smooth(grid, &cells, spec.prefer);

@@ -245,6 +245,42 @@ pub fn widest(g: &ClearanceGrid, a: Vec2, b: Vec2, spec: &SearchSpec) -> Option<
     })
 }
 
+/// The centre of the free cell reachable from `a` (8-connected) that lies
+/// nearest `b`: where the free space around `a` ends towards `b` when no
+/// free way joins them. `None` when `a` is off the grid or in an occupied
+/// cell.
+pub fn reach_end(g: &ClearanceGrid, a: Vec2, b: Vec2) -> Option<Vec2> {
+    let o = &g.occ;
+    let (sx, sy) = o.cell_of(a)?;
+    let start = sy * o.nx + sx;
+    if o.cells[start] {
+        return None;
+    }
+    let mut seen = vec![false; o.cells.len()];
+    seen[start] = true;
+    let mut queue = std::collections::VecDeque::from([start]);
+    let (mut best, mut best_d) = (start, Real::INFINITY);
+    while let Some(i) = queue.pop_front() {
+        let (x, y) = (i % o.nx, i / o.nx);
+        let d = (o.center(x, y) - b).length_squared();
+        if d < best_d {
+            (best, best_d) = (i, d);
+        }
+        for &(dx, dy, _) in &NEIGHBOURS {
+            let (qx, qy) = (x as i64 + dx, y as i64 + dy);
+            if qx < 0 || qy < 0 || qx >= o.nx as i64 || qy >= o.ny as i64 {
+                continue;
+            }
+            let j = qy as usize * o.nx + qx as usize;
+            if !o.cells[j] && !seen[j] {
+                seen[j] = true;
+                queue.push_back(j);
+            }
+        }
+    }
+    Some(o.center(best % o.nx, best / o.nx))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -163,7 +163,9 @@ impl ReplayBuilder {
             }
             pts(&mut d, &poly.pts);
         }
-        d.push_str("],\"circles\":[");
+        d.push_str("],\"grid\":");
+        d.push_str(&world.grid_polygons().to_string());
+        d.push_str(",\"circles\":[");
         for (i, c) in world.circles().iter().enumerate() {
             if i > 0 {
                 d.push(',');

@@ -79,7 +79,11 @@
       var a = px(B[0], B[3]), bw = (B[2] - B[0]) * view.s, bh = (B[3] - B[1]) * view.s;
       c.save(); c.beginPath(); c.rect(a[0], a[1], bw, bh); c.clip();
       c.fillStyle = C.obstacle; c.strokeStyle = C.obstacleEdge; c.lineWidth = 0.8 * u;
-      for (i = 0; i < D.world.polygons.length; i++) { poly(c, D.world.polygons[i], true); c.fill("evenodd"); c.stroke(); }
+      for (i = 0; i < D.world.polygons.length; i++) {
+        // A map's cells (the first `grid`) are outlined in their own colour, hiding the seams.
+        c.strokeStyle = i < (D.world.grid || 0) ? C.obstacle : C.obstacleEdge;
+        poly(c, D.world.polygons[i], true); c.fill("evenodd"); c.stroke();
+      }
       c.beginPath();
       for (i = 0; i < D.world.circles.length; i++) {
         q = D.world.circles[i]; p = px(q[0], q[1]);

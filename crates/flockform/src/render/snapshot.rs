@@ -177,11 +177,19 @@ pub fn static_items(
     if layers.obstacles {
         let mut obs = Vec::new();
         let edge = Stroke::solid(palette::OBSTACLE_EDGE, 0.8 * ui);
-        for p in world.polygons() {
+        // A map's cells are outlined in their own colour: the seams
+        // between merged cells vanish and the grid shows as it is.
+        let cell_edge = Stroke::solid(palette::OBSTACLE, 0.8 * ui);
+        for (i, p) in world.polygons().iter().enumerate() {
             let pts: Vec<Px> = p.pts.iter().map(|&q| view.px(q)).collect();
+            let e = if i < world.grid_polygons() {
+                &cell_edge
+            } else {
+                &edge
+            };
             obs.push(Item::polygon(
                 pts,
-                Style::both(palette::OBSTACLE, edge.clone()),
+                Style::both(palette::OBSTACLE, e.clone()),
             ));
         }
         for c in world.circles() {

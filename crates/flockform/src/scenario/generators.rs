@@ -1084,11 +1084,7 @@ fn scenario(
         time_limit,
         agents: 15,
         perturb: 0.0,
-        world: WorldSpec {
-            min,
-            max,
-            obstacles,
-        },
+        world: WorldSpec::rect(min, max, obstacles),
         start: Some(PoseSpec {
             position: pt(start),
             heading_deg: start_heading_deg,

@@ -21,6 +21,7 @@ use crate::methods::drive::DriveParams;
 use crate::methods::{GroupMethod, MethodArgs, frf::nominal_layout, method_names};
 use crate::rng::Rng;
 use crate::sim::{Group, SimConfig, SimSetup, Simulation};
+use crate::world::map::{Cell, MapError, OccupancyMap};
 use crate::world::{Obstacle, World};
 use serde::Deserialize;
 use std::path::Path;
@@ -224,7 +225,7 @@ pub fn load_with(
             path: path.into(),
             source: e,
         })?;
-        return Ok((parse(&text, &label)?, label));
+        return Ok((parse_at(&text, &label, path.parent())?, label));
     }
     if generators::generator(arg).is_some() || builtin(arg).is_some() {
         return Ok((generate_opt(arg, params, seed)?, format!("builtin:{arg}")));
@@ -323,8 +324,15 @@ fn pair_lengths(text: &str) -> Vec<Problem> {
     out
 }
 
-/// Parses and validates scenario text; `label` names it in messages.
+/// Parses and validates scenario text; `label` names it in messages. A
+/// `[world] map` is read relative to the working folder.
 pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
+    parse_at(text, label, None)
+}
+
+/// [`parse`] for the text of a file in folder `base`: a relative
+/// `[world] map` path is read relative to it.
+pub fn parse_at(text: &str, label: &str, base: Option<&Path>) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| locate::line_col(text, s.start));
         let msg = e.message().trim().to_string();
@@ -345,7 +353,7 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
         };
         ScenarioError::Invalid { file: label.into(), problems: vec![Problem { path: String::new(), line, message: msg, hint }] }
     })?;
-    let sc = if sc.groups.is_empty() {
+    let mut sc = if sc.groups.is_empty() {
         sc
     } else {
         inherit_group_tables(text)
@@ -353,6 +361,11 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
             .unwrap_or(sc)
     };
     let mut problems = pair_lengths(text);
+    if problems.is_empty()
+        && let Err(p) = attach_map(&mut sc, base)
+    {
+        problems.push(p);
+    }
     if problems.is_empty() {
         problems = validate(&sc);
     }
@@ -371,6 +384,53 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
         });
     }
     Ok(sc)
+}
+
+/// Reads the scenario's `[world] map`, if it names one and it is not read
+/// yet: a relative path is taken relative to `base` (the scenario file's
+/// folder; `None`: the working folder) and replaced by the absolute path,
+/// so the scenario written next to a run's outputs still finds the map.
+/// A map that cannot be read is a problem at `world.map` naming the map
+/// file, the place in it and the fix.
+pub fn attach_map(sc: &mut Scenario, base: Option<&Path>) -> Result<(), Problem> {
+    let Some(name) = &sc.world.map else {
+        return Ok(());
+    };
+    if sc.world.loaded_map.is_some() {
+        return Ok(());
+    }
+    let mut path = std::path::PathBuf::from(name);
+    if path.is_relative()
+        && let Some(b) = base
+    {
+        path = b.join(path);
+    }
+    let path = std::path::absolute(&path).unwrap_or(path);
+    sc.world.map = Some(path.display().to_string());
+    let map = OccupancyMap::load(&path).map_err(map_problem)?;
+    sc.world.loaded_map = Some(Arc::new(map));
+    Ok(())
+}
+
+/// A map that cannot be read, as a problem at `world.map`.
+fn map_problem(e: MapError) -> Problem {
+    Problem {
+        path: "world.map".into(),
+        line: None,
+        message: e.to_string(),
+        hint: e.hint,
+    }
+}
+
+/// The scenario's map: as read by [`attach_map`], or read now.
+fn scenario_map(w: &WorldSpec) -> Option<Result<Arc<OccupancyMap>, Problem>> {
+    let name = w.map.as_ref()?;
+    Some(match &w.loaded_map {
+        Some(m) => Ok(m.clone()),
+        None => OccupancyMap::load(Path::new(name))
+            .map(Arc::new)
+            .map_err(map_problem),
+    })
 }
 
 /// Most agents a scenario may hold, all groups together.
@@ -646,16 +706,51 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     }
     // World.
     let w = &sc.world;
-    let mut world_ok = c.point("world.min", w.min) & c.point("world.max", w.max);
-    if world_ok && (w.min[0] >= w.max[0] || w.min[1] >= w.max[1]) {
-        world_ok = false;
-        c.push(
-            "world.max",
-            "the world's max corner is not above and right of its min corner",
-            "make max[0] > min[0] and max[1] > min[1]",
-        );
+    let mut world_ok = true;
+    let mut bounds = Aabb::from_corners(Vec2::ZERO, Vec2::ZERO);
+    match scenario_map(w) {
+        Some(map) => {
+            for (k, v) in [("world.min", w.min), ("world.max", w.max)] {
+                if v.is_some() {
+                    c.push(
+                        k,
+                        "a world with a `map` takes its extent from the map",
+                        "remove `min` and `max` (the map's cells outside the region you want can be covered with obstacles)",
+                    );
+                }
+            }
+            match map {
+                Ok(m) => bounds = m.extent(),
+                Err(p) => {
+                    world_ok = false;
+                    c.0.push(p);
+                }
+            }
+        }
+        None => match (w.min, w.max) {
+            (Some(min), Some(max)) => {
+                world_ok = c.point("world.min", min) & c.point("world.max", max);
+                if world_ok && (min[0] >= max[0] || min[1] >= max[1]) {
+                    world_ok = false;
+                    c.push(
+                        "world.max",
+                        "the world's max corner is not above and right of its min corner",
+                        "make max[0] > min[0] and max[1] > min[1]",
+                    );
+                }
+                bounds = Aabb::from_corners(vec(min), vec(max));
+            }
+            _ => {
+                world_ok = false;
+                let which = if w.min.is_none() { "min" } else { "max" };
+                c.push(
+                    "world",
+                    format!("the world has no `{which}`"),
+                    "give the boundary as min = [x, y] and max = [x, y], or a ROS map as map = \"MAP.yaml\"",
+                );
+            }
+        },
     }
-    let bounds = Aabb::from_corners(vec(w.min), vec(w.max));
     for (i, o) in w.obstacles.iter().enumerate() {
         let base = format!("world.obstacles[{i}]");
         match o {
@@ -735,6 +830,11 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
     let world = (c.0.is_empty()).then(|| build_world(sc));
     for g in &groups {
         c.1 = g.path.clone();
+        // On a map, a start or goal in a blocked cell is named by its cell
+        // (and the layout checks that follow are skipped).
+        if world_ok && let Some(Ok(map)) = scenario_map(&sc.world) {
+            on_free_cells(&mut c, sc, g, &map);
+        }
         validate_group(&mut c, sc, g, world_ok, bounds, world.as_ref());
         if c.0.len() > 50 {
             break;
@@ -769,18 +869,23 @@ fn validate_group(
     let goal_ok = c.point("goal.position", g.goal.position)
         & c.range("goal.heading_deg", g.goal.heading_deg, -360.0, 360.0, true);
     c.range("goal.radius", g.goal.radius, 0.0, 10.0, false);
+    let inside = format!(
+        "put it inside [{:.3}, {:.3}] – [{:.3}, {:.3}]",
+        bounds.min.x, bounds.min.y, bounds.max.x, bounds.max.y
+    );
+    let what = if w.map.is_some() { "map" } else { "world" };
     if world_ok && start_ok && !bounds.contains(vec(g.start.position)) {
         c.push(
             "start.position",
-            "the start lies outside the world",
-            format!("put it inside [{:?}, {:?}]", w.min, w.max),
+            format!("the start lies outside the {what}"),
+            inside.clone(),
         );
     }
     if world_ok && goal_ok && !bounds.contains(vec(g.goal.position)) {
         c.push(
             "goal.position",
-            "the goal lies outside the world",
-            format!("put it inside [{:?}, {:?}]", w.min, w.max),
+            format!("the goal lies outside the {what}"),
+            inside,
         );
     }
     // Formation, jitter, robot, planner, method.
@@ -1155,6 +1260,47 @@ fn validate_group(
     }
 }
 
+/// On a map, the group's start and goal centres must lie on the map and
+/// in free cells: one problem each, naming the cell, its image pixel and
+/// its class.
+fn on_free_cells(c: &mut Checker, sc: &Scenario, g: &ResolvedGroup, map: &OccupancyMap) {
+    for (key, p) in [
+        ("start.position", g.start.position),
+        ("goal.position", g.goal.position),
+    ] {
+        let what = &key[..key.find('.').unwrap_or(0)];
+        let Some((x, y)) = map.cell_of(vec(p)) else {
+            if vec(p).is_finite() && map.extent().contains(vec(p)) {
+                c.push(
+                    key,
+                    format!(
+                        "the {what} [{}, {}] lies outside the (rotated) map",
+                        p[0], p[1]
+                    ),
+                    "put it on the map's image",
+                );
+            }
+            continue;
+        };
+        if map.blocked(x, y, sc.world.unknown) {
+            let class = match map.cell(x, y) {
+                Cell::Occupied => "an occupied",
+                _ => "an unknown",
+            };
+            c.push(
+                key,
+                format!(
+                    "the {what} [{}, {}] lies in {class} cell of the map (cell {x}, {y} from the lower left; image pixel column {x}, row {} from the top)",
+                    p[0],
+                    p[1],
+                    map.height - 1 - y
+                ),
+                "move it to a free (white) cell; `[world] unknown = \"free\"` treats unknown cells as free",
+            );
+        }
+    }
+}
+
 /// Groups whose nominal start layouts overlap: one problem per pair found
 /// (agents of different groups may not start on each other).
 fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
@@ -1320,10 +1466,24 @@ pub fn build_world(sc: &Scenario) -> World {
             },
         })
         .collect();
-    World::new(
-        Aabb::from_corners(vec(sc.world.min), vec(sc.world.max)),
-        &obstacles,
-    )
+    match scenario_map(&sc.world) {
+        Some(Ok(map)) => {
+            let mut all = map.obstacles(sc.world.unknown);
+            let n = all.len();
+            all.extend(obstacles);
+            World::new(map.extent(), &all).with_grid_polygons(n)
+        }
+        // Validation refuses a map that cannot be read; built anyway, the
+        // world is the extra obstacles alone in an empty box.
+        Some(Err(_)) => World::new(Aabb::from_corners(Vec2::ZERO, Vec2::ONE), &obstacles),
+        None => World::new(
+            Aabb::from_corners(
+                vec(sc.world.min.unwrap_or_default()),
+                vec(sc.world.max.unwrap_or([1.0, 1.0])),
+            ),
+            &obstacles,
+        ),
+    }
 }
 
 /// A description with the perturbation that made the scene.
@@ -1346,6 +1506,83 @@ pub struct Overrides {
     /// Formation and agent speeds (v_f, v_a), m/s, replacing the method's
     /// (e.g. `compare --speeds matched`). Applied after `method`.
     pub speeds: Option<(f64, f64)>,
+    /// The formation's start: position [x, y] (m) and heading (degrees;
+    /// `None`: the bearing from the start to the goal). Single-group
+    /// scenarios only ([`Overrides::check`]).
+    pub start: Option<([f64; 2], Option<f64>)>,
+    /// The formation's goal: position (m) and heading (degrees; `None`:
+    /// the bearing from the start to the goal). Single-group scenarios only.
+    pub goal: Option<([f64; 2], Option<f64>)>,
+}
+
+impl Overrides {
+    /// Whether these overrides can apply to `sc`: a start or goal only to
+    /// a scenario without `[[groups]]` (each group has its own).
+    pub fn check(&self, sc: &Scenario) -> Result<(), String> {
+        if (self.start.is_some() || self.goal.is_some()) && !sc.groups.is_empty() {
+            return Err(format!(
+                "--start and --goal set the one formation's start and goal, but this scenario has {} [[groups]], each with its own\n  hint: edit the groups' start and goal in the file, or use a scenario without [[groups]]",
+                sc.groups.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The heading from `a` to `b`, degrees (0 when they coincide).
+fn bearing_deg(a: [f64; 2], b: [f64; 2]) -> f64 {
+    let d = vec(b) - vec(a);
+    if d.length() > 0.0 {
+        d.y.atan2(d.x).to_degrees()
+    } else {
+        0.0
+    }
+}
+
+impl Scenario {
+    /// A scenario on the ROS map `map` (a `map_server` YAML path) from
+    /// `start` to `goal`, everything else defaulted: 15 agents, `mdrrf-ls`,
+    /// route guidance, named after the map file. Headings that are `None`
+    /// are the bearing from the start to the goal. Not yet read or
+    /// checked: call [`attach_map`] and [`check`].
+    pub fn on_map(
+        map: &str,
+        start: ([f64; 2], Option<f64>),
+        goal: ([f64; 2], Option<f64>),
+    ) -> Scenario {
+        let stem = Path::new(map)
+            .file_stem()
+            .map_or("map".into(), |s| s.to_string_lossy().into_owned());
+        let name: String = stem
+            .chars()
+            .map(|ch| {
+                if ch.is_alphanumeric() || matches!(ch, '-' | '_') {
+                    ch
+                } else {
+                    '_'
+                }
+            })
+            .take(100)
+            .collect();
+        let bearing = bearing_deg(start.0, goal.0);
+        let mut sc: Scenario = toml::from_str(
+            "[world]\n[start]\nposition = [0.0, 0.0]\n[goal]\nposition = [0.0, 0.0]\n",
+        )
+        .expect("the built-in minimal scenario parses");
+        sc.name = if name.is_empty() { "map".into() } else { name };
+        sc.description = format!("the ROS map {map}");
+        sc.world.map = Some(map.into());
+        sc.start = Some(PoseSpec {
+            position: start.0,
+            heading_deg: start.1.unwrap_or(bearing),
+        });
+        sc.goal = Some(GoalSpec {
+            position: goal.0,
+            heading_deg: goal.1.unwrap_or(bearing),
+            radius: 0.05,
+        });
+        sc
+    }
 }
 
 impl Scenario {
@@ -1368,6 +1605,33 @@ impl Scenario {
             }
         };
         method(&mut self.method);
+        if self.groups.is_empty() && (o.start.is_some() || o.goal.is_some()) {
+            let start = self.start.clone().unwrap_or(PoseSpec {
+                position: [0.0, 0.0],
+                heading_deg: 0.0,
+            });
+            let mut goal = self.goal.clone().unwrap_or(GoalSpec {
+                position: [0.0, 0.0],
+                heading_deg: 0.0,
+                radius: 0.05,
+            });
+            let from = o.start.map_or(start.position, |s| s.0);
+            let to = o.goal.map_or(goal.position, |g| g.0);
+            let bearing = bearing_deg(from, to);
+            let start_heading = match o.start {
+                Some((_, h)) => h.unwrap_or(bearing),
+                None => start.heading_deg,
+            };
+            if let Some((p, h)) = o.goal {
+                goal.position = p;
+                goal.heading_deg = h.unwrap_or(bearing);
+            }
+            self.start = Some(PoseSpec {
+                position: from,
+                heading_deg: start_heading,
+            });
+            self.goal = Some(goal);
+        }
         if let Some(s) = o.seed {
             self.seed = s;
         }

@@ -9,7 +9,9 @@ use crate::methods::drive::DriveParams;
 use crate::methods::olfati_saber::OlfatiSaberParams;
 use crate::planner::PlannerParams;
 use crate::robot::RobotParams;
+use crate::world::map::{OccupancyMap, UnknownCells};
 use serde::{Deserialize, Serialize};
+use std::sync::Arc;
 
 /// A whole scenario file.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -186,17 +188,52 @@ fn is_zero(x: &f64) -> bool {
     *x == 0.0
 }
 
-/// The world: a rectangular boundary and obstacles inside it.
+/// The world: a rectangular boundary and obstacles inside it, or a ROS
+/// occupancy-grid map (its extent the boundary, its blocked cells
+/// obstacles) with any extra obstacles on top.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     /// Lower-left corner of the boundary [x, y], m; coordinates within ±1e5 m.
-    pub min: [f64; 2],
-    /// Upper-right corner of the boundary [x, y], m; above and right of `min`, within ±1e5 m.
-    pub max: [f64; 2],
-    /// Obstacles (`[[world.obstacles]]` tables).
+    /// Required without `map`; with one, absent (the map's extent is the boundary).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub min: Option<[f64; 2]>,
+    /// Upper-right corner of the boundary [x, y], m; above and right of
+    /// `min`, within ±1e5 m. Required without `map`, absent with one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub max: Option<[f64; 2]>,
+    /// A ROS `map_server` YAML file (with the PGM or PNG image it names),
+    /// relative to the scenario file; see [`crate::world::map`]. Default: none.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<String>,
+    /// What the map's unknown cells are: `"occupied"` (default) or `"free"`.
+    #[serde(default, skip_serializing_if = "is_default_unknown")]
+    pub unknown: UnknownCells,
+    /// Obstacles (`[[world.obstacles]]` tables), on top of the map's cells.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSpec>,
+    /// The map as read (not part of the file): set when the scenario is
+    /// loaded ([`crate::scenario::attach_map`]), shared by its copies.
+    #[serde(skip)]
+    pub loaded_map: Option<Arc<OccupancyMap>>,
+}
+
+fn is_default_unknown(u: &UnknownCells) -> bool {
+    *u == UnknownCells::default()
+}
+
+impl WorldSpec {
+    /// A rectangular world from `min` to `max` (m) with `obstacles`, no map.
+    pub fn rect(min: [f64; 2], max: [f64; 2], obstacles: Vec<ObstacleSpec>) -> Self {
+        Self {
+            min: Some(min),
+            max: Some(max),
+            map: None,
+            unknown: UnknownCells::default(),
+            obstacles,
+            loaded_map: None,
+        }
+    }
 }
 
 /// One obstacle; `kind` selects the shape.

@@ -8,6 +8,7 @@
 //! formations that move through it; several groups can share one world.
 
 mod grid;
+pub mod map;
 #[cfg(test)]
 mod tests;
 
@@ -64,6 +65,9 @@ pub struct World {
     /// One bit per cell: the cell is wholly inside a polygon (none of that
     /// polygon's edges passes through it).
     solid: Vec<u64>,
+    /// How many of the first polygons are an occupancy grid's merged cells
+    /// (drawn without outlines, so a map looks like its grid).
+    grid_polygons: usize,
 }
 
 /// Grid cell size, m: a little above the agents' sensing reach so a ray
@@ -161,7 +165,20 @@ impl World {
             cell_start: counts,
             cell_items,
             solid,
+            grid_polygons: 0,
         }
+    }
+
+    /// Says that the first `n` polygons are an occupancy grid's cells (for
+    /// drawing only: they sense and collide like any polygon).
+    pub fn with_grid_polygons(mut self, n: usize) -> Self {
+        self.grid_polygons = n.min(self.polygons.len());
+        self
+    }
+
+    /// How many of the first polygons are an occupancy grid's cells.
+    pub fn grid_polygons(&self) -> usize {
+        self.grid_polygons
     }
 
     /// The rectangular boundary, m.
