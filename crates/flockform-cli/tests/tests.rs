@@ -1142,3 +1142,242 @@ fn unusable_output_folders_and_escaping_names_exit_2() {
     }
     assert!(!dir.path().join("escape").exists());
 }
+
+/// Issue 12: a bad ROS map is bad input — exit 2, a message naming the
+/// file at fault (the YAML file or its image), the place in it and a
+/// hint, never a panic — for every way the issue lists.
+#[test]
+fn bad_maps_exit_2_naming_the_file_place_and_fix() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let pgm = |w: usize, h: usize, px: &[u8]| {
+        let mut b = format!("P5\n{w} {h}\n255\n").into_bytes();
+        b.extend_from_slice(px);
+        b
+    };
+    // 20 × 10 cells of 0.5 m, free but for a black wall column at x = 10.
+    let mut walled = vec![255u8; 200];
+    for y in 0..10 {
+        walled[y * 20 + 10] = 0;
+    }
+    std::fs::write(d.join("free.pgm"), pgm(20, 10, &[255; 200])).unwrap();
+    std::fs::write(d.join("walled.pgm"), pgm(20, 10, &walled)).unwrap();
+    std::fs::write(d.join("short.pgm"), pgm(20, 10, &[255; 150])).unwrap();
+    std::fs::write(d.join("huge.pgm"), b"P5\n60000 60000\n255\n").unwrap();
+    std::fs::write(d.join("token.pgm"), b"P2\n2 1\n255\n255 white\n").unwrap();
+    std::fs::write(d.join("photo.pgm"), b"\xff\xd8\xff\xe0 a JPEG").unwrap();
+    std::fs::create_dir(d.join("folder.pgm")).unwrap();
+    let ok = "resolution: 0.5\norigin: [0.0, 0.0, 0.0]\n";
+    // (name, YAML text, start, goal, the file the message names, words it must hold)
+    let cases: &[(&str, String, &str, &str, &str, &str)] = &[
+        (
+            "missing-image",
+            format!("image: gone.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "gone.pgm",
+            "no such map image",
+        ),
+        (
+            "folder-image",
+            format!("image: folder.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "folder.pgm",
+            "is a folder",
+        ),
+        (
+            "not-an-image",
+            format!("image: photo.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "photo.pgm",
+            "neither a PGM",
+        ),
+        (
+            "truncated",
+            format!("image: short.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "short.pgm",
+            "truncated",
+        ),
+        (
+            "oversized",
+            format!("image: huge.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "huge.pgm",
+            "over the limit",
+        ),
+        (
+            "bad-token",
+            format!("image: token.pgm\n{ok}"),
+            "2,2",
+            "8,2",
+            "token.pgm",
+            "line 4): bad token `white`",
+        ),
+        (
+            "zero-res",
+            "image: free.pgm\nresolution: 0\norigin: [0, 0, 0]\n".into(),
+            "2,2",
+            "8,2",
+            "zero-res.yaml",
+            "(line 2, key `resolution`)",
+        ),
+        (
+            "neg-res",
+            "image: free.pgm\nresolution: -1\norigin: [0, 0, 0]\n".into(),
+            "2,2",
+            "8,2",
+            "neg-res.yaml",
+            "out of range",
+        ),
+        (
+            "thresh",
+            format!("image: free.pgm\n{ok}occupied_thresh: 1.2\n"),
+            "2,2",
+            "8,2",
+            "thresh.yaml",
+            "outside [0, 1]",
+        ),
+        (
+            "free-above",
+            format!("image: free.pgm\n{ok}occupied_thresh: 0.3\nfree_thresh: 0.4\n"),
+            "2,2",
+            "8,2",
+            "free-above.yaml",
+            "is not below `occupied_thresh`",
+        ),
+        (
+            "no-origin",
+            "image: free.pgm\nresolution: 0.5\n".into(),
+            "2,2",
+            "8,2",
+            "no-origin.yaml",
+            "has no `origin`",
+        ),
+        (
+            "not-yaml",
+            "image: [free.pgm\n  resolution: : 0.5\n".into(),
+            "2,2",
+            "8,2",
+            "not-yaml.yaml",
+            "is not valid YAML",
+        ),
+        (
+            "start-in-wall",
+            format!("image: walled.pgm\n{ok}"),
+            "5.2,2",
+            "8,2",
+            "start.position",
+            "lies in an occupied cell of the map (cell 10, 4",
+        ),
+        (
+            "goal-outside",
+            format!("image: free.pgm\n{ok}"),
+            "2,2",
+            "12,2",
+            "goal.position",
+            "the goal lies outside the map",
+        ),
+        (
+            "not-connected",
+            format!("image: walled.pgm\n{ok}"),
+            "2.5,2.5",
+            "8,2.5",
+            "goal.position",
+            "the way is blocked near [4.",
+        ),
+    ];
+    for (name, text, start, goal, file, needle) in cases {
+        let y = d.join(format!("{name}.yaml"));
+        std::fs::write(&y, text).unwrap();
+        let o = run(&[
+            "run",
+            "--map",
+            y.to_str().unwrap(),
+            "--start",
+            start,
+            "--goal",
+            goal,
+            "--outputs",
+            "summary",
+            "--out",
+            d.join("out").to_str().unwrap(),
+        ]);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{name}: {err}");
+        assert!(!err.contains("panicked"), "{name}: {err}");
+        assert!(err.contains(file), "{name}: must name {file}: {err}");
+        assert!(
+            err.contains(needle),
+            "{name}: expected `{needle}` in: {err}"
+        );
+        assert!(err.contains("hint:"), "{name}: {err}");
+    }
+    assert!(!d.join("out").exists(), "nothing ran");
+    // The same through a scenario file: the map's problem at its `map` line.
+    let f = d.join("s.toml");
+    std::fs::write(&f, "name = \"s\"\n\n[world]\nmap = \"zero-res.yaml\"\n\n[start]\nposition = [2.0, 2.0]\n\n[goal]\nposition = [8.0, 2.0]\n").unwrap();
+    let o = run(&["validate", f.to_str().unwrap()]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("s.toml:4:")
+            && err.contains("`world.map`")
+            && err.contains("zero-res.yaml (line 2, key `resolution`)"),
+        "{err}"
+    );
+    // --start/--goal on a scenario with [[groups]], or --map without --goal.
+    let o = run(&["run", "scenarios/crossing.toml", "--start", "1,1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("[[groups]]"), "{}", stderr(&o));
+    let free = d.join("free.yaml");
+    std::fs::write(&free, format!("image: free.pgm\n{ok}")).unwrap();
+    let o = run(&["run", "--map", free.to_str().unwrap(), "--start", "2,2"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("needs both --start"), "{}", stderr(&o));
+}
+
+/// Issue 12: `run --map MAP.yaml --start --goal`, everything else
+/// defaulted, runs the shipped rooms map through its doors, and the replay
+/// page draws the map's cells.
+#[test]
+fn a_map_runs_from_a_start_and_a_goal_alone() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("rooms");
+    let o = run(&[
+        "run",
+        "--map",
+        "scenarios/maps/rooms.yaml",
+        "--start",
+        "2.5,2.5",
+        "--goal",
+        "14.2,5.0",
+        "--out",
+        out.to_str().unwrap(),
+        "--outputs",
+        "summary,recording,replay",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let s: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert!(s["arrived"].as_u64().unwrap() >= 14, "{s}");
+    assert_eq!(s["agent_obstacle_collisions"], 0);
+    assert_eq!(s["scenario"], "rooms");
+    let html = std::fs::read_to_string(out.join("replay.html")).unwrap();
+    let grid: usize = html
+        .split("\"grid\":")
+        .nth(1)
+        .and_then(|r| r.split(|c: char| !c.is_ascii_digit()).next())
+        .and_then(|n| n.parse().ok())
+        .expect("the replay says how many polygons are map cells");
+    assert!(grid > 5, "{grid}");
+    // The scenario written beside the run finds the map again (absolute path).
+    let toml = std::fs::read_to_string(out.join("scenario.toml")).unwrap();
+    assert!(toml.contains("map = \"/"), "{toml}");
+    let o = run(&["render", out.to_str().unwrap(), "--outputs", "snapshot"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+}
