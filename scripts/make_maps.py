@@ -229,6 +229,37 @@ def hall():
             g.rect(x - r, y - r, x + r, y + r)
         else:
             g.disc(x, y, r)
+    # The same hall as exact shapes (discs and squares, not cells), for
+    # comparing the grid world's speed with a polygon world's.
+    ox, oy = g.origin
+    x1, y1 = ox + g.w * g.res, oy + g.h * g.res
+    shapes = [
+        f'\n[[world.obstacles]]\nkind = "rectangle"\ncenter = [{(a + c) / 2:.3f}, {(b + e) / 2:.3f}]\nsize = [{c - a:.3f}, {e - b:.3f}]\n'
+        for a, b, c, e in [
+            (ox, oy, x1, oy + t),
+            (ox, y1 - t, x1, y1),
+            (ox, oy, ox + t, y1),
+            (x1 - t, oy, x1, y1),
+        ]
+    ]
+    for k, (x, y, r) in enumerate(placed):
+        if k % 3 == 2:
+            shapes.append(
+                f'\n[[world.obstacles]]\nkind = "rectangle"\ncenter = [{x:.3f}, {y:.3f}]\nsize = [{2 * r:.3f}, {2 * r:.3f}]\n'
+            )
+        else:
+            shapes.append(
+                f'\n[[world.obstacles]]\nkind = "circle"\ncenter = [{x:.3f}, {y:.3f}]\nradius = {r:.3f}\n'
+            )
+    (OUT / "hall-shapes.toml").write_text(
+        "# hall.toml's pillars and crates as exact discs and rectangles (same\n"
+        "# extent), to compare a grid world's speed with a polygon world's.\n"
+        "# made by scripts/make_maps.py\n"
+        'name = "hall-shapes"\n'
+        "time_limit = 600.0\n\n"
+        f"[world]\nmin = [{ox}, {oy}]\nmax = [{x1}, {y1}]\n{''.join(shapes)}\n"
+        "[start]\nposition = [-6.0, 0.0]\n\n[goal]\nposition = [6.0, 0.0]\n"
+    )
     write_pgm(OUT / "hall.pgm", g)
     write_yaml(OUT / "hall.yaml", "hall.pgm", g)
     write_scenario(

@@ -553,8 +553,21 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     problems,
                 }));
             }
+            let map = match &sc.world.loaded_map {
+                Some(m) => {
+                    let w = scenario::build_world(&sc);
+                    format!(
+                        ", map {} × {} cells of {} m as {} rectangles",
+                        m.width,
+                        m.height,
+                        m.meta.resolution,
+                        w.grid_polygons()
+                    )
+                }
+                None => String::new(),
+            };
             say!(
-                "{label}: ok ({} agents, method {}, {} obstacles)",
+                "{label}: ok ({} agents, method {}, {} obstacles{map})",
                 sc.total_agents(),
                 sc.method_label(),
                 sc.world.obstacles.len()
