@@ -56,14 +56,22 @@ class Grid:
                     if (cx - x) ** 2 + (cy - y) ** 2 <= r * r:
                         row[i] = v
 
-    def border(self, t):
-        """Walls of thickness t (m) around the map's edge."""
+    def border_rects(self, t):
+        """The four walls of thickness t (m) around the map's edge, as
+        (x0, y0, x1, y1) in metres."""
         ox, oy = self.origin
         x1, y1 = ox + self.w * self.res, oy + self.h * self.res
-        self.rect(ox, oy, x1, oy + t)
-        self.rect(ox, y1 - t, x1, y1)
-        self.rect(ox, oy, ox + t, y1)
-        self.rect(x1 - t, oy, x1, y1)
+        return [
+            (ox, oy, x1, oy + t),
+            (ox, y1 - t, x1, y1),
+            (ox, oy, ox + t, y1),
+            (x1 - t, oy, x1, y1),
+        ]
+
+    def border(self, t):
+        """Walls of thickness t (m) around the map's edge."""
+        for r in self.border_rects(t):
+            self.rect(*r)
 
     def top_down(self):
         return [bytes(r) for r in reversed(self.rows)]
@@ -116,6 +124,16 @@ def write_scenario(path, name, description, yaml, start, goal, time_limit):
     )
 
 
+def ship(g, name, image_kind, description, start, goal, time_limit):
+    """Writes map `name`: its image (`pgm` or `png`), YAML and scenario file."""
+    image = f"{name}.{image_kind}"
+    (write_pgm if image_kind == "pgm" else write_png)(OUT / image, g)
+    write_yaml(OUT / f"{name}.yaml", image, g)
+    write_scenario(
+        OUT / f"{name}.toml", name, description, f"{name}.yaml", start, goal, time_limit
+    )
+
+
 def s_bend():
     """Two 2.6 m lanes and a 4.2 m one, joined by two 180-degree turns
     around 0.4 m walls (the last lane wide so the formation meets its goal
@@ -134,29 +152,21 @@ def s_bend():
     walls.append((ox + 3.0, y, ox + width, y + wall))
     for w in walls:
         g.rect(*w)
-    write_pgm(OUT / "s-bend.pgm", g)
-    write_yaml(OUT / "s-bend.yaml", "s-bend.pgm", g)
     start = (round(ox + 1.8, 3), round(oy + t + lane / 2, 3), 0.0)
     goal = (round(ox + width - 2.5, 3), round(oy + height - t - top / 2, 3), 0.0)
-    write_scenario(
-        OUT / "s-bend.toml",
+    ship(
+        g,
         "s-bend",
+        "pgm",
         "an S-bend: 2.6, 2.6 and 4.2 m lanes joined by two 180-degree turns (a PGM map)",
-        "s-bend.yaml",
         start,
         goal,
         900.0,
     )
     # The same scene as polygons: every wall and the border as rectangles
     # of the same cells (cell-exact: edges on the cell boundaries).
-    r = g.res
-    x1, y1 = ox + g.w * r, oy + g.h * r
-    rects = [
-        (ox, oy, x1, oy + t),
-        (ox, y1 - t, x1, y1),
-        (ox, oy, ox + t, y1),
-        (x1 - t, oy, x1, y1),
-    ] + walls
+    x1, y1 = ox + g.w * g.res, oy + g.h * g.res
+    rects = g.border_rects(t) + walls
     obst = "".join(
         f'\n[[world.obstacles]]\nkind = "polygon"\n'
         f"points = [[{a:.2f}, {b:.2f}], [{c:.2f}, {b:.2f}], [{c:.2f}, {d:.2f}], [{a:.2f}, {d:.2f}]]\n"
@@ -190,13 +200,11 @@ def rooms():
     # A table in the middle room and a cupboard in the last.
     g.rect(7.8, 3.0, 9.4, 4.0, OCC)
     g.rect(13.5, 7.6, 16.5, 9.5, OCC)
-    write_png(OUT / "rooms.png", g)
-    write_yaml(OUT / "rooms.yaml", "rooms.png", g)
-    write_scenario(
-        OUT / "rooms.toml",
+    ship(
+        g,
         "rooms",
+        "png",
         "three rooms joined by 2 m doors at alternating heights, unknown space outside (a PNG map)",
-        "rooms.yaml",
         (2.5, 2.5, 90.0),
         (14.2, 5.0, 0.0),
         900.0,
@@ -235,12 +243,7 @@ def hall():
     x1, y1 = ox + g.w * g.res, oy + g.h * g.res
     shapes = [
         f'\n[[world.obstacles]]\nkind = "rectangle"\ncenter = [{(a + c) / 2:.3f}, {(b + e) / 2:.3f}]\nsize = [{c - a:.3f}, {e - b:.3f}]\n'
-        for a, b, c, e in [
-            (ox, oy, x1, oy + t),
-            (ox, y1 - t, x1, y1),
-            (ox, oy, ox + t, y1),
-            (x1 - t, oy, x1, y1),
-        ]
+        for a, b, c, e in g.border_rects(t)
     ]
     for k, (x, y, r) in enumerate(placed):
         if k % 3 == 2:
@@ -260,13 +263,11 @@ def hall():
         f"[world]\nmin = [{ox}, {oy}]\nmax = [{x1}, {y1}]\n{''.join(shapes)}\n"
         "[start]\nposition = [-6.0, 0.0]\n\n[goal]\nposition = [6.0, 0.0]\n"
     )
-    write_pgm(OUT / "hall.pgm", g)
-    write_yaml(OUT / "hall.yaml", "hall.pgm", g)
-    write_scenario(
-        OUT / "hall.toml",
+    ship(
+        g,
         "hall",
+        "pgm",
         "a 16 x 10 m hall cluttered with pillars and crates (a PGM map)",
-        "hall.yaml",
         (-6.0, 0.0, 0.0),
         (6.0, 0.0, 0.0),
         600.0,

@@ -238,6 +238,21 @@ fn a_yawed_origin_rotates_the_grid_about_its_corner() {
     assert!(w.inside_obstacle(v2(e.min.x + 0.05, e.min.y + 0.05)));
     let free = m.cell_center(2, 0);
     assert!(!w.inside_obstacle(free));
+    // A start in the box but off the rotated map is refused as such.
+    let y = d.path().join("map.yaml");
+    let corner = [e.max.x - 0.05, e.min.y + 0.05];
+    let mut sc = scenario::Scenario::on_map(
+        y.to_str().unwrap(),
+        (corner, None),
+        ([free.x, free.y], None),
+    );
+    scenario::attach_map(&mut sc, None).unwrap();
+    let p = scenario::validate(&sc);
+    assert!(
+        p.iter()
+            .any(|p| p.path == "start.position" && p.message.contains("outside the (rotated) map")),
+        "{p:?}"
+    );
 }
 
 /// A deterministic pseudo-random grid: every blocked cell is covered by

@@ -173,6 +173,22 @@ impl OccupancyMap {
     /// names the map in messages.
     pub fn from_image(yaml: &Path, meta: MapMeta, img: &Image) -> Result<Self, MapError> {
         let (w, h) = (img.width, img.height);
+        let n = w.saturating_mul(h);
+        if n == 0
+            || n as u64 > MAX_MAP_CELLS
+            || img.grey.len() != n
+            || img.alpha.as_ref().is_some_and(|a| a.len() != n)
+        {
+            return Err(MapError {
+                file: meta.image.clone(),
+                place: String::new(),
+                message: format!(
+                    "a {w} × {h} image with {} values is empty, inconsistent or over the limit of {MAX_MAP_CELLS} cells",
+                    img.grey.len()
+                ),
+                hint: "give an image of 1 to 25·10⁶ pixels, one value per pixel".into(),
+            });
+        }
         let res = meta.resolution;
         let ext = [w as Real * res, h as Real * res];
         let far = [0.0, 1.0]
