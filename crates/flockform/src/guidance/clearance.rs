@@ -2,8 +2,11 @@
 //! nearest occupied cell), the one structure the route search runs on.
 //!
 //! Any world that can mark the cells its obstacles touch ([`FreeSpace`])
-//! gets a route: today's polygon [`World`], and an occupancy grid (a ROS
-//! map) whose cells are already a raster. The clearance is an exact
+//! gets a route: the polygon [`World`], which a ROS occupancy-grid map
+//! joins as merged cell rectangles ([`crate::world::map`]), so maps are
+//! searched through the same raster (its cells need not align with the
+//! map's; the clearances that decide a route are refined to the exact
+//! distance). The clearance is an exact
 //! Euclidean distance transform of the occupied cell centres (Felzenszwalb
 //! and Huttenlocher, 2012), made conservative by half a cell diagonal, so
 //! the true distance to an obstacle surface is never below the value here.

@@ -7,8 +7,8 @@
 //! look-ahead point replaces the goal in its goal direction ĝ_f), so MDRRF
 //! still senses, morphs, contracts and steers exactly as the paper says.
 //!
-//! - [`clearance`] — any [`FreeSpace`] (the polygon world today, an
-//!   occupancy grid later) rasterised, and its clearance by a distance
+//! - [`clearance`] — any [`FreeSpace`] (the polygon world, ROS maps
+//!   included as their cells' rectangles) rasterised, and its clearance by a distance
 //!   transform.
 //! - [`search`] — clearance-weighted A* on that grid, line-of-sight
 //!   smoothing, and the widest path that names the narrowest gap when there
