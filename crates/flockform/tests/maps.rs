@@ -210,6 +210,38 @@ fn png_grey_colour_and_alpha() {
     assert_eq!(m.cell(1, 0), Cell::Free);
     let m = load(d.path(), &yaml("a.png", 0.05, [0.0; 3], ""));
     assert_eq!(m.cell(0, 0), Cell::Free);
+    // 16-bit greyscale: 65535 white, 0 black, 26214 → p 0.6 unknown.
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, 3, 1);
+        e.set_color(png::ColorType::Grayscale);
+        e.set_depth(png::BitDepth::Sixteen);
+        let mut wr = e.write_header().unwrap();
+        let px: Vec<u8> = [65535u16, 0, 26214]
+            .iter()
+            .flat_map(|v| v.to_be_bytes())
+            .collect();
+        wr.write_image_data(&px).unwrap();
+    }
+    write(d.path(), "s.png", &out);
+    let m = load(d.path(), &yaml("s.png", 0.05, [0.0; 3], ""));
+    assert_eq!(
+        (0..3).map(|x| m.cell(x, 0)).collect::<Vec<_>>(),
+        [Cell::Free, Cell::Occupied, Cell::Unknown]
+    );
+    // A palette image, expanded: index 0 black, 1 white.
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, 2, 1);
+        e.set_color(png::ColorType::Indexed);
+        e.set_depth(png::BitDepth::Eight);
+        e.set_palette(vec![0, 0, 0, 255, 255, 255]);
+        let mut wr = e.write_header().unwrap();
+        wr.write_image_data(&[1, 0]).unwrap();
+    }
+    write(d.path(), "p.png", &out);
+    let m = load(d.path(), &yaml("p.png", 0.05, [0.0; 3], ""));
+    assert_eq!((m.cell(0, 0), m.cell(1, 0)), (Cell::Free, Cell::Occupied));
 }
 
 #[test]
