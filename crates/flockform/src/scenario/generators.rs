@@ -1085,11 +1085,7 @@ fn scenario(
         stall_time: 600.0,
         agents: 15,
         perturb: 0.0,
-        world: WorldSpec {
-            min,
-            max,
-            obstacles,
-        },
+        world: WorldSpec::rect(min, max, obstacles),
         start: Some(PoseSpec {
             position: pt(start),
             heading_deg: start_heading_deg,

@@ -8,6 +8,7 @@
 //! formations that move through it; several groups can share one world.
 
 mod grid;
+pub mod map;
 #[cfg(test)]
 mod tests;
 
@@ -68,6 +69,9 @@ pub struct World {
     /// holds an edge or a disc (the boundary's sides are binned, so there
     /// is always one): the distance search starts at that ring.
     empty_rings: Vec<u32>,
+    /// How many of the first polygons are an occupancy grid's merged cells
+    /// (drawn without outlines, so a map looks like its grid).
+    grid_polygons: usize,
 }
 
 /// Grid cell size, m: a little above the agents' sensing reach so a ray
@@ -167,7 +171,20 @@ impl World {
             cell_items,
             solid,
             empty_rings,
+            grid_polygons: 0,
         }
+    }
+
+    /// Says that the first `n` polygons are an occupancy grid's cells (for
+    /// drawing only: they sense and collide like any polygon).
+    pub fn with_grid_polygons(mut self, n: usize) -> Self {
+        self.grid_polygons = n.min(self.polygons.len());
+        self
+    }
+
+    /// How many of the first polygons are an occupancy grid's cells.
+    pub fn grid_polygons(&self) -> usize {
+        self.grid_polygons
     }
 
     /// The rectangular boundary, m.
