@@ -13,6 +13,7 @@ pub mod guidance;
 pub mod math;
 pub mod methods;
 pub mod metrics;
+pub mod orca;
 pub mod output;
 pub mod planner;
 pub mod render;

@@ -1,20 +1,25 @@
 //! Whole-group methods behind one trait, [`GroupMethod`]: each step a
 //! method looks at its agents (and the world, through its own sensors) and
 //! tells each agent what to do ([`Guidance`]). The step loop never knows
-//! which method runs; FRF, MDRRF (CC and LS), boids and Olfati-Saber all
-//! plug in here.
+//! which method runs; FRF, MDRRF (CC and LS), boids, Olfati-Saber and
+//! ORCA all plug in here. Most methods guide the shared agent planner;
+//! agent-level methods (ORCA) also choose each agent's command themselves
+//! in phase one ([`GroupMethod::command`]), from the whole snapshot.
 
 pub mod boids;
 pub mod drive;
 pub mod frf;
 pub mod mdrrf;
 pub mod olfati_saber;
+pub mod orca;
 
 use crate::formation::SplineExit;
 use crate::guidance::RouteGuide;
 use crate::math::{Pose, Real, Vec2};
-use crate::planner::{Guidance, Shaping};
+use crate::orca::OrcaScratch;
+use crate::planner::{Command, Guidance, Shaping};
 use crate::robot::RobotParams;
+use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
 use crate::world::World;
 
@@ -22,6 +27,7 @@ pub use boids::Boids;
 pub use frf::Frf;
 pub use mdrrf::{BoundaryMode, Mdrrf, MdrrfParams};
 pub use olfati_saber::OlfatiSaber;
+pub use orca::{Orca, OrcaParams};
 
 /// What a method sees each step: a read-only snapshot.
 pub struct GroupContext<'a> {
@@ -45,6 +51,25 @@ pub struct GroupContext<'a> {
     pub guide: Option<&'a RouteGuide>,
 }
 
+/// What an agent-level method sees in phase one: the whole snapshot.
+pub struct AgentView<'a> {
+    /// The static world.
+    pub world: &'a World,
+    /// Step length, s.
+    pub dt: Real,
+    /// Every agent's pose, by id.
+    pub poses: &'a [Pose],
+    /// Every agent's forward speed, by id, m/s.
+    pub speeds: &'a [Real],
+    /// Every agent's avoidance radius, by id, m (its group method's
+    /// [`GroupMethod::avoidance_radius`], or its body reach).
+    pub radius: &'a [Real],
+    /// The step's agent index (built from `poses`).
+    pub index: &'a AgentIndex,
+    /// Turn-rate limit of this agent's robot, rad/s.
+    pub omega_max: Real,
+}
+
 /// A group method: formation planning above the per-agent planner.
 pub trait GroupMethod: Send + Sync {
     /// The method's name as scenario files and the CLI spell it.
@@ -63,6 +88,25 @@ pub trait GroupMethod: Send + Sync {
     }
     /// Whether the formation has reached its goal pose and stopped.
     fn settled(&self) -> bool;
+    /// Agent-level methods: the command of agent `id` (by id, one of this
+    /// group's), from the whole snapshot and the agent's phase-0
+    /// `guidance`; range sensing and the agent planner are then skipped
+    /// for it. Called in parallel, once per agent. `None` (the default):
+    /// the planner follows the guidance.
+    fn command(
+        &self,
+        _view: &AgentView<'_>,
+        _id: usize,
+        _guidance: Guidance,
+        _scratch: &mut OrcaScratch,
+    ) -> Option<Command> {
+        None
+    }
+    /// The radius other agents' collision avoidance should keep around
+    /// this group's agents, m (`None`: the body reach).
+    fn avoidance_radius(&self) -> Option<Real> {
+        None
+    }
     /// The point route guidance tracks along the route, m: the formation
     /// centre for methods with a frame, the agents' centroid otherwise.
     fn guide_point(&self, poses: &[Pose]) -> Vec2 {
@@ -152,6 +196,8 @@ pub struct MethodArgs<'a> {
     pub boids: &'a boids::BoidsParams,
     /// Olfati-Saber parameters.
     pub olfati_saber: &'a olfati_saber::OlfatiSaberParams,
+    /// ORCA parameters.
+    pub orca: &'a OrcaParams,
 }
 
 /// One method of this build: how scenario files and the CLI name it, its
@@ -183,7 +229,8 @@ fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
 
 /// Every method this build provides, in the order `compare` lists them.
 /// Boids and Olfati-Saber have no formation of their own; they use the
-/// FRF/CC speeds so that their agents are as fast as FRF's.
+/// FRF/CC speeds so that their agents are as fast as FRF's. ORCA runs at
+/// the robots' top speed as MDRRF-LS does (its maximum speed is v_a).
 pub const METHODS: &[MethodInfo] = &[
     MethodInfo {
         name: "mdrrf-ls",
@@ -229,6 +276,18 @@ pub const METHODS: &[MethodInfo] = &[
         build: |a| {
             Box::new(OlfatiSaber::new(
                 a.olfati_saber.clone(),
+                a.goals.to_vec(),
+                a.goal_radius,
+                a.speeds.1,
+            ))
+        },
+    },
+    MethodInfo {
+        name: "orca",
+        default_speeds: (0.11, 0.117),
+        build: |a| {
+            Box::new(Orca::new(
+                a.orca.clone(),
                 a.goals.to_vec(),
                 a.goal_radius,
                 a.speeds.1,

@@ -160,6 +160,9 @@ pub struct Command {
     pub omega: Real,
     /// Largest ray intrusion I this step (0 when nothing sensed).
     pub intrusion: Real,
+    /// Holonomic agents only: the heading to take before moving, rad (the
+    /// move is then straight along it; `None` for every unicycle).
+    pub heading: Option<Real>,
 }
 
 /// Plans one agent. `dist[k]` is the distance ray k measured (its reach
@@ -347,6 +350,7 @@ pub fn plan_rays(
         v,
         omega,
         intrusion: intr,
+        heading: None,
     }
 }
 

@@ -1082,6 +1082,52 @@ fn validate_group(
         1.0,
         false,
     );
+    let q = &m.orca;
+    c.range(
+        "method.orca.neighbor_dist",
+        q.neighbor_dist,
+        0.0,
+        10.0,
+        false,
+    );
+    if q.max_neighbors > 100 {
+        c.push(
+            "method.orca.max_neighbors",
+            format!("{} neighbours is out of range", q.max_neighbors),
+            "valid range is 0–100 (default 10)",
+        );
+    }
+    c.range(
+        "method.orca.time_horizon",
+        q.time_horizon,
+        0.0,
+        100.0,
+        false,
+    );
+    c.range(
+        "method.orca.time_horizon_obst",
+        q.time_horizon_obst,
+        0.0,
+        100.0,
+        false,
+    );
+    c.range("method.orca.radius", q.radius, 0.0, 1.0, false);
+    c.range("method.orca.heading_time", q.heading_time, 0.0, 10.0, false);
+    c.range(
+        "method.orca.approach_gain",
+        q.approach_gain,
+        0.0,
+        100.0,
+        false,
+    );
+    c.range("method.orca.stop_radius", q.stop_radius, 0.0, 1.0, false);
+    if !(3..=256).contains(&q.disc_sides) {
+        c.push(
+            "method.orca.disc_sides",
+            format!("{} sides is out of range", q.disc_sides),
+            "valid range is 3–256 (default 12)",
+        );
+    }
     let gp = &g.guidance;
     c.range("guidance.resolution", gp.resolution, 0.01, 1.0, true);
     c.range("guidance.margin", gp.margin, 0.0, 5.0, true);
@@ -1672,6 +1718,7 @@ impl ResolvedGroup {
             mdrrf: &m.mdrrf,
             boids: &m.boids,
             olfati_saber: &m.olfati_saber,
+            orca: &m.orca,
         };
         // Validation admits only registered names; FRF stands in otherwise.
         let info = crate::methods::method(&m.name).unwrap_or(&crate::methods::METHODS[2]);

@@ -7,6 +7,7 @@ use crate::methods::MdrrfParams;
 use crate::methods::boids::BoidsParams;
 use crate::methods::drive::DriveParams;
 use crate::methods::olfati_saber::OlfatiSaberParams;
+use crate::methods::orca::OrcaParams;
 use crate::planner::PlannerParams;
 use crate::robot::RobotParams;
 use serde::{Deserialize, Serialize};
@@ -341,6 +342,9 @@ pub struct MethodSpec {
     /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
     #[serde(default)]
     pub olfati_saber: OlfatiSaberParams,
+    /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
+    #[serde(default)]
+    pub orca: OrcaParams,
 }
 
 fn default_method() -> String {
@@ -357,6 +361,7 @@ impl Default for MethodSpec {
             mdrrf: MdrrfParams::default(),
             boids: BoidsParams::default(),
             olfati_saber: OlfatiSaberParams::default(),
+            orca: OrcaParams::default(),
         }
     }
 }

@@ -13,7 +13,7 @@ mod sense;
 use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
-use crate::methods::{GroupContext, GroupMethod};
+use crate::methods::{AgentView, GroupContext, GroupMethod};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::robot::{RayFan, RobotParams, integrate};
 use crate::world::World;
@@ -129,6 +129,8 @@ pub struct Simulation {
     omega: Vec<Real>,
     memory: Vec<AgentMemory>,
     group_of: Vec<u32>,
+    /// Avoidance radius of each agent for agent-level methods (ORCA), m.
+    avoid_radius: Vec<Real>,
     goal: Vec<Vec2>,
     goal_radius: Vec<Real>,
     arrived: Vec<bool>,
@@ -230,6 +232,7 @@ impl Simulation {
         let n = poses.len();
         let mut group_of = vec![0u32; n];
         let mut goal_radius = vec![0.0; n];
+        let mut avoid_radius = vec![0.0; n];
         let mut next = 0;
         for g in &groups {
             assert!(
@@ -240,9 +243,11 @@ impl Simulation {
         }
         assert_eq!(next, n, "group agent ranges must cover every agent");
         for (gi, g) in groups.iter().enumerate() {
+            let r = g.method.avoidance_radius().unwrap_or(g.robot.body_reach());
             for a in g.agents.clone() {
                 group_of[a] = gi as u32;
                 goal_radius[a] = g.goal_radius;
+                avoid_radius[a] = r;
             }
         }
         let robots: Vec<RobotParams> = groups.iter().map(|g| g.robot.clone()).collect();
@@ -266,6 +271,7 @@ impl Simulation {
             omega: vec![0.0; n],
             memory: vec![AgentMemory::default(); n],
             group_of,
+            avoid_radius,
             goal: goals,
             goal_radius,
             arrived: vec![false; n],
@@ -324,10 +330,25 @@ impl Simulation {
             &self.guidance,
             &self.fans,
         );
+        let (speeds, avoid_radius) = (&self.speed, &self.avoid_radius);
         let plan_one =
             |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut SenseScratch| {
                 let gi = group_of[i] as usize;
                 let g = &groups[gi];
+                // Agent-level methods (ORCA) choose the command themselves.
+                let view = AgentView {
+                    world,
+                    dt,
+                    poses,
+                    speeds,
+                    radius: avoid_radius,
+                    index,
+                    omega_max: g.robot.omega_max,
+                };
+                if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.orca) {
+                    *cmd = c;
+                    return;
+                }
                 let fan = &fans[gi];
                 let shaping = g.method.shaping();
                 sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
@@ -384,6 +405,9 @@ impl Simulation {
         // Phase 2: commit in id order.
         for i in 0..n {
             let c = self.commands[i];
+            if let Some(h) = c.heading {
+                self.poses[i].theta = h;
+            }
             self.poses[i] = integrate(self.poses[i], c.v, c.omega, dt);
             self.rot[i] = inverse_rotation(self.poses[i].theta);
             self.speed[i] = c.v;

@@ -243,6 +243,8 @@ pub struct SenseScratch {
     pub all_free: bool,
     /// Overlapping agent pairs found by this chunk (contacts).
     pub pairs: Vec<(u32, u32)>,
+    /// Buffers of agent-level methods (ORCA).
+    pub orca: crate::orca::OrcaScratch,
 }
 
 /// A neighbour's body prepared for many rays from one origin: the origin

@@ -1,0 +1,316 @@
+//! ORCA as a group method (`orca`): every agent avoids every other agent
+//! (its own group's and other groups') and the world's obstacles by
+//! optimal reciprocal collision avoidance ([`crate::orca`]; van den Berg
+//! et al., 2011), steering for its own goal point or, with route guidance,
+//! for its look-ahead point on the group's route (as RVO2's "Roadmap"
+//! example steers for the next roadmap vertex). No formation, no boundary.
+//!
+//! # Choices (docs/ORCA.md has the measurements behind them)
+//!
+//! - **Preferred velocity**: toward the aim at `max_speed` (the agent speed
+//!   v_a), and toward the agent's own goal at min(v_a, k_a·distance) once
+//!   the route's end is near; zero once parked (within `stop_radius` of the
+//!   goal, left again only when pushed off the goal circle).
+//! - **Neighbours**: the `max_neighbors` nearest agents within
+//!   `neighbor_dist` (ties by id), from the step's agent index, with their
+//!   actual velocities (speed along the heading). Agents of other groups
+//!   count with their body reach as radius; they do not reciprocate unless
+//!   they run ORCA too.
+//! - **Obstacles**: the world's polygons, made counter-clockwise, and its
+//!   discs as circumscribed regular polygons of `disc_sides` sides (so the
+//!   polygon covers the disc). The world's outer boundary is not an ORCA
+//!   obstacle (routes keep agents inside it).
+//! - **Holonomic mode** (`holonomic = true`): the agent moves with ORCA's
+//!   velocity exactly, p ← p + v·Δt, its heading set to the velocity's
+//!   direction, as RVO2 moves its agents; for checks against RVO2.
+//! - **Unicycle mode** (the default): the robot turns toward ORCA's velocity
+//!   at ω = clamp(e/τ_h, ±ω_max), e the heading error and τ_h
+//!   `heading_time`, and drives at |v_orca|·max(cos e, 0). The robot's
+//!   velocity then differs from ORCA's while it turns; the ORCA radius
+//!   (`radius`, default 0.04 m against a 0.0275 m body reach) covers that
+//!   tracking error, as NH-ORCA (Alonso-Mora et al., 2010) enlarges the
+//!   radius by the largest tracking error.
+
+use super::{AgentView, GroupContext, GroupMethod};
+use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
+use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity};
+use crate::planner::{Command, Guidance};
+use crate::sim::record::GroupSample;
+use crate::world::World;
+use serde::{Deserialize, Serialize};
+
+/// ORCA parameters (`[method.orca]`; RVO2's names where RVO2 has them).
+/// The maximum speed is the method's agent speed v_a (default 0.117 m/s).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct OrcaParams {
+    /// Neighbour distance: agents whose centres are nearer than this are
+    /// considered, m. Default 0.5; range (0, 10]. Larger costs more per step.
+    pub neighbor_dist: Real,
+    /// Most neighbours considered (the nearest). Default 10; range 0–100.
+    pub max_neighbors: usize,
+    /// Time horizon τ for other agents, s: velocities that stay clear of
+    /// every neighbour for τ are permitted. Default 2; range (0, 100].
+    /// Larger: earlier, gentler avoidance, but less freedom in crowds.
+    pub time_horizon: Real,
+    /// Time horizon τ_obst for obstacles, s. Default 1; range (0, 100].
+    /// Obstacle edges within τ_obst·v_max + radius are considered.
+    pub time_horizon_obst: Real,
+    /// Radius of the disc ORCA keeps clear around each agent, m. Default
+    /// 0.04 (body reach 0.0275 plus a margin for the unicycle's tracking
+    /// error); range (0, 1]. Spacing between agents is at least 2·radius
+    /// where ORCA can keep it.
+    pub radius: Real,
+    /// Holonomic agents: move with ORCA's velocity exactly (RVO2's update)
+    /// instead of tracking it with the unicycle. Default false.
+    pub holonomic: bool,
+    /// Heading time constant τ_h of the unicycle tracking, s: ω = e/τ_h,
+    /// clipped to ω_max. Default 0.25; range (0, 10].
+    pub heading_time: Real,
+    /// Goal approach gain k_a, 1/s: the preferred speed toward the agent's
+    /// own goal is min(v_a, k_a·distance). Default 1; range (0, 100].
+    pub approach_gain: Real,
+    /// Park within this distance of the goal point, m. Default 0.02; range (0, 1].
+    pub stop_radius: Real,
+    /// Sides of the polygon that stands in for each disc obstacle. Default
+    /// 12; range 3–256.
+    pub disc_sides: usize,
+}
+
+impl Default for OrcaParams {
+    fn default() -> Self {
+        Self {
+            neighbor_dist: 0.5,
+            max_neighbors: 10,
+            time_horizon: 2.0,
+            time_horizon_obst: 1.0,
+            radius: 0.04,
+            holonomic: false,
+            heading_time: 0.25,
+            approach_gain: 1.0,
+            stop_radius: 0.02,
+            disc_sides: 12,
+        }
+    }
+}
+
+/// The world's obstacles as ORCA polygons (see the module docs).
+pub fn world_obstacles(world: &World, disc_sides: usize) -> Obstacles {
+    let mut o = Obstacles::default();
+    for p in world.polygons() {
+        o.add_polygon(&p.pts);
+    }
+    for c in world.circles() {
+        o.add_disc(c.c, c.r, disc_sides);
+    }
+    o
+}
+
+/// ORCA over a group of agents, each seeking its own goal point.
+#[derive(Debug)]
+pub struct Orca {
+    params: OrcaParams,
+    goals: Vec<Vec2>,
+    goal_radius: Real,
+    v_a: Real,
+    parked: Vec<bool>,
+    settled: bool,
+    obstacles: Option<Obstacles>,
+    center: Vec2,
+    heading: Real,
+}
+
+impl Orca {
+    /// ORCA for agents with goal points `goals` (m), goal circles of
+    /// `goal_radius` m and maximum speed `v_a` m/s.
+    pub fn new(params: OrcaParams, goals: Vec<Vec2>, goal_radius: Real, v_a: Real) -> Self {
+        let n = goals.len();
+        Self {
+            params,
+            goals,
+            goal_radius,
+            v_a,
+            parked: vec![false; n],
+            settled: false,
+            obstacles: None,
+            center: Vec2::ZERO,
+            heading: 0.0,
+        }
+    }
+
+    /// The ORCA settings of this method at step `dt` s.
+    pub fn config(&self, dt: Real) -> OrcaConfig {
+        OrcaConfig {
+            time_horizon: self.params.time_horizon,
+            time_horizon_obst: self.params.time_horizon_obst,
+            max_speed: self.v_a,
+            dt,
+        }
+    }
+
+    /// The preferred velocity of an agent at `p` heading for `seek`, whose
+    /// own goal is `goal` (m/s): full speed toward a route point, slowing
+    /// as min(v_a, k_a·d) toward the goal itself.
+    pub fn preferred(&self, p: Vec2, seek: Vec2, goal: Vec2) -> Vec2 {
+        let to = seek - p;
+        let d = to.length();
+        let speed = if seek == goal {
+            self.v_a.min(self.params.approach_gain * d)
+        } else {
+            self.v_a
+        };
+        normalize_or(to, Vec2::ZERO) * speed
+    }
+
+    /// The new velocity of agent `id` (ORCA over the snapshot), m/s.
+    pub fn velocity(
+        &self,
+        view: &AgentView<'_>,
+        id: usize,
+        pref: Vec2,
+        scratch: &mut OrcaScratch,
+    ) -> Vec2 {
+        let empty = Obstacles::default();
+        let obs = self.obstacles.as_ref().unwrap_or(&empty);
+        let cfg = self.config(view.dt);
+        let state = |j: usize| AgentState {
+            p: view.poses[j].p,
+            v: view.poses[j].heading() * view.speeds[j],
+            r: view.radius[j],
+        };
+        let me = state(id);
+        // Obstacle edges within reach of one horizon at full speed.
+        obs.near(
+            me.p,
+            cfg.time_horizon_obst * cfg.max_speed + me.r,
+            &mut scratch.obstacles,
+        );
+        // The nearest agents within the neighbour distance.
+        let range = self.params.neighbor_dist;
+        let range_sq = range * range;
+        scratch.neighbours.clear();
+        if self.params.max_neighbors > 0 {
+            view.index.near(
+                crate::math::Aabb::around(me.p, range),
+                &mut scratch.candidates,
+            );
+            for &j in &scratch.candidates {
+                if j as usize == id {
+                    continue;
+                }
+                let d = (view.poses[j as usize].p - me.p).length_squared();
+                if d < range_sq {
+                    scratch.neighbours.push((d, j));
+                }
+            }
+            scratch
+                .neighbours
+                .sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            scratch.neighbours.truncate(self.params.max_neighbors);
+        }
+        let neighbours = std::mem::take(&mut scratch.neighbours);
+        let v = new_velocity(
+            &me,
+            pref,
+            obs,
+            neighbours.iter().map(|&(_, j)| state(j as usize)),
+            &cfg,
+            scratch,
+        );
+        scratch.neighbours = neighbours;
+        // Degenerate geometry (an agent exactly on another's centre) can
+        // give NaN; stand still rather than propagate it.
+        if v.is_finite() { v } else { Vec2::ZERO }
+    }
+
+    /// The unicycle command that tracks velocity `v` from `pose` (module
+    /// docs), or the holonomic move.
+    pub fn track(&self, pose: &Pose, v: Vec2, omega_max: Real) -> Command {
+        let speed = v.length();
+        if self.params.holonomic {
+            return Command {
+                v: speed,
+                omega: 0.0,
+                intrusion: 0.0,
+                heading: (speed > 0.0).then(|| angle_of(v)),
+            };
+        }
+        // Below 0.1 mm/s the robot stands still (so a settled run ends).
+        if speed < 1e-4 {
+            return Command::default();
+        }
+        let e = wrap_angle(angle_of(v) - pose.theta);
+        let omega = (e / self.params.heading_time).clamp(-omega_max, omega_max);
+        Command {
+            v: speed * e.cos().max(0.0),
+            omega,
+            intrusion: 0.0,
+            heading: None,
+        }
+    }
+}
+
+impl GroupMethod for Orca {
+    fn name(&self) -> &'static str {
+        "orca"
+    }
+    fn agent_speed(&self) -> Real {
+        self.v_a
+    }
+    fn update(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
+        if self.obstacles.is_none() {
+            self.obstacles = Some(world_obstacles(ctx.world, self.params.disc_sides));
+        }
+        let mut all_in = true;
+        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
+        for (i, g) in guidance.iter_mut().enumerate() {
+            let p = ctx.poses[i].p;
+            c += p;
+            h += ctx.poses[i].heading();
+            let dist = (self.goals[i] - p).length();
+            all_in &= dist <= self.goal_radius;
+            super::update_parked(
+                &mut self.parked[i],
+                dist,
+                self.goal_radius,
+                self.params.stop_radius,
+            );
+            *g = Guidance::Velocity(if self.parked[i] {
+                Vec2::ZERO
+            } else {
+                let seek = ctx
+                    .guide
+                    .map_or(self.goals[i], |guide| guide.aim_for(p, self.goals[i]));
+                self.preferred(p, seek, self.goals[i])
+            });
+        }
+        self.settled = all_in;
+        if !ctx.poses.is_empty() {
+            self.center = c / ctx.poses.len() as Real;
+            self.heading = angle_of(h);
+        }
+    }
+    fn avoidance_radius(&self) -> Option<Real> {
+        Some(self.params.radius)
+    }
+    fn command(
+        &self,
+        view: &AgentView<'_>,
+        id: usize,
+        guidance: Guidance,
+        scratch: &mut OrcaScratch,
+    ) -> Option<Command> {
+        let pref = match guidance {
+            Guidance::Velocity(v) => v,
+            Guidance::Reference { .. } => Vec2::ZERO,
+        };
+        let v = self.velocity(view, id, pref, scratch);
+        Some(self.track(&view.poses[id], v, view.omega_max))
+    }
+    fn settled(&self) -> bool {
+        self.settled
+    }
+    fn sample(&self, out: &mut GroupSample) {
+        super::sample_free_flock(out, self.center, self.heading, &self.goals);
+    }
+}
