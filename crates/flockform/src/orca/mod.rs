@@ -34,7 +34,7 @@
 //! The arithmetic follows RVO2 step by step (the same cases, tolerances and
 //! order of constraints) so that holonomic runs reproduce RVO2's
 //! trajectories up to rounding: RVO2 computes in `float`, this module in
-//! `f64` (`tests/orca_rvo2.rs` measures the difference).
+//! `f64` (`tests/orca.rs` measures the difference against recorded RVO2 output).
 
 #[cfg(test)]
 mod tests;
