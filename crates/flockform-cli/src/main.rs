@@ -126,7 +126,7 @@ enum Command {
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "frf,mdrrf-cc,mdrrf-ls,boids,olfati-saber"
+            default_value = "frf,mdrrf-cc,mdrrf-ls,boids,olfati-saber,orca"
         )]
         methods: Vec<String>,
         /// Number of seeds (seeds first-seed, first-seed+1, …).

@@ -28,7 +28,7 @@
 //! (a still reference point at itself, which the planner answers with
 //! v = ω = 0) until it leaves its goal circle.
 
-use super::{GroupContext, GroupMethod};
+use super::{GroupContext, GroupMethod, OwnGoals};
 use crate::math::{Aabb, Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::planner::Guidance;
 use crate::sim::AgentIndex;
@@ -139,33 +139,22 @@ pub fn rules(
 #[derive(Clone, Debug)]
 pub struct Boids {
     params: BoidsParams,
-    goals: Vec<Vec2>,
-    goal_radius: Real,
+    own: OwnGoals,
     v_a: Real,
-    parked: Vec<bool>,
-    settled: bool,
     index: AgentIndex,
     near: Vec<u32>,
-    center: Vec2,
-    heading: Real,
 }
 
 impl Boids {
     /// Boids for agents with goal points `goals` (m), goal circles of
     /// `goal_radius` m, and agent speed `v_a` m/s.
     pub fn new(params: BoidsParams, goals: Vec<Vec2>, goal_radius: Real, v_a: Real) -> Self {
-        let n = goals.len();
         Self {
             index: AgentIndex::new(params.radius),
+            own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
-            goals,
-            goal_radius,
             v_a,
-            parked: vec![false; n],
-            settled: false,
             near: Vec::new(),
-            center: Vec2::ZERO,
-            heading: 0.0,
         }
     }
     /// The desired velocity of an agent `dist_goal` m from its goal in
@@ -192,22 +181,10 @@ impl GroupMethod for Boids {
     fn update(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
         let poses = ctx.poses;
         self.index.rebuild(poses);
-        let mut all_in = true;
-        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
+        self.own.update(poses);
         for (i, g) in guidance.iter_mut().enumerate() {
             let me = poses[i];
-            c += me.p;
-            h += me.heading();
-            let to = self.goals[i] - me.p;
-            let dist = to.length();
-            all_in &= dist <= self.goal_radius;
-            super::update_parked(
-                &mut self.parked[i],
-                dist,
-                self.goal_radius,
-                self.params.stop_radius,
-            );
-            if self.parked[i] {
+            if self.own.parked[i] {
                 *g = Guidance::Reference {
                     p: me.p,
                     v: Vec2::ZERO,
@@ -224,9 +201,8 @@ impl GroupMethod for Boids {
             let r = rules(&me, others, &self.params, self.v_a);
             // With route guidance the goal term seeks the agent's look-ahead
             // point on the group's route until the route's end is near.
-            let seek = ctx
-                .guide
-                .map_or(self.goals[i], |guide| guide.aim_for(me.p, self.goals[i]));
+            let goal = self.own.goals[i];
+            let seek = ctx.guide.map_or(goal, |guide| guide.aim_for(me.p, goal));
             let to_seek = seek - me.p;
             *g = Guidance::Velocity(self.desired(
                 normalize_or(to_seek, Vec2::ZERO),
@@ -234,17 +210,12 @@ impl GroupMethod for Boids {
                 &r,
             ));
         }
-        self.settled = all_in;
-        if !poses.is_empty() {
-            self.center = c / poses.len() as Real;
-            self.heading = angle_of(h);
-        }
     }
     fn settled(&self) -> bool {
-        self.settled
+        self.own.settled()
     }
     fn sample(&self, out: &mut GroupSample) {
-        super::sample_free_flock(out, self.center, self.heading, &self.goals);
+        self.own.sample(out);
     }
 }
 

@@ -171,6 +171,69 @@ pub(crate) fn update_parked(parked: &mut bool, dist: Real, goal_radius: Real, st
     }
 }
 
+/// The bookkeeping of a flock whose agents each steer to their own goal
+/// point (boids, Olfati-Saber, ORCA): parking, whether all are on their
+/// goal circles, and the centroid and mean heading drawn for the group.
+#[derive(Clone, Debug)]
+pub(crate) struct OwnGoals {
+    /// Each agent's goal point, m.
+    pub goals: Vec<Vec2>,
+    /// Goal circle radius, m.
+    pub goal_radius: Real,
+    /// Park within this distance of the goal point, m.
+    pub stop_radius: Real,
+    /// Whether each agent is parked.
+    pub parked: Vec<bool>,
+    settled: bool,
+    center: Vec2,
+    heading: Real,
+}
+
+impl OwnGoals {
+    pub fn new(goals: Vec<Vec2>, goal_radius: Real, stop_radius: Real) -> Self {
+        Self {
+            parked: vec![false; goals.len()],
+            goals,
+            goal_radius,
+            stop_radius,
+            settled: false,
+            center: Vec2::ZERO,
+            heading: 0.0,
+        }
+    }
+    /// Updates parking (see [`update_parked`]), arrival, centroid and mean
+    /// heading from the group's `poses`.
+    pub fn update(&mut self, poses: &[Pose]) {
+        let mut all_in = true;
+        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
+        for (i, me) in poses.iter().enumerate() {
+            c += me.p;
+            h += me.heading();
+            let dist = (self.goals[i] - me.p).length();
+            all_in &= dist <= self.goal_radius;
+            update_parked(
+                &mut self.parked[i],
+                dist,
+                self.goal_radius,
+                self.stop_radius,
+            );
+        }
+        self.settled = all_in;
+        if !poses.is_empty() {
+            self.center = c / poses.len() as Real;
+            self.heading = crate::math::angle_of(h);
+        }
+    }
+    /// Whether every agent is on its goal circle.
+    pub fn settled(&self) -> bool {
+        self.settled
+    }
+    /// Records the flock (see [`sample_free_flock`]).
+    pub fn sample(&self, out: &mut GroupSample) {
+        sample_free_flock(out, self.center, self.heading, &self.goals);
+    }
+}
+
 /// What every method's constructor is given: one group's agents, frame,
 /// speeds and each method's parameter table (a method reads its own).
 pub struct MethodArgs<'a> {

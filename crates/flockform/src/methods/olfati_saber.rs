@@ -68,8 +68,8 @@
 //!   goal circle: without it the double integrator would orbit the goal at
 //!   the scale of the unicycle's turning and the run would not end.
 
-use super::{GroupContext, GroupMethod};
-use crate::math::{Aabb, Pose, Real, Vec2, angle_of, perp, unit};
+use super::{GroupContext, GroupMethod, OwnGoals};
+use crate::math::{Aabb, Pose, Real, Vec2, perp, unit};
 use crate::planner::Guidance;
 use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
@@ -263,21 +263,16 @@ impl Derived {
 pub struct OlfatiSaber {
     params: OlfatiSaberParams,
     k: Derived,
-    goals: Vec<Vec2>,
-    goal_radius: Real,
+    own: OwnGoals,
     v_a: Real,
     /// Desired velocity p_i of every agent, m/s.
     vel: Vec<Vec2>,
     next: Vec<Vec2>,
-    parked: Vec<bool>,
-    settled: bool,
     index: AgentIndex,
     near: Vec<u32>,
     cand: Candidates,
     hits: Vec<Option<Vec2>>,
     betas: Vec<BetaAgent>,
-    center: Vec2,
-    heading: Real,
 }
 
 impl OlfatiSaber {
@@ -288,20 +283,15 @@ impl OlfatiSaber {
         Self {
             k: Derived::of(&params),
             index: AgentIndex::new(params.r),
+            own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
-            goals,
-            goal_radius,
             v_a,
             vel: vec![Vec2::ZERO; n],
             next: vec![Vec2::ZERO; n],
-            parked: vec![false; n],
-            settled: false,
             near: Vec::new(),
             cand: Candidates::default(),
             hits: Vec::new(),
             betas: Vec::new(),
-            center: Vec2::ZERO,
-            heading: 0.0,
         }
     }
 
@@ -397,9 +387,9 @@ impl OlfatiSaber {
         }
         // γ-agent: the goal point, at rest; with route guidance the agent's
         // look-ahead point on the group's route until the route's end is near.
-        let gamma = ctx
-            .guide
-            .map_or(self.goals[i], |guide| guide.aim_for(me.p, self.goals[i]));
+        let gamma = ctx.guide.map_or(self.own.goals[i], |guide| {
+            guide.aim_for(me.p, self.own.goals[i])
+        });
         let u_gamma = -sigma1_v(q - gamma / l) * pr.c1_gamma - p * pr.c2_gamma;
         (u_alpha + u_beta + u_gamma) * l
     }
@@ -415,20 +405,9 @@ impl GroupMethod for OlfatiSaber {
     fn update(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
         let poses = ctx.poses;
         self.index.rebuild(poses);
-        let mut all_in = true;
-        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
-        for (i, &me) in poses.iter().enumerate() {
-            c += me.p;
-            h += me.heading();
-            let dist = (self.goals[i] - me.p).length();
-            all_in &= dist <= self.goal_radius;
-            super::update_parked(
-                &mut self.parked[i],
-                dist,
-                self.goal_radius,
-                self.params.stop_radius,
-            );
-            self.next[i] = if self.parked[i] {
+        self.own.update(poses);
+        for i in 0..poses.len() {
+            self.next[i] = if self.own.parked[i] {
                 Vec2::ZERO
             } else {
                 let v = self.vel[i] + self.accel(ctx, i) * ctx.dt;
@@ -438,7 +417,7 @@ impl GroupMethod for OlfatiSaber {
         }
         std::mem::swap(&mut self.vel, &mut self.next);
         for (i, g) in guidance.iter_mut().enumerate() {
-            *g = if self.parked[i] {
+            *g = if self.own.parked[i] {
                 Guidance::Reference {
                     p: poses[i].p,
                     v: Vec2::ZERO,
@@ -447,17 +426,12 @@ impl GroupMethod for OlfatiSaber {
                 Guidance::Velocity(self.vel[i])
             };
         }
-        self.settled = all_in;
-        if !poses.is_empty() {
-            self.center = c / poses.len() as Real;
-            self.heading = angle_of(h);
-        }
     }
     fn settled(&self) -> bool {
-        self.settled
+        self.own.settled()
     }
     fn sample(&self, out: &mut GroupSample) {
-        super::sample_free_flock(out, self.center, self.heading, &self.goals);
+        self.own.sample(out);
     }
 }
 

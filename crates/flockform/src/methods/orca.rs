@@ -31,7 +31,7 @@
 //!   tracking error, as NH-ORCA (Alonso-Mora et al., 2010) enlarges the
 //!   radius by the largest tracking error.
 
-use super::{AgentView, GroupContext, GroupMethod};
+use super::{AgentView, GroupContext, GroupMethod, OwnGoals};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity};
 use crate::planner::{Command, Guidance};
@@ -110,31 +110,20 @@ pub fn world_obstacles(world: &World, disc_sides: usize) -> Obstacles {
 #[derive(Debug)]
 pub struct Orca {
     params: OrcaParams,
-    goals: Vec<Vec2>,
-    goal_radius: Real,
+    own: OwnGoals,
     v_a: Real,
-    parked: Vec<bool>,
-    settled: bool,
     obstacles: Option<Obstacles>,
-    center: Vec2,
-    heading: Real,
 }
 
 impl Orca {
     /// ORCA for agents with goal points `goals` (m), goal circles of
     /// `goal_radius` m and maximum speed `v_a` m/s.
     pub fn new(params: OrcaParams, goals: Vec<Vec2>, goal_radius: Real, v_a: Real) -> Self {
-        let n = goals.len();
         Self {
+            own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
-            goals,
-            goal_radius,
             v_a,
-            parked: vec![false; n],
-            settled: false,
             obstacles: None,
-            center: Vec2::ZERO,
-            heading: 0.0,
         }
     }
 
@@ -261,33 +250,16 @@ impl GroupMethod for Orca {
         if self.obstacles.is_none() {
             self.obstacles = Some(world_obstacles(ctx.world, self.params.disc_sides));
         }
-        let mut all_in = true;
-        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
+        self.own.update(ctx.poses);
         for (i, g) in guidance.iter_mut().enumerate() {
             let p = ctx.poses[i].p;
-            c += p;
-            h += ctx.poses[i].heading();
-            let dist = (self.goals[i] - p).length();
-            all_in &= dist <= self.goal_radius;
-            super::update_parked(
-                &mut self.parked[i],
-                dist,
-                self.goal_radius,
-                self.params.stop_radius,
-            );
-            *g = Guidance::Velocity(if self.parked[i] {
+            let goal = self.own.goals[i];
+            *g = Guidance::Velocity(if self.own.parked[i] {
                 Vec2::ZERO
             } else {
-                let seek = ctx
-                    .guide
-                    .map_or(self.goals[i], |guide| guide.aim_for(p, self.goals[i]));
-                self.preferred(p, seek, self.goals[i])
+                let seek = ctx.guide.map_or(goal, |guide| guide.aim_for(p, goal));
+                self.preferred(p, seek, goal)
             });
-        }
-        self.settled = all_in;
-        if !ctx.poses.is_empty() {
-            self.center = c / ctx.poses.len() as Real;
-            self.heading = angle_of(h);
         }
     }
     fn avoidance_radius(&self) -> Option<Real> {
@@ -308,9 +280,9 @@ impl GroupMethod for Orca {
         Some(self.track(&view.poses[id], v, view.omega_max))
     }
     fn settled(&self) -> bool {
-        self.settled
+        self.own.settled()
     }
     fn sample(&self, out: &mut GroupSample) {
-        super::sample_free_flock(out, self.center, self.heading, &self.goals);
+        self.own.sample(out);
     }
 }
