@@ -169,3 +169,34 @@ fn orca_with_a_route_arrives_without_collisions() {
         }
     }
 }
+
+/// Without a route, `orca` is trapped in the U-gap's cup as plain ORCA is
+/// (6 of 15 arrive), but its robots never drive into the cup's walls:
+/// seeds 3, 4, 5 and 14 did before the forward speed was capped to the
+/// obstacle half-planes (an agent turning in place crept into the wall
+/// along its heading), holonomic agents never did.
+#[test]
+fn orca_without_a_route_never_drives_into_a_wall() {
+    let methods = vec!["orca".to_string()];
+    let runs = compare(
+        &methods,
+        &[3, 4, 5, 14],
+        |m, seed| {
+            let (sc, _) = scenario::load_with("u-gap", &[], Some(seed)).expect("built-in");
+            sc.with(&scenario::Overrides {
+                method: Some(m.into()),
+                seed: Some(seed),
+                guidance: Some(GuidanceMode::None),
+                ..Default::default()
+            })
+        },
+        || {},
+    );
+    for r in &runs {
+        let m = &r.metrics;
+        assert_eq!(m.agent_obstacle_collisions, 0, "seed {}", r.seed);
+        assert_eq!(m.agent_agent_collisions, 0, "seed {}", r.seed);
+        let clearance = m.min_clearance_m.expect("measured");
+        assert!(clearance > 0.0, "seed {}: {clearance}", r.seed);
+    }
+}

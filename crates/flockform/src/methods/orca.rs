@@ -25,7 +25,10 @@
 //!   direction, as RVO2 moves its agents; for checks against RVO2.
 //! - **Unicycle mode** (the default): the robot turns toward ORCA's velocity
 //!   at ω = clamp(e/τ_h, ±ω_max), e the heading error and τ_h
-//!   `heading_time`, and drives at |v_orca|·max(cos e, 0). The robot's
+//!   `heading_time`, and drives at |v_orca|·max(cos e, 0), capped so that
+//!   its own velocity along the heading stays inside ORCA's obstacle
+//!   half-planes (without the cap a robot turning in the U-gap's cup crept
+//!   into the wall on 4 of 20 seeds without a route). The robot's
 //!   velocity then differs from ORCA's while it turns; the ORCA radius
 //!   (`radius`, default 0.04 m against a 0.0275 m body reach) covers that
 //!   tracking error, as NH-ORCA (Alonso-Mora et al., 2010) enlarges the
@@ -33,7 +36,7 @@
 
 use super::{AgentView, GroupContext, GroupMethod, OwnGoals};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
-use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity};
+use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity, speed_along};
 use crate::planner::{Command, Guidance};
 use crate::sim::record::GroupSample;
 use crate::world::World;
@@ -213,8 +216,17 @@ impl Orca {
     }
 
     /// The unicycle command that tracks velocity `v` from `pose` (module
-    /// docs), or the holonomic move.
-    pub fn track(&self, pose: &Pose, v: Vec2, omega_max: Real) -> Command {
+    /// docs), or the holonomic move. `obstacle_lines` are the obstacle
+    /// half-planes ORCA chose `v` within: the forward speed is also capped
+    /// so that the robot's own velocity, along its heading, stays inside
+    /// them ([`crate::orca::speed_along`]; walls do not reciprocate).
+    pub fn track(
+        &self,
+        pose: &Pose,
+        v: Vec2,
+        omega_max: Real,
+        obstacle_lines: &[crate::orca::OrcaLine],
+    ) -> Command {
         let speed = v.length();
         if self.params.holonomic {
             return Command {
@@ -230,8 +242,9 @@ impl Orca {
         }
         let e = wrap_angle(angle_of(v) - pose.theta);
         let omega = (e / self.params.heading_time).clamp(-omega_max, omega_max);
+        let forward = speed_along(obstacle_lines, pose.heading(), speed * e.cos().max(0.0));
         Command {
-            v: speed * e.cos().max(0.0),
+            v: forward,
             omega,
             intrusion: 0.0,
             heading: None,
@@ -277,7 +290,8 @@ impl GroupMethod for Orca {
             Guidance::Reference { .. } => Vec2::ZERO,
         };
         let v = self.velocity(view, id, pref, scratch);
-        Some(self.track(&view.poses[id], v, view.omega_max))
+        let walls = &scratch.lines[..scratch.obstacle_lines];
+        Some(self.track(&view.poses[id], v, view.omega_max, walls))
     }
     fn settled(&self) -> bool {
         self.own.settled()

@@ -568,11 +568,31 @@ pub fn linear_program3(
     }
 }
 
+/// The largest speed s in [0, `s_max`] at which moving along the unit
+/// direction `h` does not cross further into the forbidden side of any of
+/// `lines`: for a robot that can only drive along its heading (a unicycle
+/// tracking an ORCA velocity it does not point at). Half-planes that
+/// moving along `h` leaves or runs parallel to set no limit; one that `h`
+/// deepens, already violated at rest, gives 0.
+pub fn speed_along(lines: &[OrcaLine], h: Vec2, s_max: Real) -> Real {
+    let mut s = s_max;
+    for l in lines {
+        // Permitted: cross(d, point) − s·cross(d, h) ≤ 0.
+        let a = cross(l.direction, h);
+        if a < 0.0 {
+            s = s.min(cross(l.direction, l.point) / a);
+        }
+    }
+    s.max(0.0)
+}
+
 /// Reused buffers of [`new_velocity`].
 #[derive(Clone, Debug, Default)]
 pub struct OrcaScratch {
     /// The half-planes of the current agent (obstacles first).
     pub lines: Vec<OrcaLine>,
+    /// How many of `lines` come from obstacle edges.
+    pub obstacle_lines: usize,
     /// Obstacle edges near the agent, (squared distance, vertex).
     pub obstacles: Vec<(Real, u32)>,
     /// Candidate neighbours (ids), then the chosen ones with their squared distances.
@@ -598,6 +618,7 @@ pub fn new_velocity(
     scratch.lines.clear();
     obstacle_lines(me, obs, &scratch.obstacles, cfg, &mut scratch.lines);
     let n_obst = scratch.lines.len();
+    scratch.obstacle_lines = n_obst;
     for o in neighbours {
         scratch.lines.push(agent_line(me, &o, cfg));
     }

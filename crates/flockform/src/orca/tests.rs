@@ -282,3 +282,20 @@ fn polygons_are_made_counter_clockwise_with_convexity_flags() {
     e.add_polygon(&[v2(0.0, 0.0), v2(0.0, 0.0)]);
     assert!(e.is_empty());
 }
+
+#[test]
+fn speed_along_a_heading_respects_the_half_planes() {
+    // A wall's half-plane: x ≤ 0.02 (direction +y, permitted side left).
+    let wall = [line(v2(0.02, 0.0), v2(0.0, 1.0))];
+    // Heading straight at it: at most 0.02 m/s.
+    assert!((speed_along(&wall, v2(1.0, 0.0), 0.1) - 0.02).abs() < 1e-15);
+    // At 60° to the wall normal: the along-normal part is limited.
+    let h = v2(0.5, 3.0_f64.sqrt() / 2.0);
+    assert!((speed_along(&wall, h, 0.1) - 0.04).abs() < 1e-12);
+    // Along the wall or away from it: no limit.
+    assert_eq!(speed_along(&wall, v2(0.0, 1.0), 0.1), 0.1);
+    assert_eq!(speed_along(&wall, v2(-1.0, 0.0), 0.1), 0.1);
+    // Already beyond what the wall permits at rest: stand still.
+    let tight = [line(v2(-0.01, 0.0), v2(0.0, 1.0))];
+    assert_eq!(speed_along(&tight, v2(1.0, 0.0), 0.1), 0.0);
+}
