@@ -171,7 +171,8 @@ fn orca_with_a_route_arrives_without_collisions() {
 }
 
 /// Without a route, `orca` is trapped in the U-gap's cup as plain ORCA is
-/// (6 of 15 arrive), but its robots never drive into the cup's walls:
+/// (0.40 of the agents arrive over 20 seeds), but its robots never drive
+/// into the cup's walls:
 /// seeds 3, 4, 5 and 14 did before the forward speed was capped to the
 /// obstacle half-planes (an agent turning in place crept into the wall
 /// along its heading), holonomic agents never did.
