@@ -264,7 +264,11 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
             )
         })
         .collect();
-    t.append("goal-walled-in", &ring, &["goal", "no free way connects them"]);
+    t.append(
+        "goal-walled-in",
+        &ring,
+        &["goal", "no free way connects them"],
+    );
     let walled = format!("{}\n[guidance]\nmode = \"none\"\n\n{ring}", t.corridor);
     let f = t.file("goal-walled-in-none.toml", &walled);
     t.add(

@@ -1,20 +1,25 @@
 //! Whole-group methods behind one trait, [`GroupMethod`]: each step a
 //! method looks at its agents (and the world, through its own sensors) and
 //! tells each agent what to do ([`Guidance`]). The step loop never knows
-//! which method runs; FRF, MDRRF (CC and LS), boids and Olfati-Saber all
-//! plug in here.
+//! which method runs; FRF, MDRRF (CC and LS), boids, Olfati-Saber and
+//! ORCA all plug in here. Most methods guide the shared agent planner;
+//! agent-level methods (ORCA) also choose each agent's command themselves
+//! in phase one ([`GroupMethod::command`]), from the whole snapshot.
 
 pub mod boids;
 pub mod drive;
 pub mod frf;
 pub mod mdrrf;
 pub mod olfati_saber;
+pub mod orca;
 
 use crate::formation::SplineExit;
 use crate::guidance::RouteGuide;
 use crate::math::{Pose, Real, Vec2};
-use crate::planner::{Guidance, Shaping};
+use crate::orca::OrcaScratch;
+use crate::planner::{Command, Guidance, Shaping};
 use crate::robot::RobotParams;
+use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
 use crate::world::World;
 
@@ -22,6 +27,7 @@ pub use boids::Boids;
 pub use frf::Frf;
 pub use mdrrf::{BoundaryMode, Mdrrf, MdrrfParams};
 pub use olfati_saber::OlfatiSaber;
+pub use orca::{Orca, OrcaParams};
 
 /// What a method sees each step: a read-only snapshot.
 pub struct GroupContext<'a> {
@@ -45,6 +51,25 @@ pub struct GroupContext<'a> {
     pub guide: Option<&'a RouteGuide>,
 }
 
+/// What an agent-level method sees in phase one: the whole snapshot.
+pub struct AgentView<'a> {
+    /// The static world.
+    pub world: &'a World,
+    /// Step length, s.
+    pub dt: Real,
+    /// Every agent's pose, by id.
+    pub poses: &'a [Pose],
+    /// Every agent's forward speed, by id, m/s.
+    pub speeds: &'a [Real],
+    /// Every agent's avoidance radius, by id, m (its group method's
+    /// [`GroupMethod::avoidance_radius`], or its body reach).
+    pub radius: &'a [Real],
+    /// The step's agent index (built from `poses`).
+    pub index: &'a AgentIndex,
+    /// Turn-rate limit of this agent's robot, rad/s.
+    pub omega_max: Real,
+}
+
 /// A group method: formation planning above the per-agent planner.
 pub trait GroupMethod: Send + Sync {
     /// The method's name as scenario files and the CLI spell it.
@@ -63,6 +88,25 @@ pub trait GroupMethod: Send + Sync {
     }
     /// Whether the formation has reached its goal pose and stopped.
     fn settled(&self) -> bool;
+    /// Agent-level methods: the command of agent `id` (by id, one of this
+    /// group's), from the whole snapshot and the agent's phase-0
+    /// `guidance`; range sensing and the agent planner are then skipped
+    /// for it. Called in parallel, once per agent. `None` (the default):
+    /// the planner follows the guidance.
+    fn command(
+        &self,
+        _view: &AgentView<'_>,
+        _id: usize,
+        _guidance: Guidance,
+        _scratch: &mut OrcaScratch,
+    ) -> Option<Command> {
+        None
+    }
+    /// The radius other agents' collision avoidance should keep around
+    /// this group's agents, m (`None`: the body reach).
+    fn avoidance_radius(&self) -> Option<Real> {
+        None
+    }
     /// The point route guidance tracks along the route, m: the formation
     /// centre for methods with a frame, the agents' centroid otherwise.
     fn guide_point(&self, poses: &[Pose]) -> Vec2 {
@@ -127,6 +171,69 @@ pub(crate) fn update_parked(parked: &mut bool, dist: Real, goal_radius: Real, st
     }
 }
 
+/// The bookkeeping of a flock whose agents each steer to their own goal
+/// point (boids, Olfati-Saber, ORCA): parking, whether all are on their
+/// goal circles, and the centroid and mean heading drawn for the group.
+#[derive(Clone, Debug)]
+pub(crate) struct OwnGoals {
+    /// Each agent's goal point, m.
+    pub goals: Vec<Vec2>,
+    /// Goal circle radius, m.
+    pub goal_radius: Real,
+    /// Park within this distance of the goal point, m.
+    pub stop_radius: Real,
+    /// Whether each agent is parked.
+    pub parked: Vec<bool>,
+    settled: bool,
+    center: Vec2,
+    heading: Real,
+}
+
+impl OwnGoals {
+    pub fn new(goals: Vec<Vec2>, goal_radius: Real, stop_radius: Real) -> Self {
+        Self {
+            parked: vec![false; goals.len()],
+            goals,
+            goal_radius,
+            stop_radius,
+            settled: false,
+            center: Vec2::ZERO,
+            heading: 0.0,
+        }
+    }
+    /// Updates parking (see [`update_parked`]), arrival, centroid and mean
+    /// heading from the group's `poses`.
+    pub fn update(&mut self, poses: &[Pose]) {
+        let mut all_in = true;
+        let (mut c, mut h) = (Vec2::ZERO, Vec2::ZERO);
+        for (i, me) in poses.iter().enumerate() {
+            c += me.p;
+            h += me.heading();
+            let dist = (self.goals[i] - me.p).length();
+            all_in &= dist <= self.goal_radius;
+            update_parked(
+                &mut self.parked[i],
+                dist,
+                self.goal_radius,
+                self.stop_radius,
+            );
+        }
+        self.settled = all_in;
+        if !poses.is_empty() {
+            self.center = c / poses.len() as Real;
+            self.heading = crate::math::angle_of(h);
+        }
+    }
+    /// Whether every agent is on its goal circle.
+    pub fn settled(&self) -> bool {
+        self.settled
+    }
+    /// Records the flock (see [`sample_free_flock`]).
+    pub fn sample(&self, out: &mut GroupSample) {
+        sample_free_flock(out, self.center, self.heading, &self.goals);
+    }
+}
+
 /// What every method's constructor is given: one group's agents, frame,
 /// speeds and each method's parameter table (a method reads its own).
 pub struct MethodArgs<'a> {
@@ -152,6 +259,8 @@ pub struct MethodArgs<'a> {
     pub boids: &'a boids::BoidsParams,
     /// Olfati-Saber parameters.
     pub olfati_saber: &'a olfati_saber::OlfatiSaberParams,
+    /// ORCA parameters.
+    pub orca: &'a OrcaParams,
 }
 
 /// One method of this build: how scenario files and the CLI name it, its
@@ -183,7 +292,8 @@ fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
 
 /// Every method this build provides, in the order `compare` lists them.
 /// Boids and Olfati-Saber have no formation of their own; they use the
-/// FRF/CC speeds so that their agents are as fast as FRF's.
+/// FRF/CC speeds so that their agents are as fast as FRF's. ORCA runs at
+/// the robots' top speed as MDRRF-LS does (its maximum speed is v_a).
 pub const METHODS: &[MethodInfo] = &[
     MethodInfo {
         name: "mdrrf-ls",
@@ -229,6 +339,18 @@ pub const METHODS: &[MethodInfo] = &[
         build: |a| {
             Box::new(OlfatiSaber::new(
                 a.olfati_saber.clone(),
+                a.goals.to_vec(),
+                a.goal_radius,
+                a.speeds.1,
+            ))
+        },
+    },
+    MethodInfo {
+        name: "orca",
+        default_speeds: (0.11, 0.117),
+        build: |a| {
+            Box::new(Orca::new(
+                a.orca.clone(),
                 a.goals.to_vec(),
                 a.goal_radius,
                 a.speeds.1,
