@@ -103,6 +103,32 @@ pub const TABLE_METRICS: &[(&str, &str)] = &[
     ("order_mean", "order parameter, travelling (mean)"),
     ("spacing_cv_mean", "spacing CV, travelling (mean)"),
     ("area_ratio_mean", "area ratio (mean)"),
+    (
+        "shape_error_mean_m",
+        "shape error after rigid fit, travelling (mean, m)",
+    ),
+    (
+        "shape_error_max_m",
+        "shape error after rigid fit, travelling (max, m)",
+    ),
+    (
+        "gyration_mean_m",
+        "radius of gyration, travelling (mean, m)",
+    ),
+    ("gyration_ratio_mean", "radius of gyration / nominal (mean)"),
+    ("components_mean", "components under r_c, travelling (mean)"),
+    ("components_max", "components under r_c (max)"),
+    ("split_fraction", "time split, fraction of travel"),
+    (
+        "stopped_fraction",
+        "agent-steps stopped off goal (fraction)",
+    ),
+    ("accel_p99_mps2", "acceleration p99 (m/s²)"),
+    (
+        "angular_accel_p99_radps2",
+        "angular acceleration p99 (rad/s²)",
+    ),
+    ("path_ratio_mean", "path length / route length (mean)"),
     ("crossing_front_max_m", "LS crossing offset, front (max, m)"),
     ("crossing_rear_max_m", "LS crossing offset, rear (max, m)"),
     ("step_mean_ms", "compute per step (ms)"),
@@ -124,6 +150,13 @@ pub const PAIRED_METRICS: &[&str] = &[
     "outside_travelling_agent_s",
     "order_mean",
     "spacing_cv_mean",
+    "shape_error_mean_m",
+    "gyration_ratio_mean",
+    "components_mean",
+    "split_fraction",
+    "stopped_fraction",
+    "accel_p99_mps2",
+    "path_ratio_mean",
 ];
 
 /// Bootstrap resamples per table cell.
@@ -219,6 +252,23 @@ pub const GROUP_TABLE_METRICS: &[(&str, &str)] = &[
     ),
     ("agent_obstacle_collisions", "agent–obstacle collisions"),
     ("order_mean", "order parameter, travelling (mean)"),
+    (
+        "outside_travelling_agent_s",
+        "agent-seconds outside boundary, travelling",
+    ),
+    (
+        "shape_error_mean_m",
+        "shape error after rigid fit (mean, m)",
+    ),
+    ("gyration_mean_m", "radius of gyration (mean, m)"),
+    ("components_mean", "components under r_c (mean)"),
+    ("split_fraction", "time split, fraction of travel"),
+    (
+        "stopped_fraction",
+        "agent-steps stopped off goal (fraction)",
+    ),
+    ("accel_p99_mps2", "acceleration p99 (m/s²)"),
+    ("path_ratio_mean", "path length / route length (mean)"),
 ];
 
 /// Aggregated table: for each metric of [`TABLE_METRICS`], one [`Stat`] per method.

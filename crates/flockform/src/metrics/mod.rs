@@ -25,8 +25,12 @@
 //! ([`ArrivalTracker`], [`EntrapmentTracker`]) so they can be tested and
 //! reused on recorded data.
 
+pub mod formation;
 #[cfg(test)]
 mod tests;
+
+pub use formation::{Components, QuantileSketch, radius_of_gyration, shape_error};
+use formation::{GroupTrack, GroupView, default_comm_radius};
 
 use crate::math::{Aabb, Pose, Real, Vec2, rotate, unit};
 use crate::sim::record::{BoundaryKind, GroupSample};
@@ -78,6 +82,15 @@ pub struct MetricsParams {
     /// MDRRF-CC border to tell an exit between samples (see
     /// [`ExitTracker`]). Default 10; range ≥ 1.
     pub exit_refine: usize,
+    /// Fragmentation: the communication radius r_c joining two agents, m.
+    /// `None` (the default): `comm_radius_factor` × the largest
+    /// nearest-neighbour distance of the group's nominal pattern. Range (0, ∞).
+    pub comm_radius_m: Option<Real>,
+    /// Fragmentation: r_c as a multiple of the nominal pattern's largest
+    /// nearest-neighbour distance, when `comm_radius_m` is not set.
+    /// Default 2; range (1, ∞) (at 1 or below the nominal pattern itself
+    /// may count as split).
+    pub comm_radius_factor: Real,
 }
 
 impl Default for MetricsParams {
@@ -94,6 +107,8 @@ impl Default for MetricsParams {
             loss_stall_s: 10.0,
             loss_stall_radius_m: 0.02,
             exit_refine: 10,
+            comm_radius_m: None,
+            comm_radius_factor: 2.0,
         }
     }
 }
@@ -255,6 +270,46 @@ pub struct RunMetrics {
     /// the rear node (offset infinite; excluded from the max and mean).
     pub crossing_missing: u64,
 
+    /// Shape error: time mean over the travel window of the RMS distance
+    /// of the agents from their group's nominal pattern after a best rigid
+    /// fit ([`shape_error`]), the groups' means weighted by agents, m.
+    /// `None` if no group has an observation in its travel window.
+    pub shape_error_mean_m: Option<Real>,
+    /// Largest shape error of any group at any observation of its travel
+    /// window, m.
+    pub shape_error_max_m: Option<Real>,
+    /// Radius of gyration ([`radius_of_gyration`]) of each group's agents,
+    /// time mean over the travel window, groups weighted by agents, m.
+    pub gyration_mean_m: Option<Real>,
+    /// The same mean over the nominal patterns' radii of gyration: 1 when
+    /// groups keep their nominal extent, above 1 when they spread.
+    pub gyration_ratio_mean: Option<Real>,
+    /// Connected components of each group under its communication radius,
+    /// time mean over the travel window, groups weighted by agents (1:
+    /// never split).
+    pub components_mean: Option<Real>,
+    /// Most components of any group at any observation of its travel window.
+    pub components_max: Option<Real>,
+    /// Fraction of the travel window a group spent split (more than one
+    /// component), groups weighted by agents.
+    pub split_fraction: Option<Real>,
+    /// Fraction of agent-steps (after the first observation) in which an
+    /// agent not on its goal circle at the step's start stood still
+    /// (forward speed ≤ `moving_speed_mps` at the step's end).
+    pub stopped_fraction: Option<Real>,
+    /// 99th percentile (nearest rank, within 0.5 %: [`QuantileSketch`]) over
+    /// the same agent-steps of |v_k − v_{k−1}| / Δt, m/s².
+    pub accel_p99_mps2: Option<Real>,
+    /// Largest |v_k − v_{k−1}| / Δt over those agent-steps, m/s².
+    pub accel_max_mps2: Option<Real>,
+    /// 99th percentile of |ω_k − ω_{k−1}| / Δt over those agent-steps, rad/s².
+    pub angular_accel_p99_radps2: Option<Real>,
+    /// Path length against the route: mean over agents of the distance the
+    /// agent travelled over the whole run divided by its group's route
+    /// length (the first route planned), or its straight start–goal
+    /// distance for a group without route guidance.
+    pub path_ratio_mean: Option<Real>,
+
     /// Mean wall-clock compute time per step, ms (`None` before any step).
     pub step_mean_ms: Option<Real>,
     /// 95th percentile (nearest rank) of the compute time per step, ms.
@@ -298,6 +353,43 @@ pub struct GroupMetrics {
     pub area_ratio_mean: Option<Real>,
     /// Smallest area ratio of the group's formation.
     pub area_ratio_min: Option<Real>,
+    /// Agent-seconds the group's travelling agents spent outside its
+    /// formation's boundary ([`ExitTracker`]), s. `None` for a method
+    /// without a boundary (the measure is not defined for it).
+    pub outside_travelling_agent_s: Option<Real>,
+    /// Shape error after a best rigid fit to the group's nominal pattern,
+    /// time mean over the group's travel window, m (see [`RunMetrics`]).
+    pub shape_error_mean_m: Option<Real>,
+    /// Largest shape error over the travel window, m.
+    pub shape_error_max_m: Option<Real>,
+    /// Radius of gyration, time mean over the travel window, m.
+    pub gyration_mean_m: Option<Real>,
+    /// Largest radius of gyration over the travel window, m.
+    pub gyration_max_m: Option<Real>,
+    /// Radius of gyration of the nominal pattern, m.
+    pub gyration_nominal_m: Real,
+    /// Communication radius used for the components, m.
+    pub comm_radius_m: Real,
+    /// Connected components, time mean over the travel window.
+    pub components_mean: Option<Real>,
+    /// Most connected components at once in the travel window.
+    pub components_max: Option<Real>,
+    /// Time spent split (more than one component) in the travel window, s.
+    pub split_time_s: Real,
+    /// `split_time_s` over the travel window's length.
+    pub split_fraction: Option<Real>,
+    /// Length of the travel window, s: from the first observation to the
+    /// first at which every agent of the group is on its goal circle (or
+    /// the end).
+    pub travel_window_s: Real,
+    /// Fraction of the group's agent-steps off the goal circle spent still.
+    pub stopped_fraction: Option<Real>,
+    /// 99th percentile of the group's linear accelerations, m/s².
+    pub accel_p99_mps2: Option<Real>,
+    /// 99th percentile of the group's angular accelerations, rad/s².
+    pub angular_accel_p99_radps2: Option<Real>,
+    /// Mean over the group's agents of path length / route length.
+    pub path_ratio_mean: Option<Real>,
 }
 
 /// One row of the time series: the state at one observation.
@@ -493,7 +585,7 @@ pub fn min_clearance(world: &World, poses: &[Pose], body_reach: Real) -> Option<
 /// Nearest-neighbour search: brute force for small N, a uniform grid
 /// ([`AgentIndex`]) with growing search squares above.
 #[derive(Clone, Debug)]
-struct Neighbours {
+pub(crate) struct Neighbours {
     index: AgentIndex,
     cell: Real,
     near: Vec<u32>,
@@ -503,7 +595,7 @@ struct Neighbours {
 const GRID_ABOVE: usize = 64;
 
 impl Neighbours {
-    fn new(cell: Real) -> Self {
+    pub(crate) fn new(cell: Real) -> Self {
         Self {
             index: AgentIndex::new(cell),
             cell: cell.max(1e-3),
@@ -513,7 +605,7 @@ impl Neighbours {
 
     /// Same result as [`nearest_neighbour_distances`] (exact: an agent within
     /// r of p_i lies in a cell the square of half-side r meets).
-    fn distances(&mut self, poses: &[Pose], out: &mut Vec<Real>) {
+    pub(crate) fn distances(&mut self, poses: &[Pose], out: &mut Vec<Real>) {
         if poses.len() <= GRID_ABOVE {
             return nearest_neighbour_distances(poses, out);
         }
@@ -727,6 +819,8 @@ pub struct ExitTracker {
     inside: Vec<bool>,
     t_prev: Option<Real>,
     counts: ExitCounts,
+    /// Agent-seconds outside while travelling, per group, s.
+    group_outside: Vec<Real>,
 }
 
 /// What an [`ExitTracker`] counted.
@@ -774,8 +868,9 @@ impl ExitTracker {
         self.prev.resize(n, Vec2::ZERO);
         self.inside.resize(n, true);
         let c = &mut self.counts;
+        self.group_outside.resize(groups.len(), 0.0);
         let mut inside = 0;
-        for g in groups {
+        for (gi, g) in groups.iter().enumerate() {
             let travelling_group = !g.method.settled();
             for a in g.agents.clone() {
                 let p = poses[a].p;
@@ -787,6 +882,7 @@ impl ExitTracker {
                     && !on_goal[a]
                 {
                     c.outside_agent_s += dt;
+                    self.group_outside[gi] += dt;
                     if self.inside[a] {
                         let before = self.prev[a];
                         c.exits += 1;
@@ -812,6 +908,11 @@ impl ExitTracker {
     /// The counts so far.
     pub fn counts(&self) -> ExitCounts {
         self.counts
+    }
+    /// Agent-seconds group `g`'s travelling agents spent outside its
+    /// boundary so far, s.
+    pub fn group_outside_s(&self, g: usize) -> Real {
+        self.group_outside.get(g).copied().unwrap_or(0.0)
     }
 }
 
@@ -992,6 +1093,9 @@ pub struct MetricsCollector {
     crossing_missing: u64,
     group_order: Vec<Stat>,
     group_area: Vec<Stat>,
+    tracks: Vec<GroupTrack>,
+    run_accel: QuantileSketch,
+    run_alpha: QuantileSketch,
 }
 
 impl Default for MetricsCollector {
@@ -1037,6 +1141,9 @@ impl MetricsCollector {
             crossing_missing: 0,
             group_order: Vec::new(),
             group_area: Vec::new(),
+            tracks: Vec::new(),
+            run_accel: QuantileSketch::default(),
+            run_alpha: QuantileSketch::default(),
         }
     }
 
@@ -1150,6 +1257,7 @@ impl MetricsCollector {
             self.spacing_all.add(c);
         }
 
+        self.observe_formations(sim);
         self.samples.resize_with(groups.len(), GroupSample::default);
         let inside = self.exits.observe(t, groups, poses, arrived);
         let mut area_ratio = Vec::with_capacity(groups.len());
@@ -1200,6 +1308,95 @@ impl MetricsCollector {
         }
         self.last_row = Some(row);
         self.observations += 1;
+    }
+
+    /// Formation and motion measures of every group at this observation
+    /// (the tracks are set up at the first one: nominal pattern = the
+    /// group's goal layout, reference lengths from its route or the agents'
+    /// start–goal distances).
+    fn observe_formations(&mut self, sim: &Simulation) {
+        let (goals, _) = sim.goals();
+        let poses = sim.poses();
+        let groups = sim.groups();
+        if self.tracks.len() != groups.len() {
+            self.tracks = groups
+                .iter()
+                .map(|g| {
+                    let r = g.agents.clone();
+                    let pattern = &goals[r.clone()];
+                    let rc = self.params.comm_radius_m.unwrap_or_else(|| {
+                        default_comm_radius(pattern, self.params.comm_radius_factor)
+                    });
+                    let route = g.guide.as_ref().map(|guide| guide.stats().route_length);
+                    let lengths = r
+                        .map(|i| route.unwrap_or_else(|| (goals[i] - poses[i].p).length()))
+                        .collect();
+                    GroupTrack::new(pattern, rc.max(1e-6), lengths)
+                })
+                .collect();
+        }
+        for (g, tr) in groups.iter().zip(self.tracks.iter_mut()) {
+            let r = g.agents.clone();
+            let view = GroupView {
+                t: sim.time(),
+                poses: &poses[r.clone()],
+                speeds: &sim.speeds()[r.clone()],
+                omegas: &sim.turn_rates()[r.clone()],
+                on_goal: &sim.arrived()[r.clone()],
+                goals: &goals[r],
+                moving_speed: self.params.moving_speed_mps,
+            };
+            tr.observe(&view, &mut self.run_accel, &mut self.run_alpha);
+        }
+    }
+
+    /// Run-level formation and motion figures from the groups' tracks:
+    /// agent-weighted means of the groups' means, maxima of their maxima,
+    /// pooled counts and quantiles.
+    fn formation_totals(&self) -> FormationTotals {
+        let weighted = |f: &dyn Fn(&GroupTrack) -> Option<Real>| {
+            let (mut s, mut w) = (0.0, 0.0);
+            for t in &self.tracks {
+                if let Some(x) = f(t) {
+                    let n = t.path.len() as Real;
+                    s += x * n;
+                    w += n;
+                }
+            }
+            (w > 0.0).then(|| s / w)
+        };
+        let max = |f: &dyn Fn(&GroupTrack) -> Option<Real>| {
+            self.tracks.iter().filter_map(f).reduce(Real::max)
+        };
+        let (stopped, eligible) = self
+            .tracks
+            .iter()
+            .fold((0, 0), |(s, e), t| (s + t.stopped, e + t.moving_eligible));
+        let (mut path, mut paths) = (0.0, 0usize);
+        for t in &self.tracks {
+            for (p, l) in t.path.iter().zip(&t.reference_length) {
+                if *l > 0.0 {
+                    path += p / l;
+                    paths += 1;
+                }
+            }
+        }
+        FormationTotals {
+            shape_mean: weighted(&|t| t.shape.mean()),
+            shape_max: max(&|t| t.shape.max()),
+            gyration_mean: weighted(&|t| t.gyration.mean()),
+            gyration_ratio: weighted(&|t| {
+                t.gyration
+                    .mean()
+                    .filter(|_| t.gyration_nominal > 0.0)
+                    .map(|g| g / t.gyration_nominal)
+            }),
+            components_mean: weighted(&|t| t.comps.mean()),
+            components_max: max(&|t| t.comps.max()),
+            split_fraction: weighted(&|t| (t.window_s > 0.0).then(|| t.split_s / t.window_s)),
+            stopped_fraction: (eligible > 0).then(|| stopped as Real / eligible as Real),
+            path_ratio: (paths > 0).then(|| path / paths as Real),
+        }
     }
 
     /// Per-agent arrival times so far, s, by agent id (`None`: not on its
@@ -1283,6 +1480,7 @@ impl MetricsCollector {
             .samples
             .iter()
             .any(|s| s.boundary_kind == BoundaryKind::Spline);
+        let ft = self.formation_totals();
         RunMetrics {
             agents: n,
             sim_time_s: sim.time(),
@@ -1339,6 +1537,18 @@ impl MetricsCollector {
             crossing_rear_max_m: self.rear.max(),
             crossing_rear_mean_m: self.rear.mean(),
             crossing_missing: self.crossing_missing,
+            shape_error_mean_m: ft.shape_mean,
+            shape_error_max_m: ft.shape_max,
+            gyration_mean_m: ft.gyration_mean,
+            gyration_ratio_mean: ft.gyration_ratio,
+            components_mean: ft.components_mean,
+            components_max: ft.components_max,
+            split_fraction: ft.split_fraction,
+            stopped_fraction: ft.stopped_fraction,
+            accel_p99_mps2: self.run_accel.quantile(0.99),
+            accel_max_mps2: self.run_accel.quantile(1.0),
+            angular_accel_p99_radps2: self.run_alpha.quantile(0.99),
+            path_ratio_mean: ft.path_ratio,
             step_mean_ms,
             step_p95_ms,
             step_max_ms,
@@ -1378,6 +1588,7 @@ impl MetricsCollector {
                 let n = r.len();
                 let arrived = sim.arrived()[r.clone()].iter().filter(|&&a| a).count();
                 let ts = &times[r];
+                let tr = self.tracks.get(gi);
                 let time_to_goal_s = if n > 0 && ts.iter().all(|t| t.is_some()) {
                     ts.iter().flatten().copied().reduce(Real::max)
                 } else {
@@ -1401,10 +1612,46 @@ impl MetricsCollector {
                     order_mean: self.group_order.get(gi).and_then(Stat::mean),
                     area_ratio_mean: self.group_area.get(gi).and_then(Stat::mean),
                     area_ratio_min: self.group_area.get(gi).and_then(Stat::min),
+                    outside_travelling_agent_s: g
+                        .method
+                        .outside(Vec2::ZERO)
+                        .map(|_| self.exits.group_outside_s(gi)),
+                    shape_error_mean_m: tr.and_then(|t| t.shape.mean()),
+                    shape_error_max_m: tr.and_then(|t| t.shape.max()),
+                    gyration_mean_m: tr.and_then(|t| t.gyration.mean()),
+                    gyration_max_m: tr.and_then(|t| t.gyration.max()),
+                    gyration_nominal_m: tr.map_or(0.0, |t| t.gyration_nominal),
+                    comm_radius_m: tr.map_or(0.0, |t| t.comm_radius),
+                    components_mean: tr.and_then(|t| t.comps.mean()),
+                    components_max: tr.and_then(|t| t.comps.max()),
+                    split_time_s: tr.map_or(0.0, |t| t.split_s),
+                    split_fraction: tr
+                        .filter(|t| t.window_s > 0.0)
+                        .map(|t| t.split_s / t.window_s),
+                    travel_window_s: tr.map_or(0.0, |t| t.window_s),
+                    stopped_fraction: tr
+                        .filter(|t| t.moving_eligible > 0)
+                        .map(|t| t.stopped as Real / t.moving_eligible as Real),
+                    accel_p99_mps2: tr.and_then(|t| t.accel.quantile(0.99)),
+                    angular_accel_p99_radps2: tr.and_then(|t| t.alpha.quantile(0.99)),
+                    path_ratio_mean: tr.and_then(GroupTrack::path_ratio_mean),
                 }
             })
             .collect()
     }
+}
+
+/// Run-level formation and motion figures (see [`RunMetrics`]).
+struct FormationTotals {
+    shape_mean: Option<Real>,
+    shape_max: Option<Real>,
+    gyration_mean: Option<Real>,
+    gyration_ratio: Option<Real>,
+    components_mean: Option<Real>,
+    components_max: Option<Real>,
+    split_fraction: Option<Real>,
+    stopped_fraction: Option<Real>,
+    path_ratio: Option<Real>,
 }
 
 /// Median of ascending-sorted `xs`: the middle value, or the mean of the two

@@ -1,6 +1,14 @@
 //! Robots (ALGORITHM §1): unicycle kinematics integrated exactly over a
-//! step, speed and turn-rate limits, an elliptical body and an elliptical
-//! sensing zone swept by range rays.
+//! step, speed and turn-rate limits, linear and angular acceleration limits
+//! (the commanded v and ω are rate-limited per step, then integrated
+//! exactly), an elliptical body and an elliptical sensing zone swept by
+//! range rays, and seeded range and actuation noise.
+//!
+//! Noise is drawn from counter-based random numbers
+//! ([`crate::rng::gaussian_at`]) keyed by (seed, step, agent, ray or
+//! channel), never from a shared sequential generator, so a run is
+//! bit-identical at any thread count. With every noise σ and the dropout at
+//! 0 (the defaults) nothing is drawn and the run is the noiseless one.
 
 use crate::geometry::{Ellipse, ellipse_radius};
 use crate::math::{Pose, Real, TAU, Vec2, unit, v2};
@@ -23,7 +31,40 @@ pub struct RobotParams {
     pub sense_b: Real,
     /// Number of range rays N_r over the sensing ellipse. Default 32; range 4–1024.
     pub rays: usize,
+    /// Linear acceleration limit a_max, m/s²: the executed forward speed
+    /// changes by at most a_max·Δt per step. 0 means no limit (the paper's
+    /// idealised robot, whose speed may jump from 0 to full in one step).
+    /// Default 0.5; range [0, 100].
+    pub a_max: Real,
+    /// Angular acceleration limit α_max, rad/s²: the executed turn rate
+    /// changes by at most α_max·Δt per step. 0 means no limit.
+    /// Default 10; range [0, 1000].
+    pub alpha_max: Real,
+    /// Range-sensor noise σ_r, m: every ray that returns a hit (a reading
+    /// below its reach) is offset by σ_r·n, n ~ N(0, 1), and clipped to
+    /// [0, reach]. Rays that see nothing return their reach, unchanged.
+    /// Default 0 (noiseless); range [0, 0.05].
+    pub range_sigma: Real,
+    /// Range-sensor dropout: probability that a ray with a hit returns
+    /// nothing (its reach) this step. Default 0; range [0, 1).
+    pub range_dropout: Real,
+    /// Actuation noise on the forward speed σ_v, m/s: added to the command
+    /// before the acceleration limit (a robot told to stop stops exactly).
+    /// Default 0; range [0, 0.1].
+    pub v_sigma: Real,
+    /// Actuation noise on the turn rate σ_ω, rad/s, like `v_sigma`.
+    /// Default 0; range [0, 2].
+    pub omega_sigma: Real,
 }
+
+/// Linear acceleration limit of a small differential-drive robot of the
+/// paper's size (5.5 cm body, ≈ 0.12 m/s top speed; e-puck class), m/s²:
+/// full speed in about 0.23 s, stopping from it within 14 mm.
+pub const WHEELED_A_MAX: Real = 0.5;
+/// Angular acceleration limit of such a robot, rad/s²: the full turn rate
+/// ω_max = 2 rad/s in 0.2 s (wheels 5 cm apart reach it with ±0.25 m/s²
+/// of wheel acceleration, half the linear limit).
+pub const WHEELED_ALPHA_MAX: Real = 10.0;
 
 impl Default for RobotParams {
     fn default() -> Self {
@@ -34,6 +75,12 @@ impl Default for RobotParams {
             sense_a: 0.11,
             sense_b: 0.10,
             rays: 32,
+            a_max: 0.0,
+            alpha_max: 0.0,
+            range_sigma: 0.0,
+            range_dropout: 0.0,
+            v_sigma: 0.0,
+            omega_sigma: 0.0,
         }
     }
 }
@@ -63,6 +110,89 @@ impl RobotParams {
     /// Largest extent of the body from its centre, m.
     pub fn body_reach(&self) -> Real {
         self.body_a.max(self.body_b)
+    }
+    /// These parameters with the small wheeled robot's acceleration limits
+    /// ([`WHEELED_A_MAX`], [`WHEELED_ALPHA_MAX`]).
+    pub fn limited(&self) -> Self {
+        Self {
+            a_max: WHEELED_A_MAX,
+            alpha_max: WHEELED_ALPHA_MAX,
+            ..self.clone()
+        }
+    }
+    /// The paper's idealised robot: these parameters without acceleration
+    /// limits and without noise.
+    pub fn ideal(&self) -> Self {
+        Self {
+            a_max: 0.0,
+            alpha_max: 0.0,
+            range_sigma: 0.0,
+            range_dropout: 0.0,
+            v_sigma: 0.0,
+            omega_sigma: 0.0,
+            ..self.clone()
+        }
+    }
+    /// Whether the range sensors are noisy (σ_r or the dropout above 0).
+    pub fn range_noisy(&self) -> bool {
+        self.range_sigma > 0.0 || self.range_dropout > 0.0
+    }
+    /// Whether actuation is noisy (σ_v or σ_ω above 0).
+    pub fn actuation_noisy(&self) -> bool {
+        self.v_sigma > 0.0 || self.omega_sigma > 0.0
+    }
+    /// The (v, ω) the robot executes over the next step of `dt` s, from the
+    /// last step's executed `prev` and the planner's command `cmd` (m/s,
+    /// rad/s). `noise` are two standard normals (used only when the command
+    /// is not a full stop): the set-point is cmd + (σ_v, σ_ω)·noise, then
+    /// each component moves toward it by at most a_max·Δt and α_max·Δt
+    /// ([`rate_limit`]), then v ≥ 0 (no reversing) and |ω| ≤ ω_max.
+    pub fn actuate(
+        &self,
+        prev: (Real, Real),
+        cmd: (Real, Real),
+        noise: (Real, Real),
+        dt: Real,
+    ) -> (Real, Real) {
+        let stop = cmd.0 == 0.0 && cmd.1 == 0.0;
+        let (tv, tw) = if stop || !self.actuation_noisy() {
+            cmd
+        } else {
+            (
+                cmd.0 + self.v_sigma * noise.0,
+                cmd.1 + self.omega_sigma * noise.1,
+            )
+        };
+        let v = rate_limit(prev.0, tv, self.a_max * dt).max(0.0);
+        let w = rate_limit(prev.1, tw, self.alpha_max * dt).clamp(-self.omega_max, self.omega_max);
+        (v, w)
+    }
+    /// One range reading `d` (m) of a ray of reach `reach` (m) as the noisy
+    /// sensor returns it, from a standard normal `n` and a uniform `u` in
+    /// [0, 1): a ray that sees nothing (d ≥ reach) returns its reach; a hit
+    /// drops out (returns the reach) when u < `range_dropout`, else returns
+    /// clamp(d + σ_r·n, 0, reach).
+    pub fn noisy_range(&self, d: Real, reach: Real, n: Real, u: Real) -> Real {
+        if d >= reach {
+            d
+        } else if u < self.range_dropout {
+            reach
+        } else {
+            (d + self.range_sigma * n).clamp(0.0, reach)
+        }
+    }
+}
+
+/// `target` approached from `prev` by at most `max_step` (its absolute
+/// change per step); `max_step` ≤ 0 means no limit. Exact: the target is
+/// returned bit for bit when it is within reach.
+pub fn rate_limit(prev: Real, target: Real, max_step: Real) -> Real {
+    if max_step <= 0.0 || (target - prev).abs() <= max_step {
+        target
+    } else if target > prev {
+        prev + max_step
+    } else {
+        prev - max_step
     }
 }
 
@@ -185,6 +315,100 @@ mod tests {
         let a = integrate(Pose::new(Vec2::ZERO, 0.1), 0.1, 1e-7, 0.05);
         let b = integrate(Pose::new(Vec2::ZERO, 0.1), 0.1, 1e-5, 0.05);
         assert!((a.p - b.p).length() < 1e-8);
+    }
+
+    #[test]
+    fn rate_limited_commands_change_by_at_most_a_max_dt() {
+        let r = RobotParams::default().limited();
+        let dt = 0.05;
+        let (mut v, mut w) = (0.0, 0.0);
+        // A bang-bang command series: full speed, stop, hard turns.
+        let cmds = [
+            (0.117, 2.0),
+            (0.117, -2.0),
+            (0.0, 0.0),
+            (0.2, 2.0),
+            (0.0, -2.0),
+        ];
+        for k in 0..200 {
+            let c = cmds[k % cmds.len()];
+            let (v1, w1) = r.actuate((v, w), c, (0.0, 0.0), dt);
+            assert!((v1 - v).abs() <= r.a_max * dt * (1.0 + 1e-12), "{k}");
+            assert!((w1 - w).abs() <= r.alpha_max * dt * (1.0 + 1e-12), "{k}");
+            assert!(v1 >= 0.0 && w1.abs() <= r.omega_max);
+            (v, w) = (v1, w1);
+        }
+        // Reachable targets are hit exactly; 0 means no limit.
+        assert_eq!(rate_limit(0.1, 0.11, 0.025), 0.11);
+        assert_eq!(rate_limit(0.0, 0.117, 0.025), 0.025);
+        assert_eq!(rate_limit(0.117, 0.0, 0.025), 0.117 - 0.025);
+        assert_eq!(rate_limit(0.0, 0.117, 0.0), 0.117);
+        let ideal = r.ideal();
+        assert_eq!(
+            ideal.actuate((0.0, 0.0), (0.117, -2.0), (1.0, 1.0), dt),
+            (0.117, -2.0)
+        );
+    }
+
+    #[test]
+    fn limited_speed_ramps_then_integrates_exactly() {
+        // From rest to 0.1 m/s at 0.5 m/s²: 0.025 m/s more per 0.05 s step,
+        // so the speeds are 0.025, 0.05, 0.075, 0.1, 0.1, … and the path is
+        // the sum of v·dt of the executed speeds.
+        let r = RobotParams::default().limited();
+        let (mut v, mut p) = (0.0, Pose::new(Vec2::ZERO, 0.0));
+        let mut seen = Vec::new();
+        for _ in 0..6 {
+            v = r.actuate((v, 0.0), (0.1, 0.0), (0.0, 0.0), 0.05).0;
+            p = integrate(p, v, 0.0, 0.05);
+            seen.push(v);
+        }
+        let want = [0.025, 0.05, 0.075, 0.1, 0.1, 0.1];
+        for (a, b) in seen.iter().zip(want) {
+            assert!((a - b).abs() < 1e-15, "{seen:?}");
+        }
+        let path: Real = want.iter().map(|v| v * 0.05).sum();
+        assert!((p.p.x - path).abs() < 1e-15 && p.p.y == 0.0);
+    }
+
+    #[test]
+    fn actuation_noise_moves_the_set_point_but_not_a_stop() {
+        let r = RobotParams {
+            v_sigma: 0.01,
+            omega_sigma: 0.1,
+            a_max: 0.0,
+            alpha_max: 0.0,
+            ..RobotParams::default()
+        };
+        let (v, w) = r.actuate((0.1, 0.0), (0.1, 0.5), (1.0, -2.0), 0.05);
+        assert!((v - 0.11).abs() < 1e-15 && (w - 0.3).abs() < 1e-15);
+        assert_eq!(
+            r.actuate((0.1, 0.5), (0.0, 0.0), (1.0, -2.0), 0.05),
+            (0.0, 0.0)
+        );
+        // No reversing, |ω| ≤ ω_max whatever the noise.
+        let (v, w) = r.actuate((0.0, 0.0), (0.001, 1.99), (-5.0, 5.0), 0.05);
+        assert_eq!((v, w), (0.0, r.omega_max));
+    }
+
+    #[test]
+    fn noisy_range_clips_and_drops_out() {
+        let r = RobotParams {
+            range_sigma: 0.01,
+            range_dropout: 0.25,
+            ..RobotParams::default()
+        };
+        assert_eq!(
+            r.noisy_range(0.11, 0.11, 3.0, 0.9),
+            0.11,
+            "a free ray stays free"
+        );
+        assert_eq!(r.noisy_range(0.05, 0.11, 3.0, 0.1), 0.11, "dropout");
+        assert!((r.noisy_range(0.05, 0.11, 1.0, 0.5) - 0.06).abs() < 1e-15);
+        assert_eq!(r.noisy_range(0.005, 0.11, -1.0, 0.5), 0.0);
+        assert_eq!(r.noisy_range(0.105, 0.11, 1.0, 0.5), 0.11);
+        let quiet = RobotParams::default();
+        assert_eq!(quiet.noisy_range(0.05, 0.11, 3.0, 0.0), 0.05);
     }
 
     #[test]

@@ -809,6 +809,18 @@ fn validate_group(
             "make sense_a > body_a and sense_b > body_b",
         );
     }
+    c.range("robot.a_max", r.a_max, 0.0, 100.0, true);
+    c.range("robot.alpha_max", r.alpha_max, 0.0, 1000.0, true);
+    c.range("robot.range_sigma", r.range_sigma, 0.0, 0.05, true);
+    if c.range("robot.range_dropout", r.range_dropout, 0.0, 1.0, true) && r.range_dropout >= 1.0 {
+        c.push(
+            "robot.range_dropout",
+            "a dropout of 1 means the range sensors never see anything",
+            "valid range is [0, 1); use a probability such as 0.05",
+        );
+    }
+    c.range("robot.v_sigma", r.v_sigma, 0.0, 0.1, true);
+    c.range("robot.omega_sigma", r.omega_sigma, 0.0, 2.0, true);
     if !(4..=1024).contains(&r.rays) {
         c.push(
             "robot.rays",
@@ -1545,6 +1557,7 @@ impl Scenario {
         let cfg = SimConfig {
             dt: self.dt,
             time_limit: self.time_limit,
+            noise_seed: self.seed,
             ..SimConfig::default()
         };
         Simulation::new(SimSetup {

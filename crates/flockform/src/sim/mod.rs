@@ -15,6 +15,7 @@ use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
 use crate::methods::{GroupContext, GroupMethod};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
+use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
 use crate::world::World;
 use rayon::prelude::*;
@@ -28,6 +29,36 @@ pub use sense::{AgentIndex, Bodies, SenseScratch, inverse_rotation, sense_agent}
 /// Agents per phase-one work unit (each has its own scratch).
 const CHUNK: usize = 64;
 
+/// Key offset of the actuation-noise draws (range noise uses the seed as is).
+const ACTUATION_STREAM: u64 = 0xAC7_0A7E_u64 << 32;
+
+/// Applies `robot`'s range noise to one agent's readings: each ray's solid
+/// distance (walls and robots) through [`RobotParams::noisy_range`], keyed
+/// by (seed, step, agent, ray); the reading with the virtual boundary stays
+/// the boundary's where that was nearer (the boundary is computed from the
+/// formation, not sensed).
+fn add_range_noise(
+    robot: &RobotParams,
+    fan: &RayFan,
+    key: (u64, u64, u64),
+    dist: &mut [Real],
+    solid: &mut [Real],
+) {
+    let (seed, step, agent) = key;
+    for (k, (d, so)) in dist.iter_mut().zip(solid.iter_mut()).enumerate() {
+        let reach = fan.reach[k];
+        if *so >= reach {
+            continue;
+        }
+        let key = [seed, step, agent, k as u64];
+        let n = gaussian_at(&key);
+        let u = unit_at(&[seed, step, agent, k as u64, 2]);
+        let noisy = robot.noisy_range(*so, reach, n, u);
+        *d = if *d < *so { d.min(noisy) } else { noisy };
+        *so = noisy;
+    }
+}
+
 /// Fixed settings of a run.
 #[derive(Clone, Debug, PartialEq)]
 pub struct SimConfig {
@@ -38,6 +69,9 @@ pub struct SimConfig {
     /// Agents at or above this count plan in parallel (rayon); results are
     /// bit-identical either way. Default 64.
     pub parallel_threshold: usize,
+    /// Seed of the robots' range and actuation noise (the scenario's seed;
+    /// unused when no group's robot is noisy). Default 0.
+    pub noise_seed: u64,
 }
 
 impl Default for SimConfig {
@@ -46,6 +80,7 @@ impl Default for SimConfig {
             dt: 0.05,
             time_limit: 600.0,
             parallel_threshold: 64,
+            noise_seed: 0,
         }
     }
 }
@@ -324,6 +359,7 @@ impl Simulation {
             &self.guidance,
             &self.fans,
         );
+        let (seed, step) = (self.cfg.noise_seed, self.step);
         let plan_one =
             |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut SenseScratch| {
                 let gi = group_of[i] as usize;
@@ -331,6 +367,10 @@ impl Simulation {
                 let fan = &fans[gi];
                 let shaping = g.method.shaping();
                 sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
+                if g.robot.range_noisy() && !s.all_free {
+                    let key = (seed, step, i as u64);
+                    add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+                }
                 let rays = Rays {
                     fan,
                     dirs: &s.dirs,
@@ -381,13 +421,26 @@ impl Simulation {
                 plan_one(i, c, m, s);
             }
         }
-        // Phase 2: commit in id order.
+        // Phase 2: commit in id order: the robot executes the command
+        // through its acceleration limits and actuation noise, and the
+        // executed (v, ω) is integrated exactly.
         for i in 0..n {
             let c = self.commands[i];
-            self.poses[i] = integrate(self.poses[i], c.v, c.omega, dt);
+            let robot = &self.robots[self.group_of[i] as usize];
+            let noise = if robot.actuation_noisy() {
+                let s = self.cfg.noise_seed ^ ACTUATION_STREAM;
+                (
+                    gaussian_at(&[s, self.step, i as u64, 0]),
+                    gaussian_at(&[s, self.step, i as u64, 1]),
+                )
+            } else {
+                (0.0, 0.0)
+            };
+            let (v, w) = robot.actuate((self.speed[i], self.omega[i]), (c.v, c.omega), noise, dt);
+            self.poses[i] = integrate(self.poses[i], v, w, dt);
             self.rot[i] = inverse_rotation(self.poses[i].theta);
-            self.speed[i] = c.v;
-            self.omega[i] = c.omega;
+            self.speed[i] = v;
+            self.omega[i] = w;
         }
         self.t = (self.step + 1) as Real * dt;
         self.step += 1;
