@@ -63,6 +63,8 @@ pub struct Settings {
     pub guidance: Option<GuidanceMode>,
     /// Speeds of every method.
     pub speeds: Speeds,
+    /// Robot preset for every run (`None`: the scenario's robots).
+    pub robot: Option<flockform::robot::RobotPreset>,
 }
 
 /// A seed whose scene was refused: the parameters used and why.
@@ -161,6 +163,7 @@ pub fn compare(
                 let sc = sc.with(&Overrides {
                     seed: Some(seed),
                     guidance,
+                    robot: settings.robot,
                     ..Overrides::default()
                 });
                 let speeds = pair_of(settings.speeds, &sc, &methods[0]);

@@ -26,6 +26,7 @@ mod output;
 use anyhow::Context;
 use clap::{Parser, Subcommand};
 use flockform::guidance::GuidanceMode;
+use flockform::robot::RobotPreset;
 use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -65,6 +66,12 @@ enum Command {
         /// mode, heading for the goal's bearing); overrides `[guidance] mode`.
         #[arg(long, value_name = "MODE", value_parser = parse_guidance)]
         guidance: Option<GuidanceMode>,
+        /// Robot acceleration limits and noise for every group: `ideal` (the
+        /// paper's robot: none), `wheeled` (a_max 0.5 m/s², α_max 20 rad/s²)
+        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 mm/s,
+        /// σ_ω 0.1 rad/s); overrides the scenario's `[robot]` fields.
+        #[arg(long, value_name = "PRESET", value_parser = parse_robot)]
+        robot: Option<RobotPreset>,
         /// Perturb the scene: move every obstacle vertex by up to S m (and a
         /// generator's widths by up to ±S m), drawn from the seed; S in [0, 0.5].
         /// A perturbed scene that is not valid is bad input (exit 2).
@@ -142,6 +149,12 @@ enum Command {
         /// Route guidance for every run: `route` or `none` (default: the scenario's).
         #[arg(long, value_name = "MODE", value_parser = parse_guidance)]
         guidance: Option<GuidanceMode>,
+        /// Robot acceleration limits and noise for every group: `ideal` (the
+        /// paper's robot: none), `wheeled` (a_max 0.5 m/s², α_max 20 rad/s²)
+        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 mm/s,
+        /// σ_ω 0.1 rad/s); overrides the scenario's `[robot]` fields.
+        #[arg(long, value_name = "PRESET", value_parser = parse_robot)]
+        robot: Option<RobotPreset>,
         /// Draw every generator parameter uniformly within its documented range
         /// from each seed (a generator only). Draws the generator refuses are
         /// recorded as refused in runs.csv/json and counted in table.md.
@@ -288,6 +301,11 @@ fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
 }
 
 /// Parses `NAME=VALUE`.
+fn parse_robot(s: &str) -> Result<RobotPreset, String> {
+    RobotPreset::named(s)
+        .ok_or_else(|| format!("`{s}` is not a robot preset: use `ideal`, `wheeled` or `noisy`"))
+}
+
 fn parse_guidance(s: &str) -> Result<GuidanceMode, String> {
     match s {
         "route" => Ok(GuidanceMode::Route),
@@ -342,6 +360,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             seed,
             agents,
             guidance,
+            robot,
             perturb,
             out,
             threads,
@@ -361,6 +380,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     agents,
                     guidance,
                     speeds: None,
+                    robot,
                 },
                 perturb,
             )?;
@@ -410,6 +430,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             first_seed,
             params,
             guidance,
+            robot,
             randomize,
             perturb,
             speeds,
@@ -426,7 +447,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 randomize,
                 perturb,
             };
-            let settings = compare::Settings { guidance, speeds };
+            let settings = compare::Settings {
+                guidance,
+                speeds,
+                robot,
+            };
             compare::compare(
                 &scenario, &scenes, &methods, seeds, first_seed, &settings, &out,
             )
@@ -452,6 +477,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         agents,
                         guidance: None,
                         speeds: None,
+                        robot: None,
                     },
                     None,
                 )?),

@@ -87,6 +87,16 @@ fn malformed_scenarios_exit_2_with_place_and_hint() {
             "`world.min`: has 3 numbers",
             Some(8),
         ),
+        (
+            "robot-bad-noise.toml",
+            "`robot.a_max`: -0.5 is out of range",
+            Some(17),
+        ),
+        (
+            "robot-bad-noise.toml",
+            "`robot.range_dropout`: a dropout of 1 means",
+            Some(18),
+        ),
     ];
     assert!(cases.len() >= 10);
     for (file, needle, line) in cases {
@@ -168,6 +178,10 @@ fn bad_command_line_input_exits_2() {
             "1–1024",
         ),
         (&["run", "corridor", "--gif-width", "8192"], "16–4096"),
+        (
+            &["compare", "corridor", "--robot", "hovercraft"],
+            "use `ideal`, `wheeled` or `noisy`",
+        ),
         (
             &["render", "out/none", "--times", many.as_str()],
             "at most 48",

@@ -270,3 +270,53 @@ fn corridor_frf_metrics_match_the_simulation() {
     assert!(m.entrapped_at_end <= m.agents - m.arrived_at_end);
     eprintln!("{}", serde_json::to_string_pretty(&m).unwrap());
 }
+
+/// Formation and motion measures come from poses and the nominal pattern
+/// only: defined for a method with a boundary and one without, the run's
+/// figures are the one group's, and only the boundary method has time
+/// outside a boundary.
+#[test]
+fn formation_metrics_are_defined_for_any_method_and_match_the_group() {
+    for method in ["mdrrf-ls", "frf"] {
+        let (sim, m, _) = run("corridor", method, MetricsParams::default());
+        let g = &m.groups[0];
+        assert_eq!(m.groups.len(), 1);
+        // Agent-weighted means over one group: the group's, to rounding.
+        let close = |a: Option<f64>, b: Option<f64>| {
+            let (a, b) = (a.unwrap(), b.unwrap());
+            assert!((a - b).abs() <= 1e-12 * b.abs(), "{method}: {a} vs {b}");
+        };
+        close(m.shape_error_mean_m, g.shape_error_mean_m);
+        assert_eq!(m.shape_error_max_m, g.shape_error_max_m, "{method}");
+        close(m.gyration_mean_m, g.gyration_mean_m);
+        close(m.components_mean, g.components_mean);
+        assert_eq!(m.stopped_fraction, g.stopped_fraction, "{method}");
+        assert_eq!(m.accel_p99_mps2, g.accel_p99_mps2, "{method}");
+        assert_eq!(m.path_ratio_mean, g.path_ratio_mean, "{method}");
+        let (mean, max) = (m.shape_error_mean_m.unwrap(), m.shape_error_max_m.unwrap());
+        assert!(0.0 < mean && mean <= max, "{method}: {mean} {max}");
+        let rg = g.gyration_mean_m.unwrap();
+        assert!(rg > 0.0 && g.gyration_nominal_m > 0.0);
+        assert!(
+            (m.gyration_ratio_mean.unwrap() - rg / g.gyration_nominal_m).abs() < 1e-9,
+            "{method}"
+        );
+        let comps = g.components_mean.unwrap();
+        assert!((1.0..=15.0).contains(&comps), "{method}: {comps}");
+        assert!(g.comm_radius_m > 0.0);
+        let split = g.split_fraction.unwrap();
+        assert!((0.0..=1.0).contains(&split));
+        assert!((g.split_time_s - split * g.travel_window_s).abs() < 1e-9);
+        assert!(g.travel_window_s > 0.0 && g.travel_window_s <= sim.time() + 1e-9);
+        assert!(m.path_ratio_mean.unwrap() > 0.5, "{method}");
+        let stopped = m.stopped_fraction.unwrap();
+        assert!((0.0..1.0).contains(&stopped), "{method}: {stopped}");
+        match method {
+            "frf" => assert_eq!(g.outside_travelling_agent_s, None),
+            _ => assert_eq!(
+                g.outside_travelling_agent_s,
+                Some(m.outside_travelling_agent_s)
+            ),
+        }
+    }
+}

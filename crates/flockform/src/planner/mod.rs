@@ -63,6 +63,12 @@ pub struct PlannerParams {
     /// so a saturated turn cannot chatter across ±π. Default true (our
     /// addition; measured in docs/RESULTS.md).
     pub turn_hysteresis: bool,
+    /// With a robot acceleration limit (`robot.a_max` > 0), keep to the
+    /// speed from which the robot can brake to rest within the swept
+    /// rule's free advance ([`braking_speed`]). Default true (measured in
+    /// docs/RESULTS.md: with `false` and a_max = 0.5 m/s², MDRRF-LS in the
+    /// U-gap has agent–agent collisions).
+    pub brake_for_accel: bool,
 }
 
 /// How the planner keeps an agent off what it senses.
@@ -99,6 +105,7 @@ impl Default for PlannerParams {
             swept_margin: 0.0,
             swept_solid_only: true,
             turn_hysteresis: true,
+            brake_for_accel: true,
         }
     }
 }
@@ -343,6 +350,13 @@ pub fn plan_rays(
         (v_a.min(p.k_v * ref_dist + ref_speed)).max(0.0) * e.cos().max(0.0) * (1.0 - p.c_i * intr)
     };
     let v = v.min(advance.max(0.0) / dt);
+    // A robot with an acceleration limit cannot stop within one step: keep
+    // to the speed from which it can brake to rest within the free advance.
+    let v = if p.brake_for_accel && robot.a_max > 0.0 && advance.is_finite() {
+        v.min(braking_speed(advance.max(0.0), robot.a_max, dt))
+    } else {
+        v
+    };
     Command {
         v,
         omega,
@@ -350,10 +364,36 @@ pub fn plan_rays(
     }
 }
 
+/// The highest speed (m/s) from which a robot decelerating at `a_max`
+/// (m/s², > 0), its speed changing once per step of `dt` s, comes to rest
+/// within `distance` (m): braking from v covers about v·Δt/2 + v²/(2a), so
+/// v = a·(√(Δt²/4 + 2·distance/a) − Δt/2).
+pub fn braking_speed(distance: Real, a_max: Real, dt: Real) -> Real {
+    a_max * ((0.25 * dt * dt + 2.0 * distance / a_max).sqrt() - 0.5 * dt)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::{PI, v2};
+
+    #[test]
+    fn braking_speed_stops_within_the_distance() {
+        // Brake step by step from braking_speed(d): the distance covered
+        // (v·Δt per step, v falling by a·Δt) stays within d + one step's
+        // worth of rounding of the continuous bound.
+        for (d, a, dt) in [(0.02, 0.5, 0.05), (0.005, 1.0, 0.05), (0.3, 0.2, 0.1)] {
+            let mut v = braking_speed(d, a, dt);
+            let mut run = 0.0;
+            while v > 0.0 {
+                run += v * dt;
+                v = (v - a * dt).max(0.0);
+            }
+            assert!(run <= d * 1.0 + a * dt * dt, "{d} {a} {dt}: {run}");
+            assert!(run >= 0.5 * d, "{d} {a} {dt}: {run}");
+        }
+        assert_eq!(braking_speed(0.0, 0.5, 0.05), 0.0);
+    }
 
     fn free(robot: &RobotParams) -> Vec<Real> {
         (0..robot.rays)

@@ -34,11 +34,11 @@ pub struct RobotParams {
     /// Linear acceleration limit a_max, m/s²: the executed forward speed
     /// changes by at most a_max·Δt per step. 0 means no limit (the paper's
     /// idealised robot, whose speed may jump from 0 to full in one step).
-    /// Default 0.5; range [0, 100].
+    /// Default 0; range [0, 100].
     pub a_max: Real,
     /// Angular acceleration limit α_max, rad/s²: the executed turn rate
     /// changes by at most α_max·Δt per step. 0 means no limit.
-    /// Default 10; range [0, 1000].
+    /// Default 0; range [0, 1000].
     pub alpha_max: Real,
     /// Range-sensor noise σ_r, m: every ray that returns a hit (a reading
     /// below its reach) is offset by σ_r·n, n ~ N(0, 1), and clipped to
@@ -61,10 +61,64 @@ pub struct RobotParams {
 /// paper's size (5.5 cm body, ≈ 0.12 m/s top speed; e-puck class), m/s²:
 /// full speed in about 0.23 s, stopping from it within 14 mm.
 pub const WHEELED_A_MAX: Real = 0.5;
-/// Angular acceleration limit of such a robot, rad/s²: the full turn rate
-/// ω_max = 2 rad/s in 0.2 s (wheels 5 cm apart reach it with ±0.25 m/s²
-/// of wheel acceleration, half the linear limit).
-pub const WHEELED_ALPHA_MAX: Real = 10.0;
+/// Angular acceleration limit of such a robot, rad/s²: the same wheel
+/// acceleration (0.5 m/s², the wheels turning opposite ways) on wheels
+/// L = 5 cm apart gives α = 2·a/L = 20 rad/s², the full turn rate
+/// ω_max = 2 rad/s in 0.1 s.
+pub const WHEELED_ALPHA_MAX: Real = 20.0;
+
+/// Named robot settings for every group of a scenario (`--robot` on the
+/// command line): each keeps the body, sensing and ω_max and sets the
+/// acceleration limits and noise.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RobotPreset {
+    /// The paper's idealised robot: no acceleration limit, no noise.
+    Ideal,
+    /// A small wheeled robot: [`WHEELED_A_MAX`], [`WHEELED_ALPHA_MAX`], no noise.
+    Wheeled,
+    /// `Wheeled` with the noisy preset's sensing and actuation:
+    /// [`NOISY_RANGE_SIGMA`], [`NOISY_RANGE_DROPOUT`], [`NOISY_V_SIGMA`],
+    /// [`NOISY_OMEGA_SIGMA`].
+    Noisy,
+}
+
+/// Range noise of the noisy preset, m: 5 mm, the spread of a small
+/// time-of-flight or IR ranger at the 10 cm of the sensing zone.
+pub const NOISY_RANGE_SIGMA: Real = 0.005;
+/// Range dropout of the noisy preset: 5 % of hits missed.
+pub const NOISY_RANGE_DROPOUT: Real = 0.05;
+/// Forward-speed actuation noise of the noisy preset, m/s (≈ 4 % of the
+/// 0.117 m/s agent speed: wheel slip and motor spread).
+pub const NOISY_V_SIGMA: Real = 0.005;
+/// Turn-rate actuation noise of the noisy preset, rad/s (5 % of ω_max).
+pub const NOISY_OMEGA_SIGMA: Real = 0.1;
+
+impl RobotPreset {
+    /// Every preset with its name.
+    pub const ALL: [(&'static str, RobotPreset); 3] = [
+        ("ideal", RobotPreset::Ideal),
+        ("wheeled", RobotPreset::Wheeled),
+        ("noisy", RobotPreset::Noisy),
+    ];
+    /// The preset called `name`.
+    pub fn named(name: &str) -> Option<Self> {
+        Self::ALL.iter().find(|p| p.0 == name).map(|p| p.1)
+    }
+    /// `r` with this preset's limits and noise.
+    pub fn apply(self, r: &RobotParams) -> RobotParams {
+        match self {
+            Self::Ideal => r.ideal(),
+            Self::Wheeled => r.ideal().limited(),
+            Self::Noisy => RobotParams {
+                range_sigma: NOISY_RANGE_SIGMA,
+                range_dropout: NOISY_RANGE_DROPOUT,
+                v_sigma: NOISY_V_SIGMA,
+                omega_sigma: NOISY_OMEGA_SIGMA,
+                ..r.ideal().limited()
+            },
+        }
+    }
+}
 
 impl Default for RobotParams {
     fn default() -> Self {

@@ -1358,6 +1358,9 @@ pub struct Overrides {
     /// Formation and agent speeds (v_f, v_a), m/s, replacing the method's
     /// (e.g. `compare --speeds matched`). Applied after `method`.
     pub speeds: Option<(f64, f64)>,
+    /// Robot acceleration limits and noise for every group
+    /// ([`RobotPreset::apply`](crate::robot::RobotPreset::apply)).
+    pub robot: Option<crate::robot::RobotPreset>,
 }
 
 impl Scenario {
@@ -1389,7 +1392,13 @@ impl Scenario {
         if let Some(g) = o.guidance {
             self.guidance.mode = g;
         }
+        if let Some(r) = o.robot {
+            self.robot = r.apply(&self.robot);
+        }
         for g in &mut self.groups {
+            if let (Some(r), Some(gr)) = (o.robot, &mut g.robot) {
+                *gr = r.apply(gr);
+            }
             if let Some(m) = &mut g.method {
                 method(m);
             }
