@@ -68,7 +68,7 @@ enum Command {
         guidance: Option<GuidanceMode>,
         /// Robot acceleration limits and noise for every group: `ideal` (the
         /// paper's robot: none), `wheeled` (a_max 0.5 m/s², α_max 20 rad/s²)
-        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 mm/s,
+        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 % of v,
         /// σ_ω 0.1 rad/s); overrides the scenario's `[robot]` fields.
         #[arg(long, value_name = "PRESET", value_parser = parse_robot)]
         robot: Option<RobotPreset>,
@@ -151,7 +151,7 @@ enum Command {
         guidance: Option<GuidanceMode>,
         /// Robot acceleration limits and noise for every group: `ideal` (the
         /// paper's robot: none), `wheeled` (a_max 0.5 m/s², α_max 20 rad/s²)
-        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 mm/s,
+        /// or `noisy` (wheeled, plus range σ 5 mm, 5 % dropout, σ_v 5 % of v,
         /// σ_ω 0.1 rad/s); overrides the scenario's `[robot]` fields.
         #[arg(long, value_name = "PRESET", value_parser = parse_robot)]
         robot: Option<RobotPreset>,

@@ -137,7 +137,7 @@ fn noise_follows_the_seed() {
         if part == "range" {
             sc.robot.range_sigma = 0.005;
         } else {
-            sc.robot.v_sigma = 0.005;
+            sc.robot.v_sigma_rel = 0.05;
         }
         assert!(scenario::validate(&sc).is_empty());
         assert_ne!(hash_after(&sc, steps, usize::MAX), wheeled1, "{part}");

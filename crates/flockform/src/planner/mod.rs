@@ -63,12 +63,15 @@ pub struct PlannerParams {
     /// so a saturated turn cannot chatter across ±π. Default true (our
     /// addition; measured in docs/RESULTS.md).
     pub turn_hysteresis: bool,
-    /// With a robot acceleration limit (`robot.a_max` > 0), keep to the
-    /// speed from which the robot can brake to rest within the swept
-    /// rule's free advance ([`braking_speed`]). Default true (measured in
-    /// docs/RESULTS.md: with `false` and a_max = 0.5 m/s², MDRRF-LS in the
-    /// U-gap has agent–agent collisions).
-    pub brake_for_accel: bool,
+    /// Plan for the robot's limits and noise in the swept rule: with an
+    /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
+    /// the robot can brake to rest within the free advance
+    /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
+    /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
+    /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
+    /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent
+    /// collisions).
+    pub robot_aware: bool,
 }
 
 /// How the planner keeps an agent off what it senses.
@@ -105,7 +108,7 @@ impl Default for PlannerParams {
             swept_margin: 0.0,
             swept_solid_only: true,
             turn_hysteresis: true,
-            brake_for_accel: true,
+            robot_aware: true,
         }
     }
 }
@@ -277,6 +280,12 @@ pub fn plan_rays(
                         Some(s) if p.swept_solid_only => s[k],
                         _ => d,
                     };
+                    // A noisy ranger may read long: trust 3σ_r less.
+                    let d = if p.robot_aware && robot.range_sigma > 0.0 && d < r {
+                        (d - 3.0 * robot.range_sigma).max(0.0)
+                    } else {
+                        d
+                    };
                     // The hit point at (d cos β, d sin β) in the body frame
                     // meets the disc swept along +x once it has advanced
                     // d cos β − √(R'² − (d sin β)²), R' = R + keep.
@@ -349,14 +358,18 @@ pub fn plan_rays(
     } else {
         (v_a.min(p.k_v * ref_dist + ref_speed)).max(0.0) * e.cos().max(0.0) * (1.0 - p.c_i * intr)
     };
-    let v = v.min(advance.max(0.0) / dt);
-    // A robot with an acceleration limit cannot stop within one step: keep
-    // to the speed from which it can brake to rest within the free advance.
-    let v = if p.brake_for_accel && robot.a_max > 0.0 && advance.is_finite() {
-        v.min(braking_speed(advance.max(0.0), robot.a_max, dt))
-    } else {
-        v
-    };
+    // The swept rule's cap. A robot with an acceleration limit cannot stop
+    // within one step: keep to the speed from which it can brake to rest
+    // within the free advance. A robot whose speed errs by σ_v (relative)
+    // may run up to 3σ_v faster than told: keep that much below the cap.
+    let mut cap = advance.max(0.0) / dt;
+    if p.robot_aware && robot.a_max > 0.0 && advance.is_finite() {
+        cap = cap.min(braking_speed(advance.max(0.0), robot.a_max, dt));
+    }
+    if p.robot_aware && advance.is_finite() {
+        cap /= 1.0 + 3.0 * robot.v_sigma_rel;
+    }
+    let v = v.min(cap);
     Command {
         v,
         omega,

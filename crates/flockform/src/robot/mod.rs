@@ -48,12 +48,16 @@ pub struct RobotParams {
     /// Range-sensor dropout: probability that a ray with a hit returns
     /// nothing (its reach) this step. Default 0; range [0, 1).
     pub range_dropout: Real,
-    /// Actuation noise on the forward speed σ_v, m/s: added to the command
-    /// before the acceleration limit (a robot told to stop stops exactly).
-    /// Default 0; range [0, 0.1].
-    pub v_sigma: Real,
-    /// Actuation noise on the turn rate σ_ω, rad/s, like `v_sigma`.
-    /// Default 0; range [0, 2].
+    /// Actuation noise on the forward speed, relative (σ_v as a fraction of
+    /// the commanded speed): the set-point is v·(1 + σ_v·n), before the
+    /// acceleration limit. Relative, as wheel-speed errors are, so a robot
+    /// told to creep or stop is not pushed past what its safety rule allows
+    /// (an additive 5 mm/s caused agent–agent collisions, docs/RESULTS.md).
+    /// Default 0; range [0, 0.5].
+    pub v_sigma_rel: Real,
+    /// Actuation noise on the turn rate σ_ω, rad/s: added to the command
+    /// before the acceleration limit (not to a full stop, v = ω = 0, which
+    /// the robot executes exactly). Default 0; range [0, 2].
     pub omega_sigma: Real,
 }
 
@@ -77,7 +81,7 @@ pub enum RobotPreset {
     /// A small wheeled robot: [`WHEELED_A_MAX`], [`WHEELED_ALPHA_MAX`], no noise.
     Wheeled,
     /// `Wheeled` with the noisy preset's sensing and actuation:
-    /// [`NOISY_RANGE_SIGMA`], [`NOISY_RANGE_DROPOUT`], [`NOISY_V_SIGMA`],
+    /// [`NOISY_RANGE_SIGMA`], [`NOISY_RANGE_DROPOUT`], [`NOISY_V_SIGMA_REL`],
     /// [`NOISY_OMEGA_SIGMA`].
     Noisy,
 }
@@ -87,9 +91,9 @@ pub enum RobotPreset {
 pub const NOISY_RANGE_SIGMA: Real = 0.005;
 /// Range dropout of the noisy preset: 5 % of hits missed.
 pub const NOISY_RANGE_DROPOUT: Real = 0.05;
-/// Forward-speed actuation noise of the noisy preset, m/s (≈ 4 % of the
-/// 0.117 m/s agent speed: wheel slip and motor spread).
-pub const NOISY_V_SIGMA: Real = 0.005;
+/// Forward-speed actuation noise of the noisy preset, relative: 5 % of
+/// the commanded speed (wheel slip and motor spread).
+pub const NOISY_V_SIGMA_REL: Real = 0.05;
 /// Turn-rate actuation noise of the noisy preset, rad/s (5 % of ω_max).
 pub const NOISY_OMEGA_SIGMA: Real = 0.1;
 
@@ -112,7 +116,7 @@ impl RobotPreset {
             Self::Noisy => RobotParams {
                 range_sigma: NOISY_RANGE_SIGMA,
                 range_dropout: NOISY_RANGE_DROPOUT,
-                v_sigma: NOISY_V_SIGMA,
+                v_sigma_rel: NOISY_V_SIGMA_REL,
                 omega_sigma: NOISY_OMEGA_SIGMA,
                 ..r.ideal().limited()
             },
@@ -133,7 +137,7 @@ impl Default for RobotParams {
             alpha_max: 0.0,
             range_sigma: 0.0,
             range_dropout: 0.0,
-            v_sigma: 0.0,
+            v_sigma_rel: 0.0,
             omega_sigma: 0.0,
         }
     }
@@ -182,7 +186,7 @@ impl RobotParams {
             alpha_max: 0.0,
             range_sigma: 0.0,
             range_dropout: 0.0,
-            v_sigma: 0.0,
+            v_sigma_rel: 0.0,
             omega_sigma: 0.0,
             ..self.clone()
         }
@@ -193,12 +197,12 @@ impl RobotParams {
     }
     /// Whether actuation is noisy (σ_v or σ_ω above 0).
     pub fn actuation_noisy(&self) -> bool {
-        self.v_sigma > 0.0 || self.omega_sigma > 0.0
+        self.v_sigma_rel > 0.0 || self.omega_sigma > 0.0
     }
     /// The (v, ω) the robot executes over the next step of `dt` s, from the
     /// last step's executed `prev` and the planner's command `cmd` (m/s,
     /// rad/s). `noise` are two standard normals (used only when the command
-    /// is not a full stop): the set-point is cmd + (σ_v, σ_ω)·noise, then
+    /// is not a full stop): the set-point is (v·(1 + σ_v·n₀), ω + σ_ω·n₁), then
     /// each component moves toward it by at most a_max·Δt and α_max·Δt
     /// ([`rate_limit`]), then v ≥ 0 (no reversing) and |ω| ≤ ω_max.
     pub fn actuate(
@@ -213,7 +217,7 @@ impl RobotParams {
             cmd
         } else {
             (
-                cmd.0 + self.v_sigma * noise.0,
+                cmd.0 * (1.0 + self.v_sigma_rel * noise.0),
                 cmd.1 + self.omega_sigma * noise.1,
             )
         };
@@ -428,7 +432,7 @@ mod tests {
     #[test]
     fn actuation_noise_moves_the_set_point_but_not_a_stop() {
         let r = RobotParams {
-            v_sigma: 0.01,
+            v_sigma_rel: 0.1,
             omega_sigma: 0.1,
             a_max: 0.0,
             alpha_max: 0.0,
@@ -436,12 +440,15 @@ mod tests {
         };
         let (v, w) = r.actuate((0.1, 0.0), (0.1, 0.5), (1.0, -2.0), 0.05);
         assert!((v - 0.11).abs() < 1e-15 && (w - 0.3).abs() < 1e-15);
+        // Relative on v: a creeping robot's speed error is as small.
+        let (v, _) = r.actuate((0.001, 0.0), (0.001, 0.5), (1.0, 0.0), 0.05);
+        assert!((v - 0.0011).abs() < 1e-15, "{v}");
         assert_eq!(
             r.actuate((0.1, 0.5), (0.0, 0.0), (1.0, -2.0), 0.05),
             (0.0, 0.0)
         );
         // No reversing, |ω| ≤ ω_max whatever the noise.
-        let (v, w) = r.actuate((0.0, 0.0), (0.001, 1.99), (-5.0, 5.0), 0.05);
+        let (v, w) = r.actuate((0.0, 0.0), (0.001, 1.99), (-15.0, 5.0), 0.05);
         assert_eq!((v, w), (0.0, r.omega_max));
     }
 

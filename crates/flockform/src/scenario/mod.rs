@@ -819,7 +819,7 @@ fn validate_group(
             "valid range is [0, 1); use a probability such as 0.05",
         );
     }
-    c.range("robot.v_sigma", r.v_sigma, 0.0, 0.1, true);
+    c.range("robot.v_sigma_rel", r.v_sigma_rel, 0.0, 0.5, true);
     c.range("robot.omega_sigma", r.omega_sigma, 0.0, 2.0, true);
     if !(4..=1024).contains(&r.rays) {
         c.push(
