@@ -53,6 +53,7 @@ fn fixture_sim(fx: &Value) -> Simulation {
             dt: f("dt"),
             time_limit: 1e9,
             stall_time: 1e9,
+            noise_seed: 0,
             parallel_threshold: 64,
         },
         groups: vec![Group {

@@ -63,6 +63,15 @@ pub struct PlannerParams {
     /// so a saturated turn cannot chatter across ±π. Default true (our
     /// addition; measured in docs/RESULTS.md).
     pub turn_hysteresis: bool,
+    /// Plan for the robot's limits and noise in the swept rule: with an
+    /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
+    /// the robot can brake to rest within the free advance
+    /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
+    /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
+    /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
+    /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent
+    /// collisions).
+    pub robot_aware: bool,
 }
 
 /// How the planner keeps an agent off what it senses.
@@ -99,6 +108,7 @@ impl Default for PlannerParams {
             swept_margin: 0.0,
             swept_solid_only: true,
             turn_hysteresis: true,
+            robot_aware: true,
         }
     }
 }
@@ -273,6 +283,12 @@ pub fn plan_rays(
                         Some(s) if p.swept_solid_only => s[k],
                         _ => d,
                     };
+                    // A noisy ranger may read long: trust 3σ_r less.
+                    let d = if p.robot_aware && robot.range_sigma > 0.0 && d < r {
+                        (d - 3.0 * robot.range_sigma).max(0.0)
+                    } else {
+                        d
+                    };
                     // The hit point at (d cos β, d sin β) in the body frame
                     // meets the disc swept along +x once it has advanced
                     // d cos β − √(R'² − (d sin β)²), R' = R + keep.
@@ -345,7 +361,18 @@ pub fn plan_rays(
     } else {
         (v_a.min(p.k_v * ref_dist + ref_speed)).max(0.0) * e.cos().max(0.0) * (1.0 - p.c_i * intr)
     };
-    let v = v.min(advance.max(0.0) / dt);
+    // The swept rule's cap. A robot with an acceleration limit cannot stop
+    // within one step: keep to the speed from which it can brake to rest
+    // within the free advance. A robot whose speed errs by σ_v (relative)
+    // may run up to 3σ_v faster than told: keep that much below the cap.
+    let mut cap = advance.max(0.0) / dt;
+    if p.robot_aware && robot.a_max > 0.0 && advance.is_finite() {
+        cap = cap.min(braking_speed(advance.max(0.0), robot.a_max, dt));
+    }
+    if p.robot_aware && advance.is_finite() {
+        cap /= 1.0 + 3.0 * robot.v_sigma_rel;
+    }
+    let v = v.min(cap);
     Command {
         v,
         omega,
@@ -354,10 +381,36 @@ pub fn plan_rays(
     }
 }
 
+/// The highest speed (m/s) from which a robot decelerating at `a_max`
+/// (m/s², > 0), its speed changing once per step of `dt` s, comes to rest
+/// within `distance` (m): braking from v covers about v·Δt/2 + v²/(2a), so
+/// v = a·(√(Δt²/4 + 2·distance/a) − Δt/2).
+pub fn braking_speed(distance: Real, a_max: Real, dt: Real) -> Real {
+    a_max * ((0.25 * dt * dt + 2.0 * distance / a_max).sqrt() - 0.5 * dt)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use crate::math::{PI, v2};
+
+    #[test]
+    fn braking_speed_stops_within_the_distance() {
+        // Brake step by step from braking_speed(d): the distance covered
+        // (v·Δt per step, v falling by a·Δt) stays within d + one step's
+        // worth of rounding of the continuous bound.
+        for (d, a, dt) in [(0.02, 0.5, 0.05), (0.005, 1.0, 0.05), (0.3, 0.2, 0.1)] {
+            let mut v = braking_speed(d, a, dt);
+            let mut run = 0.0;
+            while v > 0.0 {
+                run += v * dt;
+                v = (v - a * dt).max(0.0);
+            }
+            assert!(run <= d * 1.0 + a * dt * dt, "{d} {a} {dt}: {run}");
+            assert!(run >= 0.5 * d, "{d} {a} {dt}: {run}");
+        }
+        assert_eq!(braking_speed(0.0, 0.5, 0.05), 0.0);
+    }
 
     fn free(robot: &RobotParams) -> Vec<Real> {
         (0..robot.rays)

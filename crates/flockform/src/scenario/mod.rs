@@ -989,6 +989,18 @@ fn validate_group(
             "make sense_a > body_a and sense_b > body_b",
         );
     }
+    c.range("robot.a_max", r.a_max, 0.0, 100.0, true);
+    c.range("robot.alpha_max", r.alpha_max, 0.0, 1000.0, true);
+    c.range("robot.range_sigma", r.range_sigma, 0.0, 0.05, true);
+    if c.range("robot.range_dropout", r.range_dropout, 0.0, 1.0, true) && r.range_dropout >= 1.0 {
+        c.push(
+            "robot.range_dropout",
+            "a dropout of 1 means the range sensors never see anything",
+            "valid range is [0, 1); use a probability such as 0.05",
+        );
+    }
+    c.range("robot.v_sigma_rel", r.v_sigma_rel, 0.0, 0.5, true);
+    c.range("robot.omega_sigma", r.omega_sigma, 0.0, 2.0, true);
     if !(4..=1024).contains(&r.rays) {
         c.push(
             "robot.rays",
@@ -1709,6 +1721,9 @@ pub struct Overrides {
     /// The formation's goal: position (m) and heading (degrees; `None`:
     /// the bearing from the start to the goal). Single-group scenarios only.
     pub goal: Option<([f64; 2], Option<f64>)>,
+    /// Robot acceleration limits and noise for every group
+    /// ([`RobotPreset::apply`](crate::robot::RobotPreset::apply)).
+    pub robot: Option<crate::robot::RobotPreset>,
 }
 
 impl Overrides {
@@ -1837,7 +1852,13 @@ impl Scenario {
         if let Some(g) = o.guidance {
             self.guidance.mode = g;
         }
+        if let Some(r) = o.robot {
+            self.robot = r.apply(&self.robot);
+        }
         for g in &mut self.groups {
+            if let (Some(r), Some(gr)) = (o.robot, &mut g.robot) {
+                *gr = r.apply(gr);
+            }
             if let Some(m) = &mut g.method {
                 method(m);
             }
@@ -2006,6 +2027,7 @@ impl Scenario {
             dt: self.dt,
             time_limit: self.time_limit,
             stall_time: self.stall_time,
+            noise_seed: self.seed,
             ..SimConfig::default()
         };
         Simulation::new(SimSetup {
