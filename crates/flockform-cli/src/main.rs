@@ -229,6 +229,9 @@ enum Command {
         /// The scenario file (or a built-in name).
         file: String,
     },
+    /// Print the JSON Schema of scenario files (for editors: completion and
+    /// checking as you type; the same text as docs/scenario.schema.json).
+    Schema,
     /// List the built-in scenarios, or print one as TOML.
     Scenarios {
         #[command(subcommand)]
@@ -635,6 +638,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 json,
                 child,
             })
+        }
+        Command::Schema => {
+            say_raw!("{}", scenario::json_schema_text());
+            Ok(())
         }
         Command::Validate { file } => {
             let (sc, label) = scenario::load(&file).map_err(bad)?;

@@ -114,7 +114,9 @@ pub fn control_polygon_area(nodes: &[Vec2; 8]) -> Real {
 }
 
 /// Morphing parameters (ALGORITHM.md §3). Plain fields with `Default`.
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct MorphParams {
     /// Contraction coefficient `k_C` of eq. (1), per step; default 0.98;

@@ -11,7 +11,9 @@ use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Real, Vec2, normalize_or};
 
 /// Cardinal spline parameters (ALGORITHM.md §4.1).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct SplineParams {
     /// Tension `τ` of eq. (5): the tangent at knot `i` is
@@ -136,7 +138,9 @@ pub fn spline_exit(
 }
 
 /// Bounding-force parameters of eq. (6) (ALGORITHM.md §4.1, choice).
-#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
+)]
 #[serde(default, deny_unknown_fields)]
 pub struct BoundParams {
     /// Threshold `δL`: the force acts only when the agent is closer than

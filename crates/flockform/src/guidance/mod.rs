@@ -28,7 +28,9 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// Whether groups follow a route (`[guidance] mode`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema, Default,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum GuidanceMode {
     /// Plan a route and follow its look-ahead point (default).
@@ -39,7 +41,7 @@ pub enum GuidanceMode {
 }
 
 /// Route-guidance parameters (`[guidance]` in scenario files).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct GuidanceParams {
     /// `"route"` (default) or `"none"` (the paper's goal-bearing mode).

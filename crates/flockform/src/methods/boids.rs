@@ -36,7 +36,7 @@ use crate::sim::record::GroupSample;
 use serde::{Deserialize, Serialize};
 
 /// Boids parameters (`[method.boids]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct BoidsParams {
     /// Neighbourhood radius r_n, m. Default 0.5; range (0, 10].

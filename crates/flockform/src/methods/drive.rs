@@ -6,7 +6,7 @@ use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use serde::{Deserialize, Serialize};
 
 /// Parameters of the formation's own motion.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct DriveParams {
     /// Heading gain k_ψ, 1/s. Default 1.0; range (0, 10].

@@ -34,7 +34,7 @@ pub enum BoundaryMode {
 }
 
 /// Every constant of the method (`[method.mdrrf]` in scenario files).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct MdrrfParams {
     /// Morphing: k_C, e, margin, floor, sensor reach, caps, relaxation.

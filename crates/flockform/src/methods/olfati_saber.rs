@@ -80,7 +80,7 @@ use serde::{Deserialize, Serialize};
 pub const PAPER_D: Real = 7.0;
 
 /// Olfati-Saber parameters (`[method.olfati_saber]`). Lengths in metres.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct OlfatiSaberParams {
     /// Desired inter-agent distance d, m (the paper's d = 7; sets the unit

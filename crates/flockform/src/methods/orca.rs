@@ -44,7 +44,7 @@ use serde::{Deserialize, Serialize};
 
 /// ORCA parameters (`[method.orca]`; RVO2's names where RVO2 has them).
 /// The maximum speed is the method's agent speed v_a (default 0.117 m/s).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct OrcaParams {
     /// Neighbour distance: agents whose centres are nearer than this are

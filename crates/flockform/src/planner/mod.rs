@@ -12,7 +12,7 @@ use crate::robot::{RayFan, RobotParams};
 use serde::{Deserialize, Serialize};
 
 /// Gains of the agent planner. Defaults are ALGORITHM §2's measured values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct PlannerParams {
     /// Goal gain k_g, 1/s. Default 1.0; range (0, 10].
@@ -75,7 +75,9 @@ pub struct PlannerParams {
 }
 
 /// How the planner keeps an agent off what it senses.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, Default)]
+#[derive(
+    Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema, Default,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum Safety {
     /// Speed limit over all rays: the body (a disc of its largest semi-axis)

@@ -16,7 +16,7 @@ use serde::{Deserialize, Serialize};
 
 /// Physical robot parameters. Every field has a default; valid ranges are
 /// checked by the scenario validator.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RobotParams {
     /// Turn-rate limit ω_max, rad/s. Default 2.0; range (0, 20].

@@ -2269,6 +2269,19 @@ fn jittered_starts(
     }
 }
 
+/// The JSON Schema (draft 2020-12) of scenario files, generated from the
+/// scenario types: every field with its doc comment (unit, default and
+/// valid range) as its description. Editors use it for completion and to
+/// check a file as it is typed; `flockform validate` remains the full check
+/// (cross-field rules, geometry, routes). Printed by `flockform schema`
+/// and kept in `docs/scenario.schema.json`.
+pub fn json_schema_text() -> String {
+    let schema = schemars::schema_for!(Scenario);
+    let mut text = serde_json::to_string_pretty(&schema).unwrap_or_default();
+    text.push('\n');
+    text
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
 /// A whole scenario file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct Scenario {
     /// Short name (used in output folders). Default "scenario".
@@ -94,7 +94,7 @@ pub const MAX_GROUPS: usize = 10_000;
 /// One formation of a multi-group scenario (`[[groups]]`). Tables it does
 /// not write come from the scenario's top level; tables it writes override
 /// the top level's field by field (when read from a file).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GroupSpec {
     /// Label in outputs (1–40 letters, digits, `-`, `_`). Default `g0`, `g1`, … by position.
@@ -201,7 +201,7 @@ fn is_zero(x: &f64) -> bool {
 /// The world: a rectangular boundary and obstacles inside it, or a ROS
 /// occupancy-grid map (its extent the boundary, its blocked cells
 /// obstacles) with any extra obstacles on top.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     /// Lower-left corner of the boundary [x, y], m; coordinates within ±1e5 m.
@@ -247,7 +247,7 @@ impl WorldSpec {
 }
 
 /// One obstacle; `kind` selects the shape.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(tag = "kind", rename_all = "kebab-case", deny_unknown_fields)]
 pub enum ObstacleSpec {
     /// Solid polygon: `points = [[x, y], …]` (≥ 3, non-zero area).
@@ -274,7 +274,7 @@ fn default_thickness() -> f64 {
 }
 
 /// A pose written by people.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PoseSpec {
     /// Position [x, y], m; inside the world (required).
@@ -286,7 +286,7 @@ pub struct PoseSpec {
 
 /// The goal: a pose for the formation and one circle per agent laid out as
 /// the nominal reference layout at that pose.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct GoalSpec {
     /// Goal position of the formation centre [x, y], m; inside the world (required).
@@ -305,7 +305,7 @@ fn default_goal_radius() -> f64 {
 
 /// Nominal formation zone: an ellipse with semi-axes `a_f` (along the
 /// heading) and `b_f`, m.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema, Default)]
 #[serde(deny_unknown_fields, default)]
 pub struct FormationSpec {
     /// Semi-axis along the heading, m. Default: the density rule
@@ -343,7 +343,7 @@ impl FormationSpec {
 }
 
 /// Start jitter around each agent's reference point (ALGORITHM §7).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct JitterSpec {
     /// Radius of the uniform position disc, m. Default 0.05; range [0, 1].
@@ -362,7 +362,7 @@ impl Default for JitterSpec {
 }
 
 /// The group method and its parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct MethodSpec {
     /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".

@@ -48,7 +48,9 @@ pub const MAX_IMAGE_BYTES: u64 = 256 << 20;
 const MAX_COORD: Real = 1e5;
 
 /// What unknown cells are (`[world] unknown`).
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(
+    Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema,
+)]
 #[serde(rename_all = "kebab-case")]
 pub enum UnknownCells {
     /// Obstacles (default): a robot never enters what was never seen.
