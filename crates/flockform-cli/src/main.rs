@@ -254,27 +254,30 @@ enum ScenariosAction {
     },
 }
 
-/// A failure caused by the user's input (exit code 2).
-#[derive(Debug)]
-pub(crate) struct BadInput(pub(crate) String);
+/// An error that is its message; `main` maps each type to an exit code.
+macro_rules! message_error {
+    ($(#[$doc:meta])* $name:ident) => {
+        $(#[$doc])*
+        #[derive(Debug)]
+        pub(crate) struct $name(pub(crate) String);
 
-impl std::fmt::Display for BadInput {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
+        impl std::fmt::Display for $name {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(&self.0)
+            }
+        }
+        impl std::error::Error for $name {}
+    };
 }
-impl std::error::Error for BadInput {}
 
-/// A command stopped by Ctrl-C, with what it kept (exit code 130).
-#[derive(Debug)]
-pub(crate) struct Interrupted(pub(crate) String);
-
-impl std::fmt::Display for Interrupted {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(&self.0)
-    }
-}
-impl std::error::Error for Interrupted {}
+message_error!(
+    /// A failure caused by the user's input (exit code 2).
+    BadInput
+);
+message_error!(
+    /// A command stopped by Ctrl-C, with what it kept (exit code 130).
+    Interrupted
+);
 
 /// Set by the first Ctrl-C (SIGINT): multi-run commands start no
 /// new run and keep what finished. A second Ctrl-C ends the process at once
