@@ -205,6 +205,8 @@ impl RobotParams {
     /// is not a full stop): the set-point is (v·(1 + σ_v·n₀), ω + σ_ω·n₁), then
     /// each component moves toward it by at most a_max·Δt and α_max·Δt
     /// ([`rate_limit`]), then v ≥ 0 (no reversing) and |ω| ≤ ω_max.
+    /// A command component that is not finite (NaN or ±∞, which no method
+    /// should produce) is taken as 0, so it can never reach a pose.
     pub fn actuate(
         &self,
         prev: (Real, Real),
@@ -212,6 +214,8 @@ impl RobotParams {
         noise: (Real, Real),
         dt: Real,
     ) -> (Real, Real) {
+        let finite = |x: Real| if x.is_finite() { x } else { 0.0 };
+        let cmd = (finite(cmd.0), finite(cmd.1));
         let stop = cmd.0 == 0.0 && cmd.1 == 0.0;
         let (tv, tw) = if stop || !self.actuation_noisy() {
             cmd

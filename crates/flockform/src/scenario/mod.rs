@@ -1965,6 +1965,15 @@ impl Scenario {
     /// Builds a ready-to-run simulation (the scenario must be valid):
     /// groups get consecutive agent ids in their order.
     pub fn build(&self) -> Simulation {
+        Simulation::new(self.setup())
+    }
+
+    /// The engine's input for this scenario: world, groups with their
+    /// methods and routes, start poses and goal points. Not validated (the
+    /// caller's job, as for [`Scenario::build`]); tests of the engine edit
+    /// it (e.g. start poses no scenario file could give) before
+    /// [`Simulation::new`].
+    pub fn setup(&self) -> SimSetup {
         let world = Arc::new(build_world(self));
         let specs = self.groups();
         let mut poses: Vec<Pose> = Vec::new();
@@ -2030,13 +2039,13 @@ impl Scenario {
             noise_seed: self.seed,
             ..SimConfig::default()
         };
-        Simulation::new(SimSetup {
+        SimSetup {
             world,
             cfg,
             groups,
             poses,
             goals,
-        })
+        }
     }
 }
 

@@ -466,7 +466,9 @@ impl Simulation {
         // executed (v, ω) is integrated exactly.
         for i in 0..n {
             let c = self.commands[i];
-            if let Some(h) = c.heading {
+            if let Some(h) = c.heading
+                && h.is_finite()
+            {
                 self.poses[i].theta = h;
             }
             let robot = &self.robots[self.group_of[i] as usize];
