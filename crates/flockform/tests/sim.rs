@@ -182,3 +182,45 @@ fn many_groups_serial_and_parallel_are_bit_identical() {
     assert_eq!(serial.counters(), parallel.counters());
     assert_eq!(serial.arrived(), parallel.arrived());
 }
+
+/// Boids and Olfati-Saber run their per-agent pass in parallel chunks over
+/// the step's shared agent index: one thread in order and four threads in
+/// parallel give the same bits at every step (open field and the corridor,
+/// whose walls give Olfati-Saber β-agents; 120 agents: two chunks).
+#[test]
+fn boids_and_olfati_saber_are_bit_identical_at_1_and_4_threads() {
+    let pool = |n| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(n)
+            .build()
+            .expect("thread pool")
+    };
+    let (one, four) = (pool(1), pool(4));
+    for method in ["boids", "olfati-saber"] {
+        for scene in ["open-field", "corridor"] {
+            let o = || Overrides {
+                agents: Some(120),
+                method: Some(method.to_string()),
+                ..Overrides::default()
+            };
+            let mut serial = built(scene, o());
+            serial.set_parallel_threshold(usize::MAX);
+            let mut parallel = built(scene, o());
+            parallel.set_parallel_threshold(0);
+            let mut moved = false;
+            let start = serial.state_hash();
+            for step in 0..200 {
+                one.install(|| serial.step());
+                four.install(|| parallel.step());
+                assert_eq!(
+                    serial.state_hash(),
+                    parallel.state_hash(),
+                    "{method} in {scene}, step {step}"
+                );
+                moved |= serial.state_hash() != start;
+            }
+            assert!(moved, "{method} in {scene}: nobody moved");
+            assert_eq!(serial.counters(), parallel.counters());
+        }
+    }
+}

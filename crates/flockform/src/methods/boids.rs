@@ -28,10 +28,9 @@
 //! (a still reference point at itself, which the planner answers with
 //! v = ω = 0) until it leaves its goal circle.
 
-use super::{GroupContext, GroupMethod, OwnGoals};
+use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
 use crate::math::{Aabb, Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::planner::Guidance;
-use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
 use serde::{Deserialize, Serialize};
 
@@ -141,8 +140,8 @@ pub struct Boids {
     params: BoidsParams,
     own: OwnGoals,
     v_a: Real,
-    index: AgentIndex,
-    near: Vec<u32>,
+    /// Neighbour lists, one per chunk of agents (scratch).
+    near: Vec<Vec<u32>>,
 }
 
 impl Boids {
@@ -150,7 +149,6 @@ impl Boids {
     /// `goal_radius` m, and agent speed `v_a` m/s.
     pub fn new(params: BoidsParams, goals: Vec<Vec2>, goal_radius: Real, v_a: Real) -> Self {
         Self {
-            index: AgentIndex::new(params.radius),
             own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
             v_a,
@@ -180,36 +178,36 @@ impl GroupMethod for Boids {
     }
     fn update(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
         let poses = ctx.poses;
-        self.index.rebuild(poses);
         self.own.update(poses);
-        for (i, g) in guidance.iter_mut().enumerate() {
+        // Per agent (in parallel above the threshold): flockmates from the
+        // step's shared agent index, in ascending id order.
+        let mut near = std::mem::take(&mut self.near);
+        let this = &*self;
+        for_each_agent(guidance, &mut near, ctx.parallel, |i, g, near| {
             let me = poses[i];
-            if self.own.parked[i] {
+            if this.own.parked[i] {
                 *g = Guidance::Reference {
                     p: me.p,
                     v: Vec2::ZERO,
                 };
-                continue;
+                return;
             }
-            self.index
-                .near(Aabb::around(me.p, self.params.radius), &mut self.near);
-            let others = self
-                .near
-                .iter()
-                .filter(|&&j| j as usize != i)
-                .map(|&j| poses[j as usize]);
-            let r = rules(&me, others, &self.params, self.v_a);
+            let area = Aabb::around(me.p, this.params.radius);
+            group_neighbours(ctx.index, area, ctx.first, poses.len(), i, near);
+            let others = near.iter().map(|&j| poses[j as usize]);
+            let r = rules(&me, others, &this.params, this.v_a);
             // With route guidance the goal term seeks the agent's look-ahead
             // point on the group's route until the route's end is near.
-            let goal = self.own.goals[i];
+            let goal = this.own.goals[i];
             let seek = ctx.guide.map_or(goal, |guide| guide.aim_for(me.p, goal));
             let to_seek = seek - me.p;
-            *g = Guidance::Velocity(self.desired(
+            *g = Guidance::Velocity(this.desired(
                 normalize_or(to_seek, Vec2::ZERO),
                 to_seek.length(),
                 &r,
             ));
-        }
+        });
+        self.near = near;
     }
     fn settled(&self) -> bool {
         self.own.settled()

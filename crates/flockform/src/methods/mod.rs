@@ -49,6 +49,79 @@ pub struct GroupContext<'a> {
     /// With route guidance: the group's route, for methods that steer each
     /// agent along it ([`RouteGuide::aim_for`]).
     pub guide: Option<&'a RouteGuide>,
+    /// The step's agent index over every agent of every group (built from
+    /// this step's poses; ids are global, see `first`). Methods that need
+    /// their agents' neighbours query it instead of building their own.
+    pub index: &'a AgentIndex,
+    /// Global id of this group's first agent: local agent `i` is global
+    /// id `first + i` in `index`.
+    pub first: usize,
+    /// Whether per-agent work may run in parallel ([`for_each_agent`]);
+    /// results are bit-identical either way.
+    pub parallel: bool,
+}
+
+/// Agents per work unit of a method's per-agent pass ([`for_each_agent`]).
+pub const AGENT_CHUNK: usize = 64;
+
+/// Calls `f(i, &mut out[i], scratch)` for every agent `i` of `out`, in
+/// fixed chunks of [`AGENT_CHUNK`] agents, each chunk with its own scratch
+/// from `scratch` (grown when needed, reused across steps: no allocation
+/// once warm), in parallel (rayon) when `parallel`. `f` must write only
+/// its own slot and must not let scratch contents carry from one agent to
+/// the next into its result; then the results do not depend on the thread
+/// count or on `parallel`.
+pub fn for_each_agent<T: Send, S: Send + Default>(
+    out: &mut [T],
+    scratch: &mut Vec<S>,
+    parallel: bool,
+    f: impl Fn(usize, &mut T, &mut S) + Sync,
+) {
+    use rayon::prelude::*;
+    if parallel && out.len() > AGENT_CHUNK {
+        let chunks = out.len().div_ceil(AGENT_CHUNK);
+        if scratch.len() < chunks {
+            scratch.resize_with(chunks, S::default);
+        }
+        out.par_chunks_mut(AGENT_CHUNK)
+            .zip(scratch[..chunks].par_iter_mut())
+            .enumerate()
+            .for_each(|(c, (o, s))| {
+                for (k, x) in o.iter_mut().enumerate() {
+                    f(c * AGENT_CHUNK + k, x, s);
+                }
+            });
+    } else {
+        if scratch.is_empty() {
+            scratch.push(S::default());
+        }
+        let s = &mut scratch[0];
+        for (i, x) in out.iter_mut().enumerate() {
+            f(i, x, s);
+        }
+    }
+}
+
+/// Local indices (ascending) of the agents of a group of `len` agents whose
+/// first global id is `first`, found by `index` in cells meeting `area`,
+/// without `except` (a local index; `usize::MAX` for none), into `out`.
+/// Ascending order makes sums over the neighbours independent of the
+/// index's cell layout (and so of where other groups' agents are).
+pub fn group_neighbours(
+    index: &AgentIndex,
+    area: crate::math::Aabb,
+    first: usize,
+    len: usize,
+    except: usize,
+    out: &mut Vec<u32>,
+) {
+    index.near(area, out);
+    out.retain_mut(|j| {
+        let local = (*j as usize).wrapping_sub(first);
+        *j = local as u32;
+        local < len && local != except
+    });
+    out.sort_unstable();
 }
 
 /// What an agent-level method sees in phase one: the whole snapshot.

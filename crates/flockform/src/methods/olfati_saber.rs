@@ -68,10 +68,9 @@
 //!   goal circle: without it the double integrator would orbit the goal at
 //!   the scale of the unicycle's turning and the run would not end.
 
-use super::{GroupContext, GroupMethod, OwnGoals};
+use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
 use crate::math::{Aabb, Pose, Real, Vec2, perp, unit};
 use crate::planner::Guidance;
-use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
 use crate::world::{Candidates, World};
 use serde::{Deserialize, Serialize};
@@ -268,7 +267,13 @@ pub struct OlfatiSaber {
     /// Desired velocity p_i of every agent, m/s.
     vel: Vec<Vec2>,
     next: Vec<Vec2>,
-    index: AgentIndex,
+    /// Per chunk of agents (scratch).
+    scratch: Vec<OsScratch>,
+}
+
+/// One chunk's buffers for [`OlfatiSaber`]'s per-agent pass.
+#[derive(Clone, Debug, Default)]
+struct OsScratch {
     near: Vec<u32>,
     cand: Candidates,
     hits: Vec<Option<Vec2>>,
@@ -282,16 +287,12 @@ impl OlfatiSaber {
         let n = goals.len();
         Self {
             k: Derived::of(&params),
-            index: AgentIndex::new(params.r),
             own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
             v_a,
             vel: vec![Vec2::ZERO; n],
             next: vec![Vec2::ZERO; n],
-            near: Vec::new(),
-            cand: Candidates::default(),
-            hits: Vec::new(),
-            betas: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 
@@ -301,26 +302,26 @@ impl OlfatiSaber {
     }
 
     /// The β-agents agent `pose` (velocity `p`, m/s) senses in `world`, in
-    /// metres and m/s, into `self.betas`.
-    fn sense_betas(&mut self, world: &World, pose: &Pose, p: Vec2) {
+    /// metres and m/s, into `s.betas`.
+    fn sense_betas(&self, world: &World, pose: &Pose, p: Vec2, s: &mut OsScratch) {
         let pr = &self.params;
         let n = pr.beta_rays;
         let reach = pr.r_beta;
-        world.query(&Aabb::around(pose.p, reach), &mut self.cand);
-        self.hits.clear();
+        world.query(&Aabb::around(pose.p, reach), &mut s.cand);
+        s.hits.clear();
         for k in 0..n {
             let dir = unit(pose.theta + crate::math::TAU * k as Real / n as Real);
             let hit = world
-                .ray_cast_in(&self.cand, pose.p, dir, reach)
+                .ray_cast_in(&s.cand, pose.p, dir, reach)
                 .filter(|&t| t > 1e-9)
                 .map(|t| pose.p + dir * t);
-            self.hits.push(hit);
+            s.hits.push(hit);
         }
-        self.betas.clear();
+        s.betas.clear();
         for k in 0..n {
-            let Some(y) = self.hits[k] else { continue };
-            let prev = self.hits[(k + n - 1) % n];
-            let next = self.hits[(k + 1) % n];
+            let Some(y) = s.hits[k] else { continue };
+            let prev = s.hits[(k + n - 1) % n];
+            let next = s.hits[(k + 1) % n];
             let chord = match (prev, next) {
                 (Some(a), Some(b)) => Some(b - a),
                 (Some(a), None) => Some(y - a),
@@ -339,17 +340,18 @@ impl OlfatiSaber {
                 None => beta_on_sphere(pose.p, p, y, 0.0),
             };
             if (beta.q - pose.p).length() >= reach
-                || self.betas.iter().any(|b| (b.q - beta.q).length() < 0.01)
+                || s.betas.iter().any(|b| (b.q - beta.q).length() < 0.01)
             {
                 continue;
             }
-            self.betas.push(beta);
+            s.betas.push(beta);
         }
     }
 
-    /// u_i (m/s²) of agent `i` from the snapshot.
-    fn accel(&mut self, ctx: &GroupContext<'_>, i: usize) -> Vec2 {
-        let pr = self.params.clone();
+    /// u_i (m/s²) of agent `i` from the snapshot (α-agents: the group's
+    /// agents from the step's shared index, in ascending id order).
+    fn accel(&self, ctx: &GroupContext<'_>, i: usize, s: &mut OsScratch) -> Vec2 {
+        let pr = &self.params;
         let k = self.k;
         let l = k.unit;
         let eps = pr.epsilon;
@@ -358,12 +360,10 @@ impl OlfatiSaber {
         let p = self.vel[i] / l;
         // α-agents (eqs. 11, 15, 23).
         let mut u_alpha = Vec2::ZERO;
-        self.index.near(Aabb::around(me.p, pr.r), &mut self.near);
-        for &j in &self.near {
+        let area = Aabb::around(me.p, pr.r);
+        group_neighbours(ctx.index, area, ctx.first, ctx.poses.len(), i, &mut s.near);
+        for &j in &s.near {
             let j = j as usize;
-            if j == i {
-                continue;
-            }
             let z = ctx.poses[j].p / l - q;
             if z.length() >= k.r {
                 continue;
@@ -374,9 +374,9 @@ impl OlfatiSaber {
             u_alpha += (self.vel[j] / l - p) * (pr.c2_alpha * bump(s / k.r_alpha, pr.h_alpha));
         }
         // β-agents (eqs. 51, 52, 56).
-        self.sense_betas(ctx.world, &me, self.vel[i]);
+        self.sense_betas(ctx.world, &me, self.vel[i], s);
         let mut u_beta = Vec2::ZERO;
-        for b in &self.betas {
+        for b in &s.betas {
             let z = b.q / l - q;
             if z.length() >= k.r_beta {
                 continue;
@@ -404,18 +404,27 @@ impl GroupMethod for OlfatiSaber {
     }
     fn update(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
         let poses = ctx.poses;
-        self.index.rebuild(poses);
         self.own.update(poses);
-        for i in 0..poses.len() {
-            self.next[i] = if self.own.parked[i] {
+        // Per agent (in parallel above the threshold), all from the same
+        // snapshot of velocities: each writes only its own next velocity.
+        let mut next = std::mem::take(&mut self.next);
+        let mut scratch = std::mem::take(&mut self.scratch);
+        let this = &*self;
+        for_each_agent(&mut next, &mut scratch, ctx.parallel, |i, out, s| {
+            *out = if this.own.parked[i] {
                 Vec2::ZERO
             } else {
-                let v = self.vel[i] + self.accel(ctx, i) * ctx.dt;
-                let s = v.length();
-                if s > self.v_a { v * (self.v_a / s) } else { v }
+                let v = this.vel[i] + this.accel(ctx, i, s) * ctx.dt;
+                let len = v.length();
+                if len > this.v_a {
+                    v * (this.v_a / len)
+                } else {
+                    v
+                }
             };
-        }
-        std::mem::swap(&mut self.vel, &mut self.next);
+        });
+        self.scratch = scratch;
+        self.next = std::mem::replace(&mut self.vel, next);
         for (i, g) in guidance.iter_mut().enumerate() {
             *g = if self.own.parked[i] {
                 Guidance::Reference {
@@ -537,21 +546,24 @@ mod tests {
                 angle: 0.0,
             }],
         );
-        let mut m = OlfatiSaber::new(
+        let m = OlfatiSaber::new(
             OlfatiSaberParams::default(),
             vec![v2(3.0, 0.0)],
             0.05,
             0.075,
         );
         let pose = Pose::new(Vec2::ZERO, 0.0);
-        m.sense_betas(&world, &pose, v2(0.05, 0.02));
-        assert_eq!(m.betas.len(), 1, "{:?}", m.betas);
-        assert!((m.betas[0].q - v2(0.0, 0.1)).length() < 1e-9);
-        assert!((m.betas[0].p - v2(0.05, 0.0)).length() < 1e-12);
+        let mut s = OsScratch::default();
+        m.sense_betas(&world, &pose, v2(0.05, 0.02), &mut s);
+        assert_eq!(s.betas.len(), 1, "{:?}", s.betas);
+        assert!((s.betas[0].q - v2(0.0, 0.1)).length() < 1e-9);
+        assert!((s.betas[0].p - v2(0.05, 0.0)).length() < 1e-12);
         // The resulting acceleration pushes away from the wall (−y).
         let poses = [pose];
         let speeds = [0.0];
         let robot = crate::robot::RobotParams::default();
+        let mut index = crate::sim::AgentIndex::new(0.3);
+        index.rebuild(&poses);
         let ctx = GroupContext {
             world: &world,
             t: 0.0,
@@ -561,9 +573,11 @@ mod tests {
             robot: &robot,
             aim: None,
             guide: None,
+            index: &index,
+            first: 0,
+            parallel: false,
         };
-        m.index.rebuild(&poses);
-        let u = m.accel(&ctx, 0);
+        let u = m.accel(&ctx, 0, &mut s);
         assert!(u.y < 0.0, "{u:?}");
     }
 }

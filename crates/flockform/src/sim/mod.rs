@@ -208,6 +208,9 @@ struct Phase0<'a> {
     dt: Real,
     poses: &'a [Pose],
     speeds: &'a [Real],
+    index: &'a AgentIndex,
+    /// Whether methods may run their per-agent work in parallel.
+    parallel: bool,
 }
 
 /// Phase 0 over `groups`, whose agents start at id `base` and whose
@@ -246,6 +249,9 @@ fn update_groups(
             robot: &g.robot,
             aim,
             guide: g.guide.as_ref(),
+            index: s.index,
+            first: r.start,
+            parallel: s.parallel,
         };
         g.method
             .update(&ctx, &mut guidance[r.start - base..r.end - base]);
@@ -364,6 +370,8 @@ impl Simulation {
             dt,
             poses: &self.poses,
             speeds: &self.speed,
+            index: &self.index,
+            parallel: self.poses.len() >= self.cfg.parallel_threshold,
         };
         update_groups(&mut self.groups, &mut self.guidance, 0, &shared, parallel0);
         // Phase 1: every agent senses and plans from the same snapshot (the
@@ -744,6 +752,12 @@ impl Simulation {
     /// Goal points by agent id (m), and each agent's goal radius (m).
     pub fn goals(&self) -> (&[Vec2], &[Real]) {
         (&self.goal, &self.goal_radius)
+    }
+    /// The step's agent index: every agent's current pose, by cell (built
+    /// once per step after the commit; shared by sensing, methods, the
+    /// contact pass and metrics).
+    pub fn agent_index(&self) -> &AgentIndex {
+        &self.index
     }
     /// Events so far, in time order.
     pub fn events(&self) -> &[Event] {
