@@ -582,12 +582,13 @@ pub fn min_clearance(world: &World, poses: &[Pose], body_reach: Real) -> Option<
     best
 }
 
-/// Nearest-neighbour search: brute force for small N, a uniform grid
-/// ([`AgentIndex`]) with growing search squares above.
+/// Nearest-neighbour search: brute force for small N, an agent index
+/// ([`AgentIndex`]) with growing search squares above: the simulation's
+/// own index of the step ([`Neighbours::distances_in`], what the collector
+/// uses) or one built here ([`Neighbours::distances`]).
 #[derive(Clone, Debug)]
 pub(crate) struct Neighbours {
     index: AgentIndex,
-    cell: Real,
     near: Vec<u32>,
 }
 
@@ -595,40 +596,75 @@ pub(crate) struct Neighbours {
 const GRID_ABOVE: usize = 64;
 
 impl Neighbours {
+    /// A search whose own index (for [`Neighbours::distances`]) has cells
+    /// of `cell` m.
     pub(crate) fn new(cell: Real) -> Self {
         Self {
             index: AgentIndex::new(cell),
-            cell: cell.max(1e-3),
             near: Vec::new(),
         }
     }
 
-    /// Same result as [`nearest_neighbour_distances`] (exact: an agent within
-    /// r of p_i lies in a cell the square of half-side r meets).
+    /// Same result as [`nearest_neighbour_distances`], through an index
+    /// built here over `poses`.
     pub(crate) fn distances(&mut self, poses: &[Pose], out: &mut Vec<Real>) {
         if poses.len() <= GRID_ABOVE {
             return nearest_neighbour_distances(poses, out);
         }
+        let mut index = std::mem::replace(&mut self.index, AgentIndex::new(1.0));
+        index.rebuild(poses);
+        self.distances_in(&index, poses, None, out);
+        self.index = index;
+    }
+
+    /// Nearest-neighbour distance of every picked agent to the nearest
+    /// other picked agent (all agents when `pick` is `None`), in id order,
+    /// into `out` (empty for fewer than two picked), m; `index` must hold
+    /// `poses` (the simulation's index of the step). Exact: an agent within
+    /// r of p_i lies in a cell the square of half-side r meets, so the
+    /// search doubles r from half a cell until the nearest found is within
+    /// r; an agent with nobody within 8 cells is scanned linearly. With
+    /// bounded density that is O(N) per call.
+    pub(crate) fn distances_in(
+        &mut self,
+        index: &AgentIndex,
+        poses: &[Pose],
+        pick: Option<&[bool]>,
+        out: &mut Vec<Real>,
+    ) {
         out.clear();
-        self.index.rebuild(poses);
-        for (i, a) in poses.iter().enumerate() {
-            let mut r = self.cell;
+        let picked = |j: usize| pick.is_none_or(|p| p[j]);
+        let count = pick.map_or(poses.len(), |p| p.iter().filter(|&&b| b).count());
+        if count < 2 {
+            return;
+        }
+        let scan = |i: usize| {
+            let a = poses[i].p;
+            (0..poses.len())
+                .filter(|&j| j != i && picked(j))
+                .map(|j| (a - poses[j].p).length())
+                .fold(Real::INFINITY, Real::min)
+        };
+        if count <= GRID_ABOVE {
+            out.extend((0..poses.len()).filter(|&i| picked(i)).map(scan));
+            return;
+        }
+        let h = index.cell_size();
+        for i in (0..poses.len()).filter(|&i| picked(i)) {
+            let a = poses[i].p;
+            let mut r = 0.5 * h;
             let d = loop {
-                if r > 16.0 * self.cell {
+                if r > 8.0 * h {
                     // Isolated agent: a linear scan beats scanning many cells.
-                    break poses
-                        .iter()
-                        .enumerate()
-                        .filter(|&(j, _)| j != i)
-                        .map(|(_, b)| (a.p - b.p).length())
-                        .fold(Real::INFINITY, Real::min);
+                    break scan(i);
                 }
-                self.index.near(Aabb::around(a.p, r), &mut self.near);
+                index.near(Aabb::around(a, r), &mut self.near);
                 let d = self
                     .near
                     .iter()
-                    .filter(|&&j| j as usize != i)
-                    .map(|&j| (a.p - poses[j as usize].p).length())
+                    .map(|&j| j as usize)
+                    .filter(|&j| j != i && picked(j))
+                    .map(|j| (a - poses[j].p).length())
                     .fold(Real::INFINITY, Real::min);
                 if d <= r {
                     break d;
@@ -1058,8 +1094,9 @@ impl Stat {
 /// Call [`observe`](Self::observe) after the initial state and after every
 /// step (as [`Simulation::run`]'s callback does), then
 /// [`finish`](Self::finish). Per observation it costs O(N) plus the nearest
-/// neighbours (O(N²) up to 64 agents, a grid above) and one distance query
-/// per agent, plus each group's `sample` (MDRRF-LS: a 96-point outline)
+/// neighbours (O(N²) up to 64 agents, the simulation's agent index of the
+/// step above: O(N) at bounded density) and one bounded distance query
+/// per agent ([`min_clearance`]), plus each group's `sample` (MDRRF-LS: a 96-point outline)
 /// and `crossing_offsets` (a root scan); besides its growing buffers it
 /// allocates only the kept [`SeriesRow`]s.
 #[derive(Clone, Debug)]
@@ -1067,10 +1104,10 @@ pub struct MetricsCollector {
     params: MetricsParams,
     arrivals: ArrivalTracker,
     entrapment: EntrapmentTracker,
-    neighbours: Option<Neighbours>,
-    travel_neighbours: Option<Neighbours>,
+    neighbours: Neighbours,
     nn: Vec<Real>,
-    travel_poses: Vec<Pose>,
+    /// Whether each agent is travelling (moving, not on its goal), by id.
+    travel: Vec<bool>,
     nn_travel: Vec<Real>,
     dist_goal: Vec<Real>,
     anchors: Vec<(Vec2, Real)>,
@@ -1116,10 +1153,9 @@ impl MetricsCollector {
             exits: ExitTracker::new(params.exit_refine),
             params,
             arrivals: ArrivalTracker::default(),
-            neighbours: None,
-            travel_neighbours: None,
+            neighbours: Neighbours::new(1.0),
             nn: Vec::new(),
-            travel_poses: Vec::new(),
+            travel: Vec::new(),
             nn_travel: Vec::new(),
             dist_goal: Vec::new(),
             anchors: Vec::new(),
@@ -1159,7 +1195,6 @@ impl MetricsCollector {
         let speeds = sim.speeds();
         let arrived = sim.arrived();
         let n = poses.len();
-        let robot = sim.robot();
         self.arrivals.observe(t, arrived);
         let (goals, _) = sim.goals();
         self.dist_goal.clear();
@@ -1179,10 +1214,10 @@ impl MetricsCollector {
             }
         }
 
-        let cell = robot.sense_a.max(robot.sense_b) + robot.body_reach();
+        // Nearest neighbours through the step's own agent index.
+        let index = sim.agent_index();
         self.neighbours
-            .get_or_insert_with(|| Neighbours::new(cell))
-            .distances(poses, &mut self.nn);
+            .distances_in(index, poses, None, &mut self.nn);
         let sep = self.nn.iter().copied().reduce(Real::min);
         if let Some(s) = sep
             && self.min_sep.is_none_or(|m| s < m.0)
@@ -1233,16 +1268,12 @@ impl MetricsCollector {
                 self.group_order[0].add(o);
             }
         }
-        self.travel_poses.clear();
-        self.travel_poses.extend(
-            (0..n)
-                .filter(|&i| speeds[i] > moving && !arrived[i])
-                .map(|i| poses[i]),
-        );
-        let travelling = self.travel_poses.len();
-        self.travel_neighbours
-            .get_or_insert_with(|| Neighbours::new(cell))
-            .distances(&self.travel_poses, &mut self.nn_travel);
+        self.travel.clear();
+        self.travel
+            .extend((0..n).map(|i| speeds[i] > moving && !arrived[i]));
+        let travelling = self.travel.iter().filter(|&&b| b).count();
+        self.neighbours
+            .distances_in(index, poses, Some(&self.travel), &mut self.nn_travel);
         let spacing_cv = coefficient_of_variation(&self.nn_travel);
         if let Some(c) = spacing_cv {
             self.spacing.add(c);

@@ -117,6 +117,38 @@ fn grid_neighbours_match_brute_force() {
     assert_eq!(brute, grid);
 }
 
+/// The collector's path: a shared index built elsewhere (cells unlike the
+/// search's own), a subset of picked agents whose neighbours are only
+/// other picked agents, against brute force over the subset.
+#[test]
+fn shared_index_neighbours_of_a_subset_match_brute_force() {
+    let mut poses = lattice(14, 0.25);
+    for (i, p) in poses.iter_mut().enumerate() {
+        let j = (i as Real * 0.618_033_988_7).fract() - 0.5;
+        p.p += v2(0.08 * j, 0.05 * j);
+    }
+    poses.push(pose(-30.0, 12.0, 0.0));
+    let pick: Vec<bool> = (0..poses.len()).map(|i| i % 3 != 1).collect();
+    for cell in [0.05, 0.37, 2.0] {
+        let mut index = crate::sim::AgentIndex::new(cell);
+        index.rebuild(&poses);
+        let subset: Vec<Pose> = (0..poses.len())
+            .filter(|&i| pick[i])
+            .map(|i| poses[i])
+            .collect();
+        let mut brute = Vec::new();
+        nearest_neighbour_distances(&subset, &mut brute);
+        let mut got = Vec::new();
+        let mut nb = Neighbours::new(1.0);
+        nb.distances_in(&index, &poses, Some(&pick), &mut got);
+        assert_eq!(brute, got, "cell {cell}");
+        let mut all = Vec::new();
+        nearest_neighbour_distances(&poses, &mut all);
+        nb.distances_in(&index, &poses, None, &mut got);
+        assert_eq!(all, got, "cell {cell}, all agents");
+    }
+}
+
 #[test]
 fn two_distance_configuration_has_known_cv() {
     // Points at x = 0, 1, 3: nearest-neighbour distances 1, 1, 2;

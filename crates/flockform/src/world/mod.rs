@@ -329,14 +329,20 @@ impl World {
         if !self.bounds.contains(p) {
             return true;
         }
-        let mut c = Candidates::default();
-        self.query(&Aabb::around(p, 0.0), &mut c);
         if self.inside_polygon(p) {
             return true;
         }
-        c.discs
+        // The discs binned into p's own cell (no allocation: this runs per
+        // agent per observation in the metrics).
+        let cell = self.grid.cell_of(p.x, p.y);
+        self.cell_items[self.cell_start[cell] as usize..self.cell_start[cell + 1] as usize]
             .iter()
-            .any(|&i| (p - self.circles[i as usize].c).length() <= self.circles[i as usize].r)
+            .any(|prim| match *prim {
+                Prim::Disc(i) => {
+                    (p - self.circles[i as usize].c).length() <= self.circles[i as usize].r
+                }
+                _ => false,
+            })
     }
 
     /// Distance from `p` to the nearest obstacle surface or boundary side,
