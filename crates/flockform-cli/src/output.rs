@@ -226,12 +226,7 @@ pub fn run_and_write(
     let c = sim.counters();
     let arrived = sim.arrived().iter().filter(|&&a| a).count();
     let steps = sim.steps();
-    let step_s = sim.step_seconds();
-    let mean_step_ms = if step_s.is_empty() {
-        0.0
-    } else {
-        1e3 * step_s.iter().sum::<f64>() / step_s.len() as f64
-    };
+    let mean_step_ms = sim.step_times().mean_ms().unwrap_or(0.0);
     let (vf, va) = scenario::speeds(sc);
     let mut summary = json!({
         "scenario": sc.name,

@@ -137,14 +137,26 @@ const SKETCH_FLOOR: Real = 1e-6;
 const SKETCH_STEP: Real = 0.005;
 
 impl QuantileSketch {
-    /// Adds a value (negative and NaN values count as 0).
-    pub fn add(&mut self, x: Real) {
-        let x = if x > 0.0 { x } else { 0.0 };
-        let b = if x < SKETCH_FLOOR {
+    fn bin(x: Real) -> usize {
+        if x < SKETCH_FLOOR {
             0
         } else {
             1 + ((x / SKETCH_FLOOR).ln() / SKETCH_STEP.ln_1p()) as usize
-        };
+        }
+    }
+    /// Makes room for values up to `x` now, so that adding them later does
+    /// not allocate (about 16 B per bin: 44 KB up to 1.0).
+    pub fn reserve_up_to(&mut self, x: Real) {
+        let b = Self::bin(x.max(0.0));
+        if b >= self.counts.len() {
+            self.counts.resize(b + 1, 0);
+            self.maxes.resize(b + 1, 0.0);
+        }
+    }
+    /// Adds a value (negative and NaN values count as 0).
+    pub fn add(&mut self, x: Real) {
+        let x = if x > 0.0 { x } else { 0.0 };
+        let b = Self::bin(x);
         if b >= self.counts.len() {
             self.counts.resize(b + 1, 0);
             self.maxes.resize(b + 1, 0.0);

@@ -312,7 +312,9 @@ pub struct RunMetrics {
 
     /// Mean wall-clock compute time per step, ms (`None` before any step).
     pub step_mean_ms: Option<Real>,
-    /// 95th percentile (nearest rank) of the compute time per step, ms.
+    /// 95th percentile (nearest rank) of the compute time per step, ms,
+    /// from a bounded sketch: at or above the exact value and less than
+    /// 0.5 % above it.
     pub step_p95_ms: Option<Real>,
     /// Longest step, ms.
     pub step_max_ms: Option<Real>,
@@ -1489,7 +1491,7 @@ impl MetricsCollector {
 
     /// The run's metrics: per-observation measures from what was observed,
     /// collisions and boundary counts from the simulation's counters, and
-    /// step timings from its `step_seconds`. Also appends the last
+    /// step timings from its [`Simulation::step_times`]. Also appends the last
     /// observation to the series if `series_every` skipped it.
     pub fn finish(&mut self, sim: &Simulation) -> RunMetrics {
         if !self.last_row_kept
@@ -1501,7 +1503,8 @@ impl MetricsCollector {
         let n = sim.poses().len();
         let frac = |k: usize| if n == 0 { 0.0 } else { k as Real / n as Real };
         let c = sim.counters();
-        let (step_mean_ms, step_p95_ms, step_max_ms) = step_times_ms(sim.step_seconds());
+        let st = sim.step_times();
+        let (step_mean_ms, step_p95_ms, step_max_ms) = (st.mean_ms(), st.p95_ms(), st.max_ms());
         let (arrival_time_median_s, arrival_time_p90_s) =
             arrival_time_stats(self.arrivals.arrival_times());
         self.lost = self.classify_lost(sim);

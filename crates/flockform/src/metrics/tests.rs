@@ -357,6 +357,28 @@ fn step_time_statistics() {
     assert_eq!(step_times_ms(&[]), (None, None, None));
 }
 
+/// The simulation's running step-time aggregates against the exact
+/// statistics of the same times: mean and max equal, p95 within 0.5 %
+/// above.
+#[test]
+fn running_step_times_match_exact_statistics() {
+    let mut rng = crate::rng::Rng::new(5);
+    let secs: Vec<f64> = (0..5000)
+        .map(|_| 2e-5 * (1.0 + 40.0 * rng.range(0.0, 1.0).powi(6)))
+        .collect();
+    let mut st = crate::sim::StepTimes::default();
+    assert_eq!((st.mean_ms(), st.p95_ms(), st.max_ms()), (None, None, None));
+    for &s in &secs {
+        st.add(s);
+    }
+    let (mean, p95, max) = step_times_ms(&secs);
+    assert_eq!(st.count(), 5000);
+    assert!((st.mean_ms().unwrap() - mean.unwrap()).abs() < 1e-9 * mean.unwrap());
+    assert_eq!(st.max_ms(), max);
+    let (got, want) = (st.p95_ms().unwrap(), p95.unwrap());
+    assert!(got >= want && got < want * 1.005, "p95 {got} vs {want}");
+}
+
 #[test]
 fn csv_leaves_undefined_cells_empty() {
     let ts = TimeSeries {

@@ -14,6 +14,7 @@ use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
 use crate::methods::{AgentView, GroupContext, GroupMethod};
+use crate::metrics::QuantileSketch;
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
@@ -198,7 +199,65 @@ pub struct Simulation {
     events: Vec<Event>,
     counters: Counters,
     all_arrived_at: Option<Real>,
-    step_seconds: Vec<f64>,
+    step_times: StepTimes,
+}
+
+/// Wall-clock times of the steps taken (instrumentation; never feeds back
+/// into the simulation), kept as running aggregates in constant memory
+/// whatever the run length: count, sum and maximum (exact) and a
+/// [`QuantileSketch`] for the 95th percentile (nearest rank, at or above
+/// the exact one and less than 0.5 % above it).
+#[derive(Clone, Debug)]
+pub struct StepTimes {
+    n: u64,
+    sum: f64,
+    max: f64,
+    sketch: QuantileSketch,
+}
+
+impl Default for StepTimes {
+    fn default() -> Self {
+        let mut sketch = QuantileSketch::default();
+        // Room for steps up to 1 s up front (44 KB): adding a time then
+        // never allocates inside the step loop.
+        sketch.reserve_up_to(1.0);
+        Self {
+            n: 0,
+            sum: 0.0,
+            max: 0.0,
+            sketch,
+        }
+    }
+}
+
+impl StepTimes {
+    /// Adds one step's wall-clock time, s.
+    pub fn add(&mut self, seconds: f64) {
+        self.n += 1;
+        self.sum += seconds;
+        self.max = self.max.max(seconds);
+        self.sketch.add(seconds);
+    }
+    /// Steps timed.
+    pub fn count(&self) -> u64 {
+        self.n
+    }
+    /// Total wall-clock time of the steps, s.
+    pub fn total_s(&self) -> f64 {
+        self.sum
+    }
+    /// Mean step time, ms (`None` before the first step).
+    pub fn mean_ms(&self) -> Option<Real> {
+        (self.n > 0).then(|| 1e3 * self.sum / self.n as f64)
+    }
+    /// 95th-percentile step time (nearest rank, within 0.5 %), ms.
+    pub fn p95_ms(&self) -> Option<Real> {
+        self.sketch.quantile(0.95).map(|s| 1e3 * s)
+    }
+    /// Longest step, ms.
+    pub fn max_ms(&self) -> Option<Real> {
+        (self.n > 0).then_some(1e3 * self.max)
+    }
 }
 
 /// What every group method reads in phase 0.
@@ -351,7 +410,7 @@ impl Simulation {
             events: Vec::new(),
             counters: Counters::default(),
             all_arrived_at: None,
-            step_seconds: Vec::new(),
+            step_times: StepTimes::default(),
         };
         sim.update_contacts(true);
         sim
@@ -496,7 +555,7 @@ impl Simulation {
         self.t = (self.step + 1) as Real * dt;
         self.step += 1;
         self.update_contacts(false);
-        self.step_seconds.push(clock.elapsed().as_secs_f64());
+        self.step_times.add(clock.elapsed().as_secs_f64());
     }
 
     /// Records overlaps, arrivals and boundary exits after a commit.
@@ -771,10 +830,10 @@ impl Simulation {
     pub fn all_arrived_at(&self) -> Option<Real> {
         self.all_arrived_at
     }
-    /// Wall-clock seconds each step took (instrumentation; never feeds back
-    /// into the simulation).
-    pub fn step_seconds(&self) -> &[f64] {
-        &self.step_seconds
+    /// Wall-clock times of the steps so far, as running aggregates
+    /// (instrumentation; never feeds back into the simulation).
+    pub fn step_times(&self) -> &StepTimes {
+        &self.step_times
     }
 
     /// A stable hash of every agent's pose bits (golden tests, run ids).
