@@ -290,6 +290,24 @@ pub struct RouteGuide {
 }
 
 impl RouteGuide {
+    /// Whether two guides are in the same state: same parameters, route,
+    /// progress, penalties, statistics and log (the clearance grid is
+    /// fixed setup, built from the world: not compared).
+    pub fn same_state(&self, o: &RouteGuide) -> bool {
+        self.spec == o.spec
+            && self.p == o.p
+            && self.lookahead.to_bits() == o.lookahead.to_bits()
+            && self.corridor.to_bits() == o.corridor.to_bits()
+            && self.via == o.via
+            && self.goal == o.goal
+            && self.route == o.route
+            && self.s.to_bits() == o.s.to_bits()
+            && self.checkpoint == o.checkpoint
+            && self.last_replan.to_bits() == o.last_replan.to_bits()
+            && self.pen == o.pen
+            && self.stats == o.stats
+            && self.log == o.log
+    }
     /// Plans the first route from `start` through `via` to `goal`.
     /// `lookahead` and `corridor` (m) are the values in force (the
     /// parameters' zeros already replaced by the formation's size).

@@ -31,6 +31,7 @@
 use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
 use crate::math::{Aabb, Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::planner::Guidance;
+use crate::sim::Scratch;
 use crate::sim::record::GroupSample;
 use serde::{Deserialize, Serialize};
 
@@ -141,7 +142,7 @@ pub struct Boids {
     own: OwnGoals,
     v_a: Real,
     /// Neighbour lists, one per chunk of agents (scratch).
-    near: Vec<Vec<u32>>,
+    near: Scratch<Vec<Vec<u32>>>,
 }
 
 impl Boids {
@@ -152,7 +153,7 @@ impl Boids {
             own: OwnGoals::new(goals, goal_radius, params.stop_radius),
             params,
             v_a,
-            near: Vec::new(),
+            near: Scratch::default(),
         }
     }
     /// The desired velocity of an agent `dist_goal` m from its goal in
@@ -170,6 +171,9 @@ impl Boids {
 }
 
 impl GroupMethod for Boids {
+    fn clone_box(&self) -> Box<dyn GroupMethod> {
+        Box::new(self.clone())
+    }
     fn name(&self) -> &'static str {
         "boids"
     }
@@ -181,7 +185,7 @@ impl GroupMethod for Boids {
         self.own.update(poses);
         // Per agent (in parallel above the threshold): flockmates from the
         // step's shared agent index, in ascending id order.
-        let mut near = std::mem::take(&mut self.near);
+        let mut near = std::mem::take(&mut self.near.0);
         let this = &*self;
         for_each_agent(guidance, &mut near, ctx.parallel, |i, g, near| {
             let me = poses[i];
@@ -207,7 +211,7 @@ impl GroupMethod for Boids {
                 &r,
             ));
         });
-        self.near = near;
+        self.near.0 = near;
     }
     fn settled(&self) -> bool {
         self.own.settled()

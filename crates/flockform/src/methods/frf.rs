@@ -84,6 +84,9 @@ impl Frf {
 }
 
 impl GroupMethod for Frf {
+    fn clone_box(&self) -> Box<dyn GroupMethod> {
+        Box::new(self.clone())
+    }
     fn name(&self) -> &'static str {
         "frf"
     }

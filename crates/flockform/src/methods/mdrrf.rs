@@ -144,7 +144,7 @@ pub struct Mdrrf {
     waypoint: usize,
     settled: bool,
     /// Scratch of the sensor ray casts.
-    cand: Candidates,
+    cand: crate::sim::Scratch<Candidates>,
 }
 
 impl Mdrrf {
@@ -188,7 +188,7 @@ impl Mdrrf {
             prev_refs: Vec::with_capacity(n),
             waypoint: 0,
             settled: false,
-            cand: Candidates::default(),
+            cand: crate::sim::Scratch::default(),
             p,
         };
         m.fit_boundary();
@@ -443,6 +443,9 @@ impl Mdrrf {
 }
 
 impl GroupMethod for Mdrrf {
+    fn clone_box(&self) -> Box<dyn GroupMethod> {
+        Box::new(self.clone())
+    }
     fn name(&self) -> &'static str {
         match self.mode {
             BoundaryMode::Spline => "mdrrf-cc",

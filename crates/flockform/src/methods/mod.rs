@@ -144,7 +144,7 @@ pub struct AgentView<'a> {
 }
 
 /// A group method: formation planning above the per-agent planner.
-pub trait GroupMethod: Send + Sync {
+pub trait GroupMethod: Send + Sync + std::fmt::Debug {
     /// The method's name as scenario files and the CLI spell it.
     fn name(&self) -> &'static str;
     /// The agents' reference speed v_a, m/s.
@@ -187,6 +187,9 @@ pub trait GroupMethod: Send + Sync {
     }
     /// Copies the drawable state into `out` (for recording only).
     fn sample(&self, out: &mut GroupSample);
+    /// A copy of the method in its current state (checkpoints,
+    /// [`crate::sim::SimState`]); scratch buffers may come back empty.
+    fn clone_box(&self) -> Box<dyn GroupMethod>;
     /// Current crossing offsets of the boundary's two curves at the front
     /// and rear nodes, m (`None` for methods without such a boundary; MDRRF
     /// LS mode only; `Real::INFINITY` when the curves do not cross near a

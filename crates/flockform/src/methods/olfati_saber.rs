@@ -71,6 +71,7 @@
 use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
 use crate::math::{Aabb, Pose, Real, Vec2, perp, unit};
 use crate::planner::Guidance;
+use crate::sim::Scratch;
 use crate::sim::record::GroupSample;
 use crate::world::{Candidates, World};
 use serde::{Deserialize, Serialize};
@@ -266,9 +267,10 @@ pub struct OlfatiSaber {
     v_a: Real,
     /// Desired velocity p_i of every agent, m/s.
     vel: Vec<Vec2>,
-    next: Vec<Vec2>,
+    /// The next velocities (scratch, swapped with `vel`).
+    next: Scratch<Vec<Vec2>>,
     /// Per chunk of agents (scratch).
-    scratch: Vec<OsScratch>,
+    scratch: Scratch<Vec<OsScratch>>,
 }
 
 /// One chunk's buffers for [`OlfatiSaber`]'s per-agent pass.
@@ -291,8 +293,8 @@ impl OlfatiSaber {
             params,
             v_a,
             vel: vec![Vec2::ZERO; n],
-            next: vec![Vec2::ZERO; n],
-            scratch: Vec::new(),
+            next: Scratch(vec![Vec2::ZERO; n]),
+            scratch: Scratch::default(),
         }
     }
 
@@ -396,6 +398,9 @@ impl OlfatiSaber {
 }
 
 impl GroupMethod for OlfatiSaber {
+    fn clone_box(&self) -> Box<dyn GroupMethod> {
+        Box::new(self.clone())
+    }
     fn name(&self) -> &'static str {
         "olfati-saber"
     }
@@ -407,8 +412,10 @@ impl GroupMethod for OlfatiSaber {
         self.own.update(poses);
         // Per agent (in parallel above the threshold), all from the same
         // snapshot of velocities: each writes only its own next velocity.
-        let mut next = std::mem::take(&mut self.next);
-        let mut scratch = std::mem::take(&mut self.scratch);
+        let mut next = std::mem::take(&mut self.next.0);
+        // Empty after a checkpoint's clone: every slot is written below.
+        next.resize(poses.len(), Vec2::ZERO);
+        let mut scratch = std::mem::take(&mut self.scratch.0);
         let this = &*self;
         for_each_agent(&mut next, &mut scratch, ctx.parallel, |i, out, s| {
             *out = if this.own.parked[i] {
@@ -423,8 +430,8 @@ impl GroupMethod for OlfatiSaber {
                 }
             };
         });
-        self.scratch = scratch;
-        self.next = std::mem::replace(&mut self.vel, next);
+        self.scratch.0 = scratch;
+        self.next.0 = std::mem::replace(&mut self.vel, next);
         for (i, g) in guidance.iter_mut().enumerate() {
             *g = if self.own.parked[i] {
                 Guidance::Reference {

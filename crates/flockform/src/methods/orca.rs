@@ -110,7 +110,7 @@ pub fn world_obstacles(world: &World, disc_sides: usize) -> Obstacles {
 }
 
 /// ORCA over a group of agents, each seeking its own goal point.
-#[derive(Debug)]
+#[derive(Clone, Debug)]
 pub struct Orca {
     params: OrcaParams,
     own: OwnGoals,
@@ -253,6 +253,9 @@ impl Orca {
 }
 
 impl GroupMethod for Orca {
+    fn clone_box(&self) -> Box<dyn GroupMethod> {
+        Box::new(self.clone())
+    }
     fn name(&self) -> &'static str {
         "orca"
     }

@@ -92,6 +92,7 @@ impl Default for SimConfig {
 }
 
 /// One group of agents and the method that leads it.
+#[derive(Debug)]
 pub struct Group {
     /// The method.
     pub method: Box<dyn GroupMethod>,
@@ -105,6 +106,37 @@ pub struct Group {
     pub planner: PlannerParams,
     /// Radius of each of the group's goal circles, m.
     pub goal_radius: Real,
+}
+
+impl Clone for Group {
+    fn clone(&self) -> Self {
+        Self {
+            method: self.method.clone_box(),
+            agents: self.agents.clone(),
+            guide: self.guide.clone(),
+            robot: self.robot.clone(),
+            planner: self.planner.clone(),
+            goal_radius: self.goal_radius,
+        }
+    }
+}
+
+impl Group {
+    /// Whether two groups are in the same state (see [`SimState`]'s
+    /// equality): parameters, route progress and method state.
+    pub fn same_state(&self, o: &Group) -> bool {
+        self.agents == o.agents
+            && self.robot == o.robot
+            && self.planner == o.planner
+            && self.goal_radius.to_bits() == o.goal_radius.to_bits()
+            && match (&self.guide, &o.guide) {
+                (None, None) => true,
+                (Some(a), Some(b)) => a.same_state(b),
+                _ => false,
+            }
+            && self.method.name() == o.method.name()
+            && format!("{:?}", self.method) == format!("{:?}", o.method)
+    }
 }
 
 /// Something that happened during a run.
@@ -150,7 +182,148 @@ pub struct SimSetup {
     pub goals: Vec<Vec2>,
 }
 
-/// A running simulation.
+/// Everything a run's future depends on, apart from the fixed setup
+/// (world, configuration, goals) and the scratch buffers the step rebuilds
+/// (agent index, ray buffers, phase outputs): each group (its method's
+/// state and route guidance), every agent's pose, speeds and planner
+/// memory, arrival and contact bookkeeping, time, step count (which also
+/// keys the robots' counter-based noise), events and counters. Cloned out
+/// by [`Simulation::checkpoint`] and put back by [`Simulation::restore`];
+/// a restored simulation continues bit for bit as the original would have
+/// (the pattern of rapier's `PhysicsPipeline`: state apart from the
+/// pipeline's scratch).
+///
+/// Two states compare equal when every agent array, counter and event is
+/// equal bit for bit and every group's parameters, route progress and
+/// method state are equal (a method compares by its `Debug` text, which
+/// writes every float exactly; scratch buffers are excluded, see
+/// [`Scratch`]).
+#[derive(Clone, Debug)]
+pub struct SimState {
+    /// The groups: method state, route guidance and parameters.
+    pub groups: Vec<Group>,
+    /// Pose of every agent, by id.
+    pub poses: Vec<Pose>,
+    /// Forward speed of every agent, m/s.
+    pub speed: Vec<Real>,
+    /// Turn rate of every agent, rad/s.
+    pub omega: Vec<Real>,
+    /// The agent planner's memory of every agent.
+    pub memory: Vec<AgentMemory>,
+    /// Whether each agent is on its goal circle now.
+    pub arrived: Vec<bool>,
+    /// Whether each agent has ever been on its goal circle.
+    pub ever_arrived: Vec<bool>,
+    /// Per agent, the nearest it has come to its goal, m (progress, for
+    /// [`StopReason::Trapped`]).
+    pub best_goal_distance: Vec<Real>,
+    /// When an agent last made progress, s.
+    pub last_progress_t: Real,
+    /// Whether each agent's body overlapped an obstacle after the last step.
+    pub in_obstacle: Vec<bool>,
+    /// Whether each agent was outside its formation boundary after the last step.
+    pub outside: Vec<bool>,
+    /// Agent pairs (lower id first, ascending) whose bodies overlapped
+    /// after the last step.
+    pub touching: Vec<(u32, u32)>,
+    /// Simulated time, s.
+    pub t: Real,
+    /// Steps taken.
+    pub step: u64,
+    /// Events so far, in time order.
+    pub events: Vec<Event>,
+    /// Counters so far.
+    pub counters: Counters,
+    /// Time since which every agent has been on its goal circle, s.
+    pub all_arrived_at: Option<Real>,
+}
+
+impl PartialEq for SimState {
+    fn eq(&self, o: &Self) -> bool {
+        let bits = |a: &[Real], b: &[Real]| {
+            a.len() == b.len() && a.iter().zip(b).all(|(x, y)| x.to_bits() == y.to_bits())
+        };
+        let pose_bits = |a: &[Pose], b: &[Pose]| {
+            a.len() == b.len()
+                && a.iter().zip(b).all(|(p, q)| {
+                    p.p.x.to_bits() == q.p.x.to_bits()
+                        && p.p.y.to_bits() == q.p.y.to_bits()
+                        && p.theta.to_bits() == q.theta.to_bits()
+                })
+        };
+        self.groups.len() == o.groups.len()
+            && self
+                .groups
+                .iter()
+                .zip(&o.groups)
+                .all(|(a, b)| a.same_state(b))
+            && pose_bits(&self.poses, &o.poses)
+            && bits(&self.speed, &o.speed)
+            && bits(&self.omega, &o.omega)
+            && self.memory == o.memory
+            && self.arrived == o.arrived
+            && self.ever_arrived == o.ever_arrived
+            && bits(&self.best_goal_distance, &o.best_goal_distance)
+            && self.last_progress_t.to_bits() == o.last_progress_t.to_bits()
+            && self.in_obstacle == o.in_obstacle
+            && self.outside == o.outside
+            && self.touching == o.touching
+            && self.t.to_bits() == o.t.to_bits()
+            && self.step == o.step
+            && self.events == o.events
+            && self.counters == o.counters
+            && self.all_arrived_at.map(Real::to_bits) == o.all_arrived_at.map(Real::to_bits)
+    }
+}
+
+/// Scratch buffers inside state-holding types (a method's neighbour
+/// lists, ray-cast candidates): not state. A clone is empty, any two
+/// compare equal, and `Debug` prints none of the contents, so a
+/// [`SimState`] clones and compares only what the run depends on.
+#[derive(Default)]
+pub struct Scratch<T>(pub T);
+
+impl<T: Default> Clone for Scratch<T> {
+    fn clone(&self) -> Self {
+        Self(T::default())
+    }
+}
+impl<T> PartialEq for Scratch<T> {
+    fn eq(&self, _: &Self) -> bool {
+        true
+    }
+}
+impl<T> std::fmt::Debug for Scratch<T> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Scratch")
+    }
+}
+impl<T> std::ops::Deref for Scratch<T> {
+    type Target = T;
+    fn deref(&self) -> &T {
+        &self.0
+    }
+}
+impl<T> std::ops::DerefMut for Scratch<T> {
+    fn deref_mut(&mut self) -> &mut T {
+        &mut self.0
+    }
+}
+
+/// Why [`Simulation::restore`] refused a state: it is not a state of this
+/// simulation's scenario (other agent count or group layout).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct RestoreError(pub String);
+
+impl std::fmt::Display for RestoreError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "cannot restore this state: {}", self.0)
+    }
+}
+impl std::error::Error for RestoreError {}
+
+/// A running simulation: the fixed setup, the [`SimState`], and scratch
+/// rebuilt every step.
 pub struct Simulation {
     world: Arc<World>,
     /// Each group's robot parameters, by group (copied out of `groups` so
@@ -161,44 +334,26 @@ pub struct Simulation {
     /// Largest body reach of any group's robot, m.
     body_reach: Real,
     cfg: SimConfig,
-    groups: Vec<Group>,
-    // Per-agent state (struct of arrays, indexed by agent id).
-    poses: Vec<Pose>,
-    /// (cos, sin) of minus each heading, for body ray tests.
-    rot: Vec<Vec2>,
-    speed: Vec<Real>,
-    omega: Vec<Real>,
-    memory: Vec<AgentMemory>,
     group_of: Vec<u32>,
     /// Avoidance radius of each agent for agent-level methods (ORCA), m.
     avoid_radius: Vec<Real>,
     goal: Vec<Vec2>,
     goal_radius: Vec<Real>,
-    arrived: Vec<bool>,
-    ever_arrived: Vec<bool>,
-    /// Per agent, the nearest it has come to its goal, m (progress, for
-    /// [`StopReason::Trapped`]).
-    best_goal_distance: Vec<Real>,
-    /// When an agent last made progress, s.
-    last_progress_t: Real,
-    in_obstacle: Vec<bool>,
+    /// What the run's future depends on.
+    state: SimState,
+    // Scratch, rebuilt from the state every step.
+    /// (cos, sin) of minus each heading, for body ray tests.
+    rot: Vec<Vec2>,
     /// Obstacle overlap now (scratch of the contact pass).
     hit_now: Vec<bool>,
-    outside: Vec<bool>,
     // Phase-one outputs and scratch.
     guidance: Vec<Guidance>,
     commands: Vec<Command>,
     index: AgentIndex,
     /// Phase-one and contact scratch, one per chunk of agents (reused every step).
     sense: Vec<SenseScratch>,
-    touching: Vec<(u32, u32)>,
     touching_next: Vec<(u32, u32)>,
-    // Bookkeeping.
-    t: Real,
-    step: u64,
-    events: Vec<Event>,
-    counters: Counters,
-    all_arrived_at: Option<Real>,
+    /// Instrumentation (not state).
     step_times: StepTimes,
 }
 
@@ -383,33 +538,35 @@ impl Simulation {
             fans,
             body_reach,
             cfg,
-            groups,
-            speed: vec![0.0; n],
-            omega: vec![0.0; n],
-            memory: vec![AgentMemory::default(); n],
             group_of,
             avoid_radius,
             goal: goals,
             goal_radius,
-            arrived: vec![false; n],
-            ever_arrived: vec![false; n],
-            best_goal_distance: vec![Real::INFINITY; n],
-            last_progress_t: 0.0,
-            in_obstacle: vec![false; n],
             hit_now: vec![false; n],
-            outside: vec![false; n],
             guidance: vec![Guidance::default(); n],
             commands: vec![Command::default(); n],
             rot: poses.iter().map(|p| inverse_rotation(p.theta)).collect(),
-            poses,
+            state: SimState {
+                groups,
+                speed: vec![0.0; n],
+                omega: vec![0.0; n],
+                memory: vec![AgentMemory::default(); n],
+                arrived: vec![false; n],
+                ever_arrived: vec![false; n],
+                best_goal_distance: vec![Real::INFINITY; n],
+                last_progress_t: 0.0,
+                in_obstacle: vec![false; n],
+                outside: vec![false; n],
+                poses,
+                touching: Vec::new(),
+                t: 0.0,
+                step: 0,
+                events: Vec::new(),
+                counters: Counters::default(),
+                all_arrived_at: None,
+            },
             sense: Vec::new(),
-            touching: Vec::new(),
             touching_next: Vec::new(),
-            t: 0.0,
-            step: 0,
-            events: Vec::new(),
-            counters: Counters::default(),
-            all_arrived_at: None,
             step_times: StepTimes::default(),
         };
         sim.update_contacts(true);
@@ -422,20 +579,27 @@ impl Simulation {
         let dt = self.cfg.dt;
         // Phase 0: group methods plan their frames from the snapshot (groups
         // in parallel: each writes only its own agents' guidance).
-        let parallel0 = self.poses.len() >= self.cfg.parallel_threshold && self.groups.len() > 1;
+        let parallel0 =
+            self.state.poses.len() >= self.cfg.parallel_threshold && self.state.groups.len() > 1;
         let shared = Phase0 {
             world: &self.world,
-            t: self.t,
+            t: self.state.t,
             dt,
-            poses: &self.poses,
-            speeds: &self.speed,
+            poses: &self.state.poses,
+            speeds: &self.state.speed,
             index: &self.index,
-            parallel: self.poses.len() >= self.cfg.parallel_threshold,
+            parallel: self.state.poses.len() >= self.cfg.parallel_threshold,
         };
-        update_groups(&mut self.groups, &mut self.guidance, 0, &shared, parallel0);
+        update_groups(
+            &mut self.state.groups,
+            &mut self.guidance,
+            0,
+            &shared,
+            parallel0,
+        );
         // Phase 1: every agent senses and plans from the same snapshot (the
         // agent index was built from these poses after the last commit).
-        let n = self.poses.len();
+        let n = self.state.poses.len();
         let world = &*self.world;
         let bodies = Bodies {
             robots: &self.robots,
@@ -443,16 +607,16 @@ impl Simulation {
             reach: self.body_reach,
         };
         let (poses, rot, index, groups, group_of, guidance, fans) = (
-            &self.poses,
+            &self.state.poses,
             &self.rot,
             &self.index,
-            &self.groups,
+            &self.state.groups,
             &self.group_of,
             &self.guidance,
             &self.fans,
         );
-        let (speeds, avoid_radius) = (&self.speed, &self.avoid_radius);
-        let (seed, step) = (self.cfg.noise_seed, self.step);
+        let (speeds, avoid_radius) = (&self.state.speed, &self.avoid_radius);
+        let (seed, step) = (self.cfg.noise_seed, self.state.step);
         let plan_one =
             |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut SenseScratch| {
                 let gi = group_of[i] as usize;
@@ -509,7 +673,7 @@ impl Simulation {
         if parallel {
             self.commands
                 .par_chunks_mut(CHUNK)
-                .zip(self.memory.par_chunks_mut(CHUNK))
+                .zip(self.state.memory.par_chunks_mut(CHUNK))
                 .zip(self.sense.par_iter_mut())
                 .enumerate()
                 .for_each(|(c, ((cmds, mems), s))| {
@@ -522,7 +686,7 @@ impl Simulation {
             for (i, (c, m)) in self
                 .commands
                 .iter_mut()
-                .zip(self.memory.iter_mut())
+                .zip(self.state.memory.iter_mut())
                 .enumerate()
             {
                 plan_one(i, c, m, s);
@@ -534,37 +698,42 @@ impl Simulation {
         for i in 0..n {
             let c = self.commands[i];
             if let Some(h) = c.heading {
-                self.poses[i].theta = h;
+                self.state.poses[i].theta = h;
             }
             let robot = &self.robots[self.group_of[i] as usize];
             let noise = if robot.actuation_noisy() {
                 let s = self.cfg.noise_seed ^ ACTUATION_STREAM;
                 (
-                    gaussian_at(&[s, self.step, i as u64, 0]),
-                    gaussian_at(&[s, self.step, i as u64, 1]),
+                    gaussian_at(&[s, self.state.step, i as u64, 0]),
+                    gaussian_at(&[s, self.state.step, i as u64, 1]),
                 )
             } else {
                 (0.0, 0.0)
             };
-            let (v, w) = robot.actuate((self.speed[i], self.omega[i]), (c.v, c.omega), noise, dt);
-            self.poses[i] = integrate(self.poses[i], v, w, dt);
-            self.rot[i] = inverse_rotation(self.poses[i].theta);
-            self.speed[i] = v;
-            self.omega[i] = w;
+            let (v, w) = robot.actuate(
+                (self.state.speed[i], self.state.omega[i]),
+                (c.v, c.omega),
+                noise,
+                dt,
+            );
+            self.state.poses[i] = integrate(self.state.poses[i], v, w, dt);
+            self.rot[i] = inverse_rotation(self.state.poses[i].theta);
+            self.state.speed[i] = v;
+            self.state.omega[i] = w;
         }
-        self.t = (self.step + 1) as Real * dt;
-        self.step += 1;
+        self.state.t = (self.state.step + 1) as Real * dt;
+        self.state.step += 1;
         self.update_contacts(false);
         self.step_times.add(clock.elapsed().as_secs_f64());
     }
 
     /// Records overlaps, arrivals and boundary exits after a commit.
     fn update_contacts(&mut self, initial: bool) {
-        let n = self.poses.len();
-        let t = self.t;
+        let n = self.state.poses.len();
+        let t = self.state.t;
         // The one agent index of the step: built from the committed poses,
         // used here for contacts and by the next step's sensing.
-        self.index.rebuild(&self.poses);
+        self.index.rebuild(&self.state.poses);
         // Per agent (in parallel above the threshold; each agent writes its
         // own slots and its chunk's pair list): obstacle overlap, boundary
         // exit, and overlaps with higher-numbered agents.
@@ -579,9 +748,9 @@ impl Simulation {
         }
         let (world, poses, index, groups, group_of) = (
             &*self.world,
-            &self.poses,
+            &self.state.poses,
             &self.index,
-            &self.groups,
+            &self.state.groups,
             &self.group_of,
         );
         let bodies = Bodies {
@@ -620,7 +789,7 @@ impl Simulation {
         if parallel {
             self.hit_now
                 .par_chunks_mut(CHUNK)
-                .zip(self.outside.par_chunks_mut(CHUNK))
+                .zip(self.state.outside.par_chunks_mut(CHUNK))
                 .zip(self.sense[..chunks].par_iter_mut())
                 .enumerate()
                 .for_each(|(c, ((hits, outs), s))| {
@@ -633,7 +802,7 @@ impl Simulation {
             for (i, (h, o)) in self
                 .hit_now
                 .iter_mut()
-                .zip(self.outside.iter_mut())
+                .zip(self.state.outside.iter_mut())
                 .enumerate()
             {
                 one(i, h, o, s);
@@ -643,25 +812,28 @@ impl Simulation {
         for i in 0..n {
             let hit = self.hit_now[i];
             if hit {
-                self.counters.agent_obstacle_overlap_steps += 1;
-                if !self.in_obstacle[i] && !initial {
-                    self.counters.agent_obstacle_collisions += 1;
-                    self.events
+                self.state.counters.agent_obstacle_overlap_steps += 1;
+                if !self.state.in_obstacle[i] && !initial {
+                    self.state.counters.agent_obstacle_collisions += 1;
+                    self.state
+                        .events
                         .push(Event::AgentObstacleOverlap { t, agent: i });
                 }
             }
-            self.in_obstacle[i] = hit;
-            let to_goal = (self.poses[i].p - self.goal[i]).length();
+            self.state.in_obstacle[i] = hit;
+            let to_goal = (self.state.poses[i].p - self.goal[i]).length();
             let arrived = to_goal <= self.goal_radius[i];
-            if to_goal < self.best_goal_distance[i] - PROGRESS_STEP || arrived != self.arrived[i] {
-                self.best_goal_distance[i] = self.best_goal_distance[i].min(to_goal);
-                self.last_progress_t = t;
+            if to_goal < self.state.best_goal_distance[i] - PROGRESS_STEP
+                || arrived != self.state.arrived[i]
+            {
+                self.state.best_goal_distance[i] = self.state.best_goal_distance[i].min(to_goal);
+                self.state.last_progress_t = t;
             }
-            if arrived && !self.ever_arrived[i] {
-                self.ever_arrived[i] = true;
-                self.events.push(Event::Arrived { t, agent: i });
+            if arrived && !self.state.ever_arrived[i] {
+                self.state.ever_arrived[i] = true;
+                self.state.events.push(Event::Arrived { t, agent: i });
             }
-            self.arrived[i] = arrived;
+            self.state.arrived[i] = arrived;
         }
         // Agent–agent overlaps (pairs in (min, max) order).
         self.touching_next.clear();
@@ -669,43 +841,44 @@ impl Simulation {
             self.touching_next.extend_from_slice(&s.pairs);
         }
         self.touching_next.sort_unstable();
-        self.counters.agent_agent_overlap_steps += 2 * self.touching_next.len() as u64;
+        self.state.counters.agent_agent_overlap_steps += 2 * self.touching_next.len() as u64;
         for &(a, b) in &self.touching_next {
-            if !initial && self.touching.binary_search(&(a, b)).is_err() {
-                self.counters.agent_agent_collisions += 1;
-                self.events.push(Event::AgentAgentOverlap {
+            if !initial && self.state.touching.binary_search(&(a, b)).is_err() {
+                self.state.counters.agent_agent_collisions += 1;
+                self.state.events.push(Event::AgentAgentOverlap {
                     t,
                     a: a as usize,
                     b: b as usize,
                 });
             }
         }
-        std::mem::swap(&mut self.touching, &mut self.touching_next);
+        std::mem::swap(&mut self.state.touching, &mut self.touching_next);
         // Boundary exits.
-        let outside_now = self.outside.iter().filter(|&&o| o).count() as u64;
+        let outside_now = self.state.outside.iter().filter(|&&o| o).count() as u64;
         if !initial {
-            self.counters.agent_steps_outside_boundary += outside_now;
-            self.counters.max_outside_at_once = self.counters.max_outside_at_once.max(outside_now);
+            self.state.counters.agent_steps_outside_boundary += outside_now;
+            self.state.counters.max_outside_at_once =
+                self.state.counters.max_outside_at_once.max(outside_now);
         }
-        if self.all_arrived_at.is_none() && self.arrived.iter().all(|&a| a) {
-            self.all_arrived_at = Some(t);
+        if self.state.all_arrived_at.is_none() && self.state.arrived.iter().all(|&a| a) {
+            self.state.all_arrived_at = Some(t);
         }
-        if !self.arrived.iter().all(|&a| a) {
-            self.all_arrived_at = None;
+        if !self.state.arrived.iter().all(|&a| a) {
+            self.state.all_arrived_at = None;
         }
     }
 
     /// Why the run should stop now, if it should.
     pub fn stop_reason(&self) -> Option<StopReason> {
-        let settled = self.groups.iter().all(|g| g.method.settled())
-            && self.arrived.iter().all(|&a| a)
-            && self.speed.iter().all(|&v| v == 0.0)
-            && self.omega.iter().all(|&w| w == 0.0);
+        let settled = self.state.groups.iter().all(|g| g.method.settled())
+            && self.state.arrived.iter().all(|&a| a)
+            && self.state.speed.iter().all(|&v| v == 0.0)
+            && self.state.omega.iter().all(|&w| w == 0.0);
         if settled {
             Some(StopReason::Settled)
-        } else if self.t >= self.cfg.time_limit - 1e-9 {
+        } else if self.state.t >= self.cfg.time_limit - 1e-9 {
             Some(StopReason::TimeLimit)
-        } else if self.t - self.last_progress_t >= self.cfg.stall_time - 1e-9 {
+        } else if self.state.t - self.state.last_progress_t >= self.cfg.stall_time - 1e-9 {
             Some(StopReason::Trapped)
         } else {
             None
@@ -737,36 +910,36 @@ impl Simulation {
     }
     /// Simulated time, s.
     pub fn time(&self) -> Real {
-        self.t
+        self.state.t
     }
     /// Steps taken.
     pub fn steps(&self) -> u64 {
-        self.step
+        self.state.step
     }
     /// Agent poses by id.
     pub fn poses(&self) -> &[Pose] {
-        &self.poses
+        &self.state.poses
     }
     /// Agent forward speeds (m/s) by id.
     pub fn speeds(&self) -> &[Real] {
-        &self.speed
+        &self.state.speed
     }
     /// Agent turn rates (rad/s) by id.
     pub fn turn_rates(&self) -> &[Real] {
-        &self.omega
+        &self.state.omega
     }
     /// Whether each agent is on its goal circle now.
     pub fn arrived(&self) -> &[bool] {
-        &self.arrived
+        &self.state.arrived
     }
     /// The groups.
     pub fn groups(&self) -> &[Group] {
-        &self.groups
+        &self.state.groups
     }
     /// Every route planned so far, over all groups, by group then time.
     pub fn routes(&self) -> Vec<RouteSample> {
         let mut out = Vec::new();
-        for (gi, g) in self.groups.iter().enumerate() {
+        for (gi, g) in self.state.groups.iter().enumerate() {
             for (t, pts) in g.guide.iter().flat_map(|r| r.log()) {
                 out.push(RouteSample {
                     t: *t,
@@ -779,7 +952,8 @@ impl Simulation {
     }
     /// What each group's route guidance did (`None` for groups without it).
     pub fn route_stats(&self) -> Vec<Option<RouteStats>> {
-        self.groups
+        self.state
+            .groups
             .iter()
             .map(|g| g.guide.as_ref().map(|r| r.stats()))
             .collect()
@@ -820,15 +994,15 @@ impl Simulation {
     }
     /// Events so far, in time order.
     pub fn events(&self) -> &[Event] {
-        &self.events
+        &self.state.events
     }
     /// Counters so far.
     pub fn counters(&self) -> &Counters {
-        &self.counters
+        &self.state.counters
     }
     /// Time at which every agent was on its goal circle (and has stayed), s.
     pub fn all_arrived_at(&self) -> Option<Real> {
-        self.all_arrived_at
+        self.state.all_arrived_at
     }
     /// Wall-clock times of the steps so far, as running aggregates
     /// (instrumentation; never feeds back into the simulation).
@@ -836,10 +1010,71 @@ impl Simulation {
         &self.step_times
     }
 
+    /// Everything the run's future depends on (see [`SimState`]).
+    pub fn state(&self) -> &SimState {
+        &self.state
+    }
+
+    /// A copy of the state now, to [`restore`](Self::restore) later into
+    /// this simulation or into a fresh one built from the same scenario.
+    pub fn checkpoint(&self) -> SimState {
+        self.state.clone()
+    }
+
+    /// Puts `state` back (a [`checkpoint`](Self::checkpoint) of this
+    /// simulation or of one built from the same scenario) and rebuilds the
+    /// scratch from it: the run then continues bit for bit as it did (or
+    /// would have) from the checkpoint. Refused when the state's agent
+    /// count or group layout differs from this simulation's; step times
+    /// (instrumentation) are kept.
+    pub fn restore(&mut self, state: SimState) -> Result<(), RestoreError> {
+        let n = self.goal.len();
+        let lens = [
+            state.poses.len(),
+            state.speed.len(),
+            state.omega.len(),
+            state.memory.len(),
+            state.arrived.len(),
+            state.ever_arrived.len(),
+            state.best_goal_distance.len(),
+            state.in_obstacle.len(),
+            state.outside.len(),
+        ];
+        if lens.iter().any(|&l| l != n) {
+            return Err(RestoreError(format!(
+                "it has per-agent arrays of {lens:?} entries, this simulation {n} agents"
+            )));
+        }
+        let layout = |g: &[Group]| g.iter().map(|g| g.agents.clone()).collect::<Vec<_>>();
+        if layout(&state.groups) != layout(&self.state.groups) {
+            return Err(RestoreError(format!(
+                "its groups hold agents {:?}, this simulation's {:?}",
+                layout(&state.groups),
+                layout(&self.state.groups)
+            )));
+        }
+        if state
+            .groups
+            .iter()
+            .zip(&self.robots)
+            .any(|(g, r)| g.robot != *r)
+        {
+            return Err(RestoreError(
+                "its robots differ from this simulation's".into(),
+            ));
+        }
+        self.state = state;
+        for (r, p) in self.rot.iter_mut().zip(&self.state.poses) {
+            *r = inverse_rotation(p.theta);
+        }
+        self.index.rebuild(&self.state.poses);
+        Ok(())
+    }
+
     /// A stable hash of every agent's pose bits (golden tests, run ids).
     pub fn state_hash(&self) -> u64 {
         let mut h = Fnv1a::default();
-        for p in &self.poses {
+        for p in &self.state.poses {
             h.write_real(p.p.x);
             h.write_real(p.p.y);
             h.write_real(p.theta);
@@ -849,18 +1084,19 @@ impl Simulation {
 
     /// Copies the current state into a recording frame.
     pub fn frame(&self) -> Frame {
-        let agents = (0..self.poses.len())
+        let agents = (0..self.state.poses.len())
             .map(|i| AgentSample {
-                x: self.poses[i].p.x,
-                y: self.poses[i].p.y,
-                theta: self.poses[i].theta,
-                v: self.speed[i],
-                omega: self.omega[i],
-                arrived: self.arrived[i],
-                outside: self.outside[i],
+                x: self.state.poses[i].p.x,
+                y: self.state.poses[i].p.y,
+                theta: self.state.poses[i].theta,
+                v: self.state.speed[i],
+                omega: self.state.omega[i],
+                arrived: self.state.arrived[i],
+                outside: self.state.outside[i],
             })
             .collect();
         let groups = self
+            .state
             .groups
             .iter()
             .map(|g| {
@@ -870,8 +1106,8 @@ impl Simulation {
             })
             .collect();
         Frame {
-            t: self.t,
-            step: self.step,
+            t: self.state.t,
+            step: self.state.step,
             agents,
             groups,
         }
@@ -890,7 +1126,7 @@ impl Simulation {
                 .zip(&self.goal_radius)
                 .map(|(&g, &r)| (g, r))
                 .collect(),
-            groups: record::GroupInfo::of(&self.groups),
+            groups: record::GroupInfo::of(&self.state.groups),
             frames: Vec::new(),
             routes: self.routes(),
         }
