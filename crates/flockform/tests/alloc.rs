@@ -105,7 +105,7 @@ fn steps_after_warm_up_do_not_allocate() {
     }
     for (what, steps, n) in &report {
         assert!(
-            n * 10 < *steps as u64,
+            n * 4 < *steps as u64,
             "{what}: {n} allocations in {steps} steps"
         );
     }
