@@ -117,6 +117,38 @@ fn grid_neighbours_match_brute_force() {
     assert_eq!(brute, grid);
 }
 
+/// The collector's path: a shared index built elsewhere (cells unlike the
+/// search's own), a subset of picked agents whose neighbours are only
+/// other picked agents, against brute force over the subset.
+#[test]
+fn shared_index_neighbours_of_a_subset_match_brute_force() {
+    let mut poses = lattice(14, 0.25);
+    for (i, p) in poses.iter_mut().enumerate() {
+        let j = (i as Real * 0.618_033_988_7).fract() - 0.5;
+        p.p += v2(0.08 * j, 0.05 * j);
+    }
+    poses.push(pose(-30.0, 12.0, 0.0));
+    let pick: Vec<bool> = (0..poses.len()).map(|i| i % 3 != 1).collect();
+    for cell in [0.05, 0.37, 2.0] {
+        let mut index = crate::sim::AgentIndex::new(cell);
+        index.rebuild(&poses);
+        let subset: Vec<Pose> = (0..poses.len())
+            .filter(|&i| pick[i])
+            .map(|i| poses[i])
+            .collect();
+        let mut brute = Vec::new();
+        nearest_neighbour_distances(&subset, &mut brute);
+        let mut got = Vec::new();
+        let mut nb = Neighbours::new(1.0);
+        nb.distances_in(&index, &poses, Some(&pick), &mut got);
+        assert_eq!(brute, got, "cell {cell}");
+        let mut all = Vec::new();
+        nearest_neighbour_distances(&poses, &mut all);
+        nb.distances_in(&index, &poses, None, &mut got);
+        assert_eq!(all, got, "cell {cell}, all agents");
+    }
+}
+
 #[test]
 fn two_distance_configuration_has_known_cv() {
     // Points at x = 0, 1, 3: nearest-neighbour distances 1, 1, 2;
@@ -323,6 +355,28 @@ fn step_time_statistics() {
     close(p95.unwrap(), 19.0);
     close(max.unwrap(), 20.0);
     assert_eq!(step_times_ms(&[]), (None, None, None));
+}
+
+/// The simulation's running step-time aggregates against the exact
+/// statistics of the same times: mean and max equal, p95 within 0.5 %
+/// above.
+#[test]
+fn running_step_times_match_exact_statistics() {
+    let mut rng = crate::rng::Rng::new(5);
+    let secs: Vec<f64> = (0..5000)
+        .map(|_| 2e-5 * (1.0 + 40.0 * rng.range(0.0, 1.0).powi(6)))
+        .collect();
+    let mut st = crate::sim::StepTimes::default();
+    assert_eq!((st.mean_ms(), st.p95_ms(), st.max_ms()), (None, None, None));
+    for &s in &secs {
+        st.add(s);
+    }
+    let (mean, p95, max) = step_times_ms(&secs);
+    assert_eq!(st.count(), 5000);
+    assert!((st.mean_ms().unwrap() - mean.unwrap()).abs() < 1e-9 * mean.unwrap());
+    assert_eq!(st.max_ms(), max);
+    let (got, want) = (st.p95_ms().unwrap(), p95.unwrap());
+    assert!(got >= want && got < want * 1.005, "p95 {got} vs {want}");
 }
 
 #[test]
