@@ -221,3 +221,82 @@ fn ref_speed_cap_is_validated() {
         }
     }
 }
+
+/// The hand-over brings a 100-agent formation onto its goal layout: every
+/// agent arrives, with zero collisions; without it (`handover_radius = 0`)
+/// agents stay on the frame's points, off their goal circles (README,
+/// Group size).
+#[test]
+fn hand_over_brings_a_large_formation_onto_its_goal_layout() {
+    let (sc, _) = scenario::load("open-field").expect("built-in");
+    let sc = sc.with(&Overrides {
+        agents: Some(100),
+        ..Overrides::default()
+    });
+    assert!(scenario::validate(&sc).is_empty());
+    let mut on = sc.build();
+    on.run(|_| {});
+    assert_eq!(arrived(&on), 100);
+    assert_eq!(on.counters().agent_agent_collisions, 0);
+    assert_eq!(on.counters().agent_obstacle_collisions, 0);
+    let mut off_sc = sc.clone();
+    off_sc.method.mdrrf.handover_radius = 0.0;
+    // As long again as the hand-over needed, plus 30 s.
+    off_sc.time_limit = on.time() + 30.0;
+    let mut off = off_sc.build();
+    off.run(|_| {});
+    assert!(
+        arrived(&off) < 100,
+        "{} arrived without the hand-over",
+        arrived(&off)
+    );
+}
+
+/// `handover_radius` takes 0 (off) or [0.05, 10] m, `dropout_hold`
+/// [0, 5] s; anything else is a problem naming the field.
+#[test]
+fn hand_over_and_dropout_hold_are_validated() {
+    let (sc, _) = scenario::load("tunnel").expect("built-in");
+    for (r, ok) in [
+        (0.5, true),
+        (0.0, true),
+        (10.0, true),
+        (0.01, false),
+        (-1.0, false),
+        (f64::INFINITY, false),
+    ] {
+        let mut s = sc.clone();
+        s.method.mdrrf.handover_radius = r;
+        let problems = scenario::validate(&s);
+        assert_eq!(problems.is_empty(), ok, "radius {r}: {problems:?}");
+        if !ok {
+            assert!(
+                problems
+                    .iter()
+                    .any(|p| p.path == "method.mdrrf.handover_radius"
+                        && p.hint.contains("0 to switch")),
+                "{problems:?}"
+            );
+        }
+    }
+    for (h, ok) in [
+        (0.15, true),
+        (0.0, true),
+        (5.0, true),
+        (-0.1, false),
+        (6.0, false),
+    ] {
+        let mut s = sc.clone();
+        s.method.mdrrf.dropout_hold = h;
+        let problems = scenario::validate(&s);
+        assert_eq!(problems.is_empty(), ok, "hold {h}: {problems:?}");
+        if !ok {
+            assert!(
+                problems
+                    .iter()
+                    .any(|p| p.path == "method.mdrrf.dropout_hold"),
+                "{problems:?}"
+            );
+        }
+    }
+}

@@ -20,6 +20,7 @@ use crate::formation::{
 use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_angle};
 use crate::planner::{Guidance, Shaping};
+use crate::rng::{gaussian_at, unit_at};
 use crate::sim::record::{BoundaryKind, GroupSample};
 use crate::world::Candidates;
 use serde::{Deserialize, Serialize};
@@ -76,6 +77,32 @@ pub struct MdrrfParams {
     /// lie outside the boundary. 0 switches the limit off. Default 1.0;
     /// range 0 or [0.5, 10].
     pub ref_speed_cap: Real,
+    /// Hand-over radius R_h of the reference points to the goal layout, m
+    /// (our addition to ALGORITHM §5): once the frame's centre is within
+    /// R_h of the goal (and any waypoints are passed), each agent's
+    /// reference point is blended from its pivot-line point toward the
+    /// agent's own goal point (the same agent-to-point assignment as the
+    /// goal layout), with weight w = s²(3 − 2s), s = 1 − d/R_h (d the
+    /// frame's distance to the goal; w = 1 once the frame has settled).
+    /// While w > 0 the boundary no longer binds (no LS virtual obstacle,
+    /// no CC bounding force) and the blended points keep the ground-speed
+    /// limit `ref_speed_cap`. 0 switches the hand-over off (the paper:
+    /// agents end on the frame's points, which only approximately match
+    /// the goal layout). Default 0.5; range 0 or [0.05, 10].
+    pub handover_radius: Real,
+    /// Whether the 8 formation sensors also see other groups' robots (as
+    /// bodies, like the agents' rays do), so that formations meeting each
+    /// other morph and steer around each other (our addition: ALGORITHM §3
+    /// has one formation and walls only). The formation's own robots are
+    /// never sensed. No effect with one group. Default true.
+    pub sense_other_groups: bool,
+    /// With range dropout (`robot.range_dropout` > 0): a formation sensor
+    /// that had a hit and reads nothing keeps its last hit for up to this
+    /// long, s, as a robot that knows its sensor drops out would (our
+    /// addition, like `planner.robot_aware`). No effect without dropout.
+    /// Default 0.15 (three 0.05 s steps; measured in docs/RESULTS.md §16.3);
+    /// range [0, 5].
+    pub dropout_hold: Real,
 }
 
 impl Default for MdrrfParams {
@@ -98,6 +125,9 @@ impl Default for MdrrfParams {
             waypoints: Vec::new(),
             waypoint_radius: 0.5,
             ref_speed_cap: 1.0,
+            handover_radius: 0.5,
+            sense_other_groups: true,
+            dropout_hold: 0.15,
         }
     }
 }
@@ -132,6 +162,9 @@ pub struct Mdrrf {
     reach: [Real; 8],
     nodes: [Vec2; 8],
     readings: [Option<Real>; 8],
+    /// Last hit of each sensor and how long it has been held, s (dropout hold).
+    last_hit: [Option<Real>; 8],
+    held_for: [Real; 8],
     obstructed: [bool; 8],
     area_ratio: Real,
     pinched: bool,
@@ -143,8 +176,14 @@ pub struct Mdrrf {
     prev_refs: Vec<Vec2>,
     waypoint: usize,
     settled: bool,
+    /// Each agent's goal point, m (world; empty: no hand-over).
+    goals: Vec<Vec2>,
+    /// Hand-over weight w ∈ [0, 1] of this step (0: the frame's points).
+    handover: Real,
     /// Scratch of the sensor ray casts.
     cand: Candidates,
+    /// Scratch of the other-robot query.
+    near: Vec<u32>,
 }
 
 impl Mdrrf {
@@ -177,6 +216,8 @@ impl Mdrrf {
             reach,
             nodes: nominal,
             readings: [None; 8],
+            last_hit: [None; 8],
+            held_for: [0.0; 8],
             obstructed: [false; 8],
             area_ratio: 1.0,
             pinched: false,
@@ -188,13 +229,48 @@ impl Mdrrf {
             prev_refs: Vec::with_capacity(n),
             waypoint: 0,
             settled: false,
+            goals: Vec::new(),
+            handover: 0.0,
             cand: Candidates::default(),
+            near: Vec::new(),
             p,
         };
         m.fit_boundary();
         m.place_refs();
         m.prev_refs.clone_from(&m.refs);
         m
+    }
+
+    /// Gives the formation its agents' goal points (m, world; one per
+    /// agent, in agent order: the goal layout placed at the goal pose), for
+    /// the hand-over of [`MdrrfParams::handover_radius`]. Without them (or
+    /// with a different count) there is no hand-over.
+    pub fn with_goals(mut self, goals: Vec<Vec2>) -> Self {
+        self.goals = goals;
+        self
+    }
+
+    /// The hand-over weight w of [`MdrrfParams::handover_radius`] for the
+    /// frame's current pose.
+    fn handover_weight(&self) -> Real {
+        let r_h = self.p.handover_radius;
+        if r_h <= 0.0 || self.goals.len() != self.refs.len() {
+            return 0.0;
+        }
+        if self.settled {
+            return 1.0;
+        }
+        if self.waypoint < self.p.waypoints.len() {
+            return 0.0;
+        }
+        let d = (self.goal.p - self.frame.p).length();
+        let s = (1.0 - d / r_h).clamp(0.0, 1.0);
+        s * s * (3.0 - 2.0 * s)
+    }
+
+    /// The hand-over weight of the last step (0: the boundary binds).
+    pub fn handover(&self) -> Real {
+        self.handover
     }
 
     fn world_nodes(&self) -> [Vec2; 8] {
@@ -259,15 +335,63 @@ impl Mdrrf {
         self.refs = out;
     }
 
-    /// The 8 sensor readings from p_cm along each node's ray (world hits
-    /// only: the sensors look for walls, not for the formation's own agents).
+    /// The 8 sensor readings from p_cm along each node's ray: walls, and
+    /// with [`MdrrfParams::sense_other_groups`] other groups' robots (never
+    /// the formation's own agents), with the robot's range noise
+    /// (`robot.range_sigma`, `robot.range_dropout`) drawn from the step's
+    /// counter-based noise key.
+    #[allow(clippy::needless_range_loop)] // sensors are indexed 0..8 across several arrays
     fn sense(&mut self, ctx: &GroupContext<'_>) {
+        let dirs: [Vec2; 8] = std::array::from_fn(|i| {
+            rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta)
+        });
         for i in 0..8 {
-            let dir = rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta);
             self.readings[i] = ctx
                 .world
-                .ray_cast_with(&mut self.cand, self.frame.p, dir, self.reach[i])
+                .ray_cast_with(&mut self.cand, self.frame.p, dirs[i], self.reach[i])
                 .filter(|&d| d < self.reach[i]);
+        }
+        if self.p.sense_other_groups
+            && let Some(others) = &ctx.others
+        {
+            others.lower_hits(
+                self.frame.p,
+                &dirs,
+                &self.reach,
+                &mut self.readings,
+                &mut self.near,
+            );
+        }
+        // The robot's range noise (σ_r, dropout), as on the agents' rays.
+        if ctx.robot.range_noisy() {
+            let [seed, step, group] = ctx.noise_key;
+            for i in 0..8 {
+                if let Some(d) = self.readings[i] {
+                    let n = gaussian_at(&[seed, step, group, i as u64]);
+                    let u = unit_at(&[seed, step, group, i as u64, 2]);
+                    let noisy = ctx.robot.noisy_range(d, self.reach[i], n, u);
+                    self.readings[i] = (noisy < self.reach[i]).then_some(noisy);
+                }
+            }
+        }
+        // Dropout hold: a lost hit is taken for a dropout for a while.
+        let hold = if ctx.robot.range_dropout > 0.0 {
+            self.p.dropout_hold
+        } else {
+            0.0
+        };
+        for i in 0..8 {
+            match (self.readings[i], self.last_hit[i]) {
+                (Some(_), _) => {
+                    self.last_hit[i] = self.readings[i];
+                    self.held_for[i] = 0.0;
+                }
+                (None, Some(d)) if self.held_for[i] + ctx.dt <= hold + 1e-9 => {
+                    self.readings[i] = Some(d);
+                    self.held_for[i] += ctx.dt;
+                }
+                (None, _) => self.last_hit[i] = None,
+            }
         }
     }
 
@@ -470,6 +594,14 @@ impl GroupMethod for Mdrrf {
         self.fit_boundary();
         self.prev_refs.clone_from(&self.refs);
         self.place_refs();
+        // Hand-over: blend each point toward its agent's goal point.
+        self.handover = self.handover_weight();
+        let w = self.handover;
+        if w > 0.0 {
+            for (r, g) in self.refs.iter_mut().zip(&self.goals) {
+                *r += (*g - *r) * w;
+            }
+        }
         // Reference points never move faster than ref_speed_cap·v_a over the
         // ground (ALGORITHM §5), unless that would leave them outside the
         // boundary; a cap of 0 switches the limit off.
@@ -479,9 +611,10 @@ impl GroupMethod for Mdrrf {
             let mut r = self.refs[i];
             let step = r - prev;
             if max_step > 0.0 && step.length() > max_step {
-                // Staying inside the boundary has priority over the speed limit.
+                // Staying inside the boundary has priority over the speed
+                // limit, unless the boundary no longer binds (hand-over).
                 let limited = prev + step * (max_step / step.length());
-                if self.inside(limited) {
+                if w > 0.0 || self.inside(limited) {
                     r = limited;
                     self.refs[i] = r;
                 }
@@ -493,10 +626,14 @@ impl GroupMethod for Mdrrf {
         }
     }
     fn shaping(&self) -> Option<&dyn Shaping> {
-        Some(self)
+        // During the hand-over the agents head for their goal points, which
+        // may lie outside the boundary: it no longer shapes them.
+        (self.handover == 0.0).then_some(self as &dyn Shaping)
     }
     fn outside(&self, p: Vec2) -> Option<bool> {
-        Some(!self.inside(p))
+        // During the hand-over the boundary no longer binds: no agent is
+        // counted outside it (the group still has a boundary).
+        Some(self.handover == 0.0 && !self.inside(p))
     }
     fn settled(&self) -> bool {
         self.settled
@@ -575,6 +712,261 @@ impl Shaping for Mdrrf {
                 escape,
             ),
             Fitted::Ls(_) => Vec2::ZERO,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Aabb, v2};
+    use crate::robot::RobotParams;
+    use crate::sim::{AgentIndex, Bodies};
+    use crate::world::World;
+
+    fn open_world() -> World {
+        World::new(Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)), &[])
+    }
+
+    fn formation(n: usize, start: Pose, goal: Pose, p: MdrrfParams) -> Mdrrf {
+        let goals = crate::methods::frf::nominal_layout(n, 1.1, 1.0)
+            .iter()
+            .map(|&q| goal.to_world(q))
+            .collect();
+        Mdrrf::new(
+            BoundaryMode::LsFit,
+            n,
+            1.1,
+            1.0,
+            start,
+            goal,
+            0.11,
+            0.117,
+            DriveParams::default(),
+            p,
+        )
+        .with_goals(goals)
+    }
+
+    fn ctx<'a>(
+        world: &'a World,
+        robot: &'a RobotParams,
+        others: Option<OtherRobotsArgs<'a>>,
+        key: [u64; 3],
+    ) -> GroupContext<'a> {
+        GroupContext {
+            world,
+            t: 0.0,
+            dt: 0.05,
+            poses: &[],
+            speeds: &[],
+            robot,
+            aim: None,
+            guide: None,
+            others: others.map(|o| crate::methods::OtherRobots {
+                poses: o.0,
+                index: o.1,
+                bodies: o.2,
+                own: o.3,
+            }),
+            noise_key: key,
+        }
+    }
+
+    type OtherRobotsArgs<'a> = (
+        &'a [Pose],
+        &'a AgentIndex,
+        Bodies<'a>,
+        std::ops::Range<usize>,
+    );
+
+    fn points(g: &[Guidance]) -> Vec<Vec2> {
+        g.iter()
+            .map(|g| match g {
+                Guidance::Reference { p, .. } => *p,
+                Guidance::Velocity(_) => panic!("MDRRF guides by reference points"),
+            })
+            .collect()
+    }
+
+    /// At its goal pose the frame hands each agent its own goal point; far
+    /// from it (or with the hand-over off) the points are the frame's own,
+    /// which at 100 agents miss the goal layout by more than a goal circle.
+    #[test]
+    fn hand_over_puts_the_points_on_the_goal_layout_at_the_goal() {
+        let (world, robot) = (open_world(), RobotParams::default());
+        let goal = Pose::new(v2(3.0, 1.0), 0.4);
+        let n = 100;
+        let layout: Vec<Vec2> = crate::methods::frf::nominal_layout(n, 1.1, 1.0)
+            .iter()
+            .map(|&q| goal.to_world(q))
+            .collect();
+        let worst = |m: &mut Mdrrf| {
+            // 10 s: the points move at most v_a·Δt a step.
+            let mut g = vec![Guidance::default(); n];
+            for _ in 0..200 {
+                m.update(&ctx(&world, &robot, None, [0; 3]), &mut g);
+            }
+            points(&g)
+                .iter()
+                .zip(&layout)
+                .map(|(p, q)| (*p - *q).length())
+                .fold(0.0, Real::max)
+        };
+        let mut on = formation(n, goal, goal, MdrrfParams::default());
+        assert_eq!(worst(&mut on), 0.0);
+        assert_eq!(on.handover(), 1.0);
+        let off_p = MdrrfParams {
+            handover_radius: 0.0,
+            ..MdrrfParams::default()
+        };
+        let mut off = formation(n, goal, goal, off_p);
+        let miss = worst(&mut off);
+        assert!(miss > 0.05, "frame points within {miss} m of the layout");
+        assert_eq!(off.handover(), 0.0);
+        // Far from the goal: no hand-over, the same points either way.
+        let start = Pose::new(v2(-3.0, 0.0), 0.0);
+        let mut far_on = formation(n, start, goal, MdrrfParams::default());
+        let mut far_off = formation(n, start, goal, off.p.clone());
+        let (mut a, mut b) = (vec![Guidance::default(); n], vec![Guidance::default(); n]);
+        far_on.update(&ctx(&world, &robot, None, [0; 3]), &mut a);
+        far_off.update(&ctx(&world, &robot, None, [0; 3]), &mut b);
+        assert_eq!(a, b);
+        assert_eq!(far_on.handover(), 0.0);
+        assert!(far_on.shaping().is_some() && on.shaping().is_none());
+    }
+
+    /// The weight rises smoothly from 0 at R_h to 1 at the goal.
+    #[test]
+    fn hand_over_weight_is_a_smooth_step_in_the_frame_distance() {
+        let goal = Pose::new(v2(0.0, 0.0), 0.0);
+        let r_h = MdrrfParams::default().handover_radius;
+        let mut last = -1.0;
+        for k in 0..=20 {
+            let d = r_h * (1.0 - k as Real / 20.0);
+            let m = formation(
+                15,
+                Pose::new(v2(-d, 0.0), 0.0),
+                goal,
+                MdrrfParams::default(),
+            );
+            let w = m.handover_weight();
+            assert!(
+                (0.0..=1.0).contains(&w) && w >= last,
+                "d {d}: {w} after {last}"
+            );
+            last = w;
+        }
+        assert_eq!(last, 1.0);
+        let m = formation(
+            15,
+            Pose::new(v2(-r_h, 0.0), 0.0),
+            goal,
+            MdrrfParams::default(),
+        );
+        assert_eq!(m.handover_weight(), 0.0);
+    }
+
+    /// The formation sensors see another group's robot, not their own.
+    #[test]
+    fn formation_sensors_see_other_groups_robots_only() {
+        let (world, robot) = (open_world(), RobotParams::default());
+        let start = Pose::new(v2(0.0, 0.0), 0.0);
+        let goal = Pose::new(v2(8.0, 0.0), 0.0);
+        // Agent 0 is the formation's own, dead ahead at 0.8 m; agent 1
+        // another group's, 1.0 m to the left (sensor 2 looks along +y).
+        let poses = [Pose::new(v2(0.8, 0.0), 0.0), Pose::new(v2(0.0, 1.0), 0.0)];
+        let mut index = AgentIndex::new(0.3);
+        index.rebuild(&poses);
+        let robots = [robot.clone(), robot.clone()];
+        let bodies = Bodies {
+            robots: &robots,
+            group_of: &[0, 1],
+            reach: robot.body_reach(),
+        };
+        let run = |p: MdrrfParams| {
+            let mut m = formation(1, start, goal, p);
+            let mut g = vec![Guidance::default(); 1];
+            let c = ctx(&world, &robot, Some((&poses, &index, bodies, 0..1)), [0; 3]);
+            m.update(&c, &mut g);
+            m.readings
+        };
+        let seen = run(MdrrfParams::default());
+        assert_eq!(seen[0], None, "own robot sensed: {seen:?}");
+        let d = seen[2].expect("the other group's robot");
+        assert!((d - (1.0 - robot.body_b)).abs() < 1e-9, "{d}");
+        assert!(seen.iter().enumerate().all(|(i, r)| i == 2 || r.is_none()));
+        let blind = run(MdrrfParams {
+            sense_other_groups: false,
+            ..MdrrfParams::default()
+        });
+        assert_eq!(blind, [None; 8]);
+    }
+
+    /// With range noise the formation sensors read noisily, as a pure
+    /// function of the noise key; full dropout blinds them.
+    #[test]
+    fn formation_sensors_get_the_robots_range_noise() {
+        // A wall 1.0 m ahead.
+        let world = World::new(
+            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
+            &[crate::world::Obstacle::Rectangle {
+                center: v2(1.5, 0.0),
+                size: v2(1.0, 6.0),
+                angle: 0.0,
+            }],
+        );
+        let start = Pose::new(v2(0.0, 0.0), 0.0);
+        let goal = Pose::new(v2(-8.0, 0.0), 0.0);
+        let read = |robot: &RobotParams, key: [u64; 3]| {
+            let mut m = formation(1, start, goal, MdrrfParams::default());
+            m.sense(&ctx(&world, robot, None, key));
+            m.readings[0]
+        };
+        let clean = read(&RobotParams::default(), [1, 2, 3]).expect("wall");
+        assert!((clean - 1.0).abs() < 1e-9, "{clean}");
+        let noisy = RobotParams {
+            range_sigma: 0.005,
+            ..RobotParams::default()
+        };
+        let draws: Vec<Real> = (0..200)
+            .map(|s| read(&noisy, [7, s, 0]).expect("no dropout"))
+            .collect();
+        assert_eq!(read(&noisy, [7, 3, 0]), Some(draws[3]), "pure in the key");
+        let mean = draws.iter().sum::<Real>() / 200.0;
+        let var = draws.iter().map(|d| (d - mean).powi(2)).sum::<Real>() / 200.0;
+        assert!((mean - 1.0).abs() < 0.002, "{mean}");
+        assert!((var.sqrt() - 0.005).abs() < 0.0015, "{}", var.sqrt());
+        let deaf = RobotParams {
+            range_dropout: 1.0,
+            ..RobotParams::default()
+        };
+        assert_eq!(read(&deaf, [1, 2, 3]), None);
+        // A hit lost to dropout is held for `dropout_hold` (0.15 s: three
+        // steps), then let go; with the hold at 0 it is let go at once.
+        for (hold, kept) in [(0.15, 3), (0.0, 0)] {
+            let p = MdrrfParams {
+                dropout_hold: hold,
+                ..MdrrfParams::default()
+            };
+            let mut m = formation(1, start, goal, p);
+            let lossy = RobotParams {
+                range_dropout: 0.05,
+                ..RobotParams::default()
+            };
+            m.sense(&ctx(&world, &lossy, None, [1, 0, 0]));
+            let first = m.readings[0].expect("the wall");
+            // Move the wall out of sight: every later reading is free.
+            let far = World::new(Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)), &[]);
+            let seen: Vec<Option<Real>> = (1..=5)
+                .map(|s| {
+                    m.sense(&ctx(&far, &lossy, None, [1, s, 0]));
+                    m.readings[0]
+                })
+                .collect();
+            for (k, r) in seen.iter().enumerate() {
+                assert_eq!(*r, (k < kept).then_some(first), "hold {hold}, step {k}");
+            }
         }
     }
 }

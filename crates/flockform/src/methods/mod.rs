@@ -19,8 +19,8 @@ use crate::math::{Pose, Real, Vec2};
 use crate::orca::OrcaScratch;
 use crate::planner::{Command, Guidance, Shaping};
 use crate::robot::RobotParams;
-use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
+use crate::sim::{AgentIndex, Bodies};
 use crate::world::World;
 
 pub use boids::Boids;
@@ -49,6 +49,63 @@ pub struct GroupContext<'a> {
     /// With route guidance: the group's route, for methods that steer each
     /// agent along it ([`RouteGuide::aim_for`]).
     pub guide: Option<&'a RouteGuide>,
+    /// The other groups' robots, for a method's own sensors (MDRRF's
+    /// formation sensors see them as bodies); `None` when the world holds
+    /// this group only.
+    pub others: Option<OtherRobots<'a>>,
+    /// Key of this step's counter-based noise for the group's own sensors
+    /// (the noise seed, the step, the group's first agent id): a method
+    /// draws its sensors' noise from [`crate::rng::gaussian_at`] and
+    /// [`crate::rng::unit_at`] under it, so noise is the same at any
+    /// thread count. Unused when the robot has no range noise.
+    pub noise_key: [u64; 3],
+}
+
+/// Every robot in the world, as a group's own sensors see them: bodies,
+/// found through the step's agent index, this group's own robots left out.
+#[derive(Clone)]
+pub struct OtherRobots<'a> {
+    /// Every agent's pose, by id.
+    pub poses: &'a [Pose],
+    /// The step's agent index (built from `poses`).
+    pub index: &'a AgentIndex,
+    /// Every agent's body.
+    pub bodies: Bodies<'a>,
+    /// This group's agent ids (not sensed).
+    pub own: std::ops::Range<usize>,
+}
+
+impl OtherRobots<'_> {
+    /// Lowers each `hits[k]` (distance along unit ray `dirs[k]` from `o`,
+    /// `None`: nothing within `reach[k]`, m) to the nearest body of a robot
+    /// outside this group that the ray meets within its reach. `near` is
+    /// scratch. Order-independent (a minimum), so deterministic.
+    pub fn lower_hits(
+        &self,
+        o: Vec2,
+        dirs: &[Vec2],
+        reach: &[Real],
+        hits: &mut [Option<Real>],
+        near: &mut Vec<u32>,
+    ) {
+        let r_max = reach.iter().copied().fold(0.0, Real::max) + self.bodies.reach;
+        self.index.near(crate::math::Aabb::around(o, r_max), near);
+        for &j in near.iter() {
+            let j = j as usize;
+            if self.own.contains(&j) || (self.poses[j].p - o).length() > r_max {
+                continue;
+            }
+            let body = self.bodies.body(j, &self.poses[j]);
+            for k in 0..dirs.len() {
+                let lim = hits[k].unwrap_or(reach[k]);
+                if let Some(t) = crate::geometry::ray_ellipse(o, dirs[k], &body)
+                    && t < lim
+                {
+                    hits[k] = Some(t);
+                }
+            }
+        }
+    }
 }
 
 /// What an agent-level method sees in phase one: the whole snapshot.
@@ -276,18 +333,21 @@ pub struct MethodInfo {
 }
 
 fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
-    Box::new(Mdrrf::new(
-        mode,
-        a.agents,
-        a.size.0,
-        a.size.1,
-        a.start,
-        a.goal,
-        a.speeds.0,
-        a.speeds.1,
-        a.drive.clone(),
-        a.mdrrf.clone(),
-    ))
+    Box::new(
+        Mdrrf::new(
+            mode,
+            a.agents,
+            a.size.0,
+            a.size.1,
+            a.start,
+            a.goal,
+            a.speeds.0,
+            a.speeds.1,
+            a.drive.clone(),
+            a.mdrrf.clone(),
+        )
+        .with_goals(a.goals.to_vec()),
+    )
 }
 
 /// Every method this build provides, in the order `compare` lists them.

@@ -561,6 +561,8 @@ mod tests {
             robot: &robot,
             aim: None,
             guide: None,
+            others: None,
+            noise_key: [0; 3],
         };
         m.index.rebuild(&poses);
         let u = m.accel(&ctx, 0);

@@ -1171,6 +1171,15 @@ fn validate_group(
             "write a multiple of the agent speed in [0.5, 10] (default 1.0), or 0 to switch the reference points' speed limit off",
         );
     }
+    c.range("method.mdrrf.dropout_hold", md.dropout_hold, 0.0, 5.0, true);
+    let r_h = md.handover_radius;
+    if r_h != 0.0 && !(r_h.is_finite() && (0.05..=10.0).contains(&r_h)) {
+        c.push(
+            "method.mdrrf.handover_radius",
+            format!("{r_h} is out of range"),
+            "write a distance in [0.05, 10] m (default 0.5), or 0 to switch the hand-over to the goal layout off",
+        );
+    }
     for (k, w) in md.waypoints.iter().enumerate() {
         let path = format!("method.mdrrf.waypoints[{k}]");
         if c.point(&path, *w) && world_ok && !bounds.contains(vec(*w)) {

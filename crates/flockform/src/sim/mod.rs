@@ -13,7 +13,7 @@ mod sense;
 use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
-use crate::methods::{AgentView, GroupContext, GroupMethod};
+use crate::methods::{AgentView, GroupContext, GroupMethod, OtherRobots};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
@@ -31,6 +31,9 @@ const CHUNK: usize = 64;
 
 /// Key offset of the actuation-noise draws (range noise uses the seed as is).
 const ACTUATION_STREAM: u64 = 0xAC7_0A7E_u64 << 32;
+/// Seed offset of the formation sensors' range noise (a stream apart from
+/// the agents' rays, keyed by group instead of agent).
+const FORMATION_SENSOR_STREAM: u64 = 0xF0A3_5E75_u64 << 24;
 
 /// Applies `robot`'s range noise to one agent's readings: each ray's solid
 /// distance (walls and robots) through [`RobotParams::noisy_range`], keyed
@@ -208,6 +211,11 @@ struct Phase0<'a> {
     dt: Real,
     poses: &'a [Pose],
     speeds: &'a [Real],
+    /// The agent index over `poses` and every body, when there are
+    /// several groups (for the methods' own sensors).
+    others: Option<(&'a AgentIndex, Bodies<'a>)>,
+    /// The noise seed (of the formation-sensor stream) and the step number.
+    noise: (u64, u64),
 }
 
 /// Phase 0 over `groups`, whose agents start at id `base` and whose
@@ -246,6 +254,13 @@ fn update_groups(
             robot: &g.robot,
             aim,
             guide: g.guide.as_ref(),
+            others: s.others.map(|(index, bodies)| OtherRobots {
+                poses: s.poses,
+                index,
+                bodies,
+                own: r.clone(),
+            }),
+            noise_key: [s.noise.0, s.noise.1, r.start as u64],
         };
         g.method
             .update(&ctx, &mut guidance[r.start - base..r.end - base]);
@@ -364,6 +379,15 @@ impl Simulation {
             dt,
             poses: &self.poses,
             speeds: &self.speed,
+            others: (self.groups.len() > 1).then_some((
+                &self.index,
+                Bodies {
+                    robots: &self.robots,
+                    group_of: &self.group_of,
+                    reach: self.body_reach,
+                },
+            )),
+            noise: (self.cfg.noise_seed ^ FORMATION_SENSOR_STREAM, self.step),
         };
         update_groups(&mut self.groups, &mut self.guidance, 0, &shared, parallel0);
         // Phase 1: every agent senses and plans from the same snapshot (the
