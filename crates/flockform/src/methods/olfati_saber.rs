@@ -583,6 +583,8 @@ mod tests {
             index: &index,
             first: 0,
             parallel: false,
+            others: None,
+            noise_key: [0; 3],
         };
         let u = m.accel(&ctx, 0, &mut s);
         assert!(u.y < 0.0, "{u:?}");
