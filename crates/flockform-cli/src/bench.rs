@@ -47,10 +47,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
             );
         }
         for &t in &a.threads {
-            let m = pool(t)?.install(|| {
-                let mut sim = sc.build();
-                bench::measure(&sc.name, &mut sim, 0, steps, t)
-            });
+            let m = pool(t)?.install(|| -> anyhow::Result<_> {
+                let mut sim = sc.build().map_err(|e| BadInput(e.to_string()))?;
+                Ok(bench::measure(&sc.name, &mut sim, 0, steps, t))
+            })?;
             rows.push(m);
         }
     } else {
@@ -72,10 +72,10 @@ pub fn run(a: Args) -> anyhow::Result<()> {
                 anyhow::bail!("a child runs one workload at one thread count");
             };
             let w = bench::workload(name, a.steps).expect("checked above");
-            let m = pool(*t)?.install(|| {
-                let mut sim = w.scenario.build();
-                bench::measure(w.name, &mut sim, w.warmup, w.steps, *t)
-            });
+            let m = pool(*t)?.install(|| -> anyhow::Result<_> {
+                let mut sim = w.scenario.build()?;
+                Ok(bench::measure(w.name, &mut sim, w.warmup, w.steps, *t))
+            })?;
             say!("{}", serde_json::to_string(&m)?);
             return Ok(());
         }

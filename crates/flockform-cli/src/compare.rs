@@ -272,8 +272,10 @@ pub fn compare(
             stop.store(true, std::sync::atomic::Ordering::Relaxed);
         }
         bar.inc();
-    });
+    })
+    .map_err(|e| bad(e.to_string()));
     bar.finish();
+    let fresh = fresh?;
     let wall = clock.elapsed().as_secs_f64();
     if let Some(e) = append_err.into_inner().unwrap_or_else(|p| p.into_inner()) {
         return Err(anyhow::Error::new(e));

@@ -232,6 +232,14 @@ enum Command {
     /// Print the JSON Schema of scenario files (for editors: completion and
     /// checking as you type; the same text as docs/scenario.schema.json).
     Schema,
+    /// Print every scenario parameter with its unit, default, valid range
+    /// and meaning (from the same declarations as the checks;
+    /// `--markdown`: the text of docs/PARAMETERS.md).
+    Params {
+        /// Print Markdown (docs/PARAMETERS.md) instead of plain text.
+        #[arg(long)]
+        markdown: bool,
+    },
     /// List the built-in scenarios, or print one as TOML.
     Scenarios {
         #[command(subcommand)]
@@ -644,6 +652,14 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Schema => {
             say_raw!("{}", scenario::json_schema_text());
+            Ok(())
+        }
+        Command::Params { markdown } => {
+            if markdown {
+                say_raw!("{}", scenario::parameters_markdown());
+            } else {
+                say_raw!("{}", scenario::parameters_text());
+            }
             Ok(())
         }
         Command::Validate { file } => {

@@ -118,7 +118,7 @@ pub fn run_and_write(
 ) -> anyhow::Result<Option<PathBuf>> {
     let every = every.max(1);
     let wall = std::time::Instant::now();
-    let mut sim = sc.build();
+    let mut sim = sc.build().map_err(|e| crate::BadInput(e.to_string()))?;
     let mut collector = flockform::metrics::MetricsCollector::default();
     let total = (sc.time_limit / sc.dt).ceil() as u64;
     let bar = Progress::new(total, "steps");

@@ -94,7 +94,7 @@ fn malformed_scenarios_exit_2_with_place_and_hint() {
         ),
         (
             "robot-bad-noise.toml",
-            "`robot.range_dropout`: a dropout of 1 means",
+            "`robot.range_dropout`: 1 is out of range",
             Some(18),
         ),
     ];

@@ -26,7 +26,7 @@ fn sim_for(name: &str, method: &str, agents: Option<usize>) -> flockform::sim::S
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     // Warm up into the interesting part of the run (the taper).
     for _ in 0..400 {
         sim.step();
@@ -110,7 +110,7 @@ fn agent_index(c: &mut Criterion) {
         1,
     )
     .unwrap();
-    let sim = sc.build();
+    let sim = sc.build().expect("valid");
     let poses: Vec<Pose> = sim.poses().to_vec();
     let mut index = AgentIndex::new(0.275);
     c.bench_function("agent_index/rebuild/10000", |b| {

@@ -15,6 +15,7 @@ pub mod methods;
 pub mod metrics;
 pub mod orca;
 pub mod output;
+pub mod params;
 pub mod planner;
 pub mod render;
 pub mod rng;

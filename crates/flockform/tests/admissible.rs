@@ -53,7 +53,7 @@ proptest! {
             return Ok(());
         }
         sc.time_limit = STEPS as f64 * sc.dt;
-        let mut sim = sc.build();
+        let mut sim = sc.build().expect("valid");
         let world = sim.world().clone();
         for _ in 0..STEPS {
             sim.step();

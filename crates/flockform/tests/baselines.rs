@@ -19,7 +19,7 @@ fn scenario_with(name: &str, method: &str, seed: u64) -> Scenario {
 /// Runs `method` on open-field and checks arrivals and obstacle contacts.
 fn open_field(method: &str) {
     let sc = scenario_with("open-field", method, 1);
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     assert_eq!(sim.groups()[0].method.name(), method);
     let reason = sim.run(|_| {});
     let arrived = sim.arrived().iter().filter(|&&a| a).count();
@@ -59,7 +59,10 @@ fn baselines_are_registered_with_default_speeds() {
         assert!(flockform::methods::method(m).is_some());
         let sc = scenario_with("open-field", m, 1);
         assert_eq!(scenario::speeds(&sc), (0.07, 0.075));
-        assert_eq!(sc.build().groups()[0].method.agent_speed(), 0.075);
+        assert_eq!(
+            sc.build().expect("valid").groups()[0].method.agent_speed(),
+            0.075
+        );
     }
 }
 

@@ -36,6 +36,7 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
         },
         || {},
     )
+    .expect("valid")
 }
 
 fn total(runs: &[RunRecord], method: &str, f: impl Fn(&RunRecord) -> f64) -> f64 {

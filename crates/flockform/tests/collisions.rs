@@ -39,7 +39,8 @@ fn collision_free(methods: &[String], guidance: GuidanceMode) {
                 sc
             },
             || {},
-        );
+        )
+        .expect("valid");
         for r in &runs {
             let m = &r.metrics;
             assert_eq!(

@@ -31,7 +31,10 @@ fn one_group_entry_means_the_same_as_a_single_group_file() {
         "{FIELD}[[groups]]\nstart = {{ position = [-5.0, 0.0] }}\ngoal = {{ position = [5.0, 0.0] }}\n"
     ));
     assert_eq!(single.groups()[0].robot, grouped.groups()[0].robot);
-    let (mut a, mut b) = (single.build(), grouped.build());
+    let (mut a, mut b) = (
+        single.build().expect("valid"),
+        grouped.build().expect("valid"),
+    );
     for _ in 0..300 {
         a.step();
         b.step();
@@ -92,7 +95,7 @@ method = {{ name = "frf" }}
         ("mdrrf-ls", "frf")
     );
     assert_eq!(sc.method_label(), "mdrrf-ls+frf");
-    let sim = sc.build();
+    let sim = sc.build().expect("valid");
     assert_eq!(sim.poses().len(), 10);
     assert_eq!(sim.groups()[1].agents, 6..10);
     assert_eq!(sim.group_robot(1).body_a, 0.03);
@@ -166,7 +169,7 @@ method = {{ name = "frf" }}
 "#,
         FIELD.replace("time_limit = 60.0", "time_limit = 200.0")
     ));
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let mut c = MetricsCollector::default();
     sim.run(|s| c.observe(s));
     let m = c.finish(&sim);
@@ -266,7 +269,8 @@ goal = {{ position = [1.0, 4.0], heading_deg = 180.0 }}
             })
         },
         || {},
-    );
+    )
+    .expect("valid");
     assert!(runs.iter().all(|r| r.metrics.groups.len() == 2));
     assert!(runs.iter().all(|r| r.metrics.groups[1].method == "frf"));
     let table = experiment::aggregate(&methods, &runs);

@@ -16,7 +16,7 @@ fn run(name: &str, method: &str, guidance: GuidanceMode, seed: u64) -> Simulatio
         ..Overrides::default()
     });
     assert!(scenario::check(&sc).is_empty(), "{name} {method}");
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     sim.run(|_| {});
     sim
 }

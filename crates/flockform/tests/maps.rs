@@ -613,7 +613,7 @@ fn mdrrf_ls_follows_the_route_through_the_s_bend() {
             ..Overrides::default()
         });
         assert!(scenario::check(&sc).is_empty());
-        let rec = flockform::experiment::run_one(&sc);
+        let rec = flockform::experiment::run_one(&sc).expect("valid");
         let m = &rec.metrics;
         assert!(
             m.arrived_at_end >= 14,

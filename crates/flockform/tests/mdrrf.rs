@@ -13,7 +13,7 @@ fn run(name: &str, method: &str, seed: u64) -> Simulation {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let mut refs_outside = 0usize;
     sim.run(|s| {
         // Reference points must lie inside the boundary they are spaced in.
@@ -93,7 +93,7 @@ fn paper_speeds_are_the_defaults() {
             ..Overrides::default()
         });
         assert_eq!(scenario::speeds(&sc), (vf, va), "{m}");
-        let sim = sc.build();
+        let sim = sc.build().expect("valid");
         assert_eq!(sim.groups()[0].method.agent_speed(), va);
         assert_eq!(sim.groups()[0].method.name(), m);
     }
@@ -111,7 +111,7 @@ fn reference_points_start_inside_for_any_group_size() {
                 agents: Some(n),
                 ..Overrides::default()
             });
-            let sim = sc.build();
+            let sim = sc.build().expect("valid");
             let g = &sim.groups()[0];
             let mut s = Default::default();
             g.method.sample(&mut s);
@@ -145,7 +145,7 @@ fn waypoints_guide_the_formation() {
     );
     assert!(text.contains("waypoints"));
     let sc = scenario::parse(&text, "waypoint").expect("valid");
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let track = centers(&mut sim, 3000);
     let closest = track
         .iter()
@@ -157,7 +157,7 @@ fn waypoints_guide_the_formation() {
     );
     // Without the waypoint the frame goes straight (y stays near 0).
     let (plain, _) = scenario::load("open-field").unwrap();
-    let mut sim = plain.build();
+    let mut sim = plain.build().expect("valid");
     let track = centers(&mut sim, 3000);
     assert!(track.iter().all(|(c, _)| c.y.abs() < 0.05));
 }
@@ -171,7 +171,7 @@ fn formation_slows_when_the_front_is_blocked() {
     );
     let sc = scenario::parse(&text, "wall-ahead").expect("valid");
     let dt = sc.dt;
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let track = centers(&mut sim, 1500);
     let speed = |k: usize| (track[k].0 - track[k - 1].0).length() / dt;
     let free = (1..track.len())

@@ -21,7 +21,7 @@ fn run_full(
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let mut collector = MetricsCollector::new(params);
     sim.run(|s| collector.observe(s));
     let m = collector.finish(&sim);
@@ -199,7 +199,7 @@ fn squeezed_tunnel_boundary_exits_are_counted_and_classified() {
                 method: Some(method.into()),
                 ..Overrides::default()
             });
-        let mut sim = sc.build();
+        let mut sim = sc.build().expect("valid");
         let mut collector = MetricsCollector::default();
         sim.run(|s| collector.observe(s));
         let m = collector.finish(&sim);

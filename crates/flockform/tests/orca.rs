@@ -158,7 +158,8 @@ fn orca_with_a_route_arrives_without_collisions() {
                 sc
             },
             || {},
-        );
+        )
+        .expect("valid");
         for r in &runs {
             let m = &r.metrics;
             assert_eq!(m.arrived_at_end, m.agents, "{name} seed {}", r.seed);
@@ -194,7 +195,8 @@ fn orca_without_a_route_never_drives_into_a_wall() {
             })
         },
         || {},
-    );
+    )
+    .expect("valid");
     for r in &runs {
         let m = &r.metrics;
         assert_eq!(m.agent_obstacle_collisions, 0, "seed {}", r.seed);

@@ -235,7 +235,7 @@ fn trajectory_rows_have_groups_and_fixed_precision() {
         agents: Some(4),
         ..Default::default()
     });
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let mut w = TrajectoryWriter::new(Vec::new(), &sim).unwrap();
     w.write_step(&sim).unwrap();
     for _ in 0..30 {

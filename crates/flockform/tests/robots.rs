@@ -19,7 +19,7 @@ fn scenario(name: &str, robot: RobotPreset, seed: u64) -> Scenario {
 }
 
 fn hash_after(sc: &Scenario, steps: usize, parallel_threshold: usize) -> u64 {
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     sim.set_parallel_threshold(parallel_threshold);
     for _ in 0..steps {
         sim.step();
@@ -37,7 +37,7 @@ fn wheeled_robots_keep_their_acceleration_limits() {
         (RobotPreset::Noisy, true),
         (RobotPreset::Ideal, false),
     ] {
-        let mut sim = scenario("corridor", preset, 1).build();
+        let mut sim = scenario("corridor", preset, 1).build().expect("valid");
         let dt = sim.dt();
         let (mut dv, mut dw) = (0.0f64, 0.0f64);
         let mut prev: Option<(Vec<f64>, Vec<f64>)> = None;
@@ -93,9 +93,9 @@ fn noise_is_the_same_at_any_thread_count() {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut serial = sc.build();
+    let mut serial = sc.build().expect("valid");
     serial.set_parallel_threshold(usize::MAX);
-    let mut parallel = sc.build();
+    let mut parallel = sc.build().expect("valid");
     parallel.set_parallel_threshold(0);
     for step in 0..300 {
         serial.step();

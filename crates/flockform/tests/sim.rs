@@ -7,7 +7,7 @@ fn built(name: &str, o: Overrides) -> Simulation {
     let (sc, _) = scenario::load(name).expect("built-in loads");
     let sc = sc.with(&o);
     assert!(scenario::validate(&sc).is_empty());
-    sc.build()
+    sc.build().expect("valid")
 }
 
 /// Golden test: the bits of every pose after 400 steps of the default
@@ -146,7 +146,7 @@ fn a_wall_ahead_is_never_crossed() {
         time_limit: 200.0,
         ..sc
     };
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     sim.run(|s| {
         assert!(
             s.poses().iter().all(|p| p.p.x < 4.0),
@@ -169,9 +169,9 @@ fn many_groups_serial_and_parallel_are_bit_identical() {
         ("spacing".to_string(), "0.3".to_string()),
     ];
     let sc = scenario::generate("swarm", &params, 3).expect("swarm generates");
-    let mut serial = sc.build();
+    let mut serial = sc.build().expect("valid");
     serial.set_parallel_threshold(usize::MAX);
-    let mut parallel = sc.build();
+    let mut parallel = sc.build().expect("valid");
     parallel.set_parallel_threshold(0);
     for step in 0..200 {
         serial.step();

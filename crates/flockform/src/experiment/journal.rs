@@ -163,7 +163,7 @@ mod tests {
         let (mut sc, _) = crate::scenario::load("open-field").expect("built-in");
         sc.seed = seed;
         sc.time_limit = 2.0;
-        super::super::run_one(&sc)
+        super::super::run_one(&sc).expect("valid")
     }
 
     #[test]

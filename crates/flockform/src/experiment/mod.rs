@@ -14,7 +14,7 @@ pub mod stats;
 use crate::math::{Fnv1a, Real};
 use crate::metrics::{MetricsCollector, RunMetrics};
 use crate::rng::Rng;
-use crate::scenario::Scenario;
+use crate::scenario::{Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -32,10 +32,11 @@ pub struct RunRecord {
     pub metrics: RunMetrics,
 }
 
-/// Runs one (validated) scenario to its end and measures it. Steps run
-/// serially: parallelism comes from running many scenarios at once.
-pub fn run_one(sc: &Scenario) -> RunRecord {
-    let mut sim = sc.build();
+/// Runs one scenario to its end and measures it (an invalid scenario is
+/// refused with its problems, [`Scenario::build`]). Steps run serially:
+/// parallelism comes from running many scenarios at once.
+pub fn run_one(sc: &Scenario) -> Result<RunRecord, ScenarioError> {
+    let mut sim = sc.build()?;
     sim.set_parallel_threshold(usize::MAX);
     let mut collector = MetricsCollector::default();
     sim.run(|s| {
@@ -43,12 +44,12 @@ pub fn run_one(sc: &Scenario) -> RunRecord {
         // The time series is not part of a record: keep memory flat.
         collector.drain_series().for_each(drop);
     });
-    RunRecord {
+    Ok(RunRecord {
         method: sc.method_label(),
         seed: sc.seed,
         state_hash: format!("{:016x}", sim.state_hash()),
         metrics: collector.finish(&sim),
-    }
+    })
 }
 
 /// One run of a comparison: a method on a seed.
@@ -79,27 +80,44 @@ pub fn jobs(methods: &[String], seeds: &[u64]) -> Vec<Job> {
 /// record it, or for a progress bar). Once `stop` is set, jobs not yet
 /// started are skipped (`None` in their place); runs under way finish.
 /// Results are in the order of `jobs` whatever the thread count.
-pub fn run_jobs<F, D>(jobs: &[Job], make: F, stop: &AtomicBool, done: D) -> Vec<Option<RunRecord>>
+pub fn run_jobs<F, D>(
+    jobs: &[Job],
+    make: F,
+    stop: &AtomicBool,
+    done: D,
+) -> Result<Vec<Option<RunRecord>>, ScenarioError>
 where
     F: Fn(&Job) -> Scenario + Sync,
     D: Fn(&Job, &RunRecord) + Sync,
 {
-    jobs.par_iter()
+    // A scenario that does not validate stops the others from starting.
+    let failed = AtomicBool::new(false);
+    let out: Vec<Option<Result<RunRecord, ScenarioError>>> = jobs
+        .par_iter()
         .map(|job| {
-            if stop.load(Ordering::Relaxed) {
+            if stop.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
                 return None;
             }
             let r = run_one(&make(job));
-            done(job, &r);
+            match &r {
+                Ok(rec) => done(job, rec),
+                Err(_) => failed.store(true, Ordering::Relaxed),
+            }
             Some(r)
         })
-        .collect()
+        .collect();
+    out.into_iter().map(Option::transpose).collect()
 }
 
 /// Runs every (method, seed) pair; `make(method, seed)` supplies each
 /// scenario (so generated content can follow the seed), `done` is called
 /// once per finished run (for a progress bar; from worker threads).
-pub fn compare<F, D>(methods: &[String], seeds: &[u64], make: F, done: D) -> Vec<RunRecord>
+pub fn compare<F, D>(
+    methods: &[String],
+    seeds: &[u64],
+    make: F,
+    done: D,
+) -> Result<Vec<RunRecord>, ScenarioError>
 where
     F: Fn(&str, u64) -> Scenario + Sync,
     D: Fn() + Sync,
@@ -111,9 +129,7 @@ where
         &never,
         |_, _| done(),
     )
-    .into_iter()
-    .flatten()
-    .collect()
+    .map(|v| v.into_iter().flatten().collect())
 }
 
 /// The metrics the comparison table shows, in order, with their labels.

@@ -113,65 +113,47 @@ pub fn control_polygon_area(nodes: &[Vec2; 8]) -> Real {
     polygon_area(nodes)
 }
 
-/// Morphing parameters (ALGORITHM.md §3). Plain fields with `Default`.
-#[derive(
-    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
-)]
-#[serde(default, deny_unknown_fields)]
-pub struct MorphParams {
-    /// Contraction coefficient `k_C` of eq. (1), per step; default 0.98;
-    /// valid `(0, 1)`.
-    pub k_c: Real,
-    /// Expansion ratio `e` of eq. (2) (fraction of the contraction's area
-    /// loss that expansion makes up); default 0.9; valid `[0, 1]`.
-    pub e: Real,
-    /// Clearance margin `m_c` kept between an obstructed node and the sensed
-    /// obstacle, m; default 0.10; valid `≥ 0`.
-    pub m_c: Real,
-    /// Floor of a contracting node as a fraction of its nominal radius;
-    /// default 0.2; valid `(0, 1)`.
-    pub floor_frac: Real,
-    /// Sensor reach `r_max` as a fraction of the nominal radius; a reading
-    /// below it obstructs the sensor; default 1.5; valid `> 1`.
-    pub reach_frac: Real,
-    /// Largest radius a free node may expand to, as a fraction of its
-    /// nominal radius; default 1.5; valid `≥ 1`.
-    pub cap_frac: Real,
-    /// Relaxation gain `k_R` toward the nominal node, per step; default
-    /// 0.05; valid `(0, 1]`.
-    pub k_r: Real,
-    /// Largest radius change of a relaxing node, m/s; default 0.01; valid
-    /// `> 0` (keep it well below the agents' speed margin `v_a − v_f`).
-    pub relax_rate: Real,
-    /// Area hold during relaxation (our refinement of ALGORITHM.md §3's
-    /// relaxation): while the area is below nominal, a relaxing node above
-    /// its nominal radius holds instead of shrinking, so the nodes that were
-    /// contracted recover first. Default `true`. Measured (block by a wall at
-    /// 0.6 m → partial unblock → free): with it the area ratio stays in
-    /// [0.998, 1.017]; without it (the literal rule, `false`) it dips to
-    /// 0.939, because an expanded node shrinks back in ~27 s while a node
-    /// contracted to half its radius needs ~50 s to recover at 0.01 m/s.
-    pub area_hold: bool,
-    /// Sensor weights `w_sens_i` of eq. (4), node 0 (front) first,
-    /// counter-clockwise; default [`W_SENS`] = `{4, 3, 2, 1, 0, 1, 2, 3}`;
-    /// valid: each ≥ 0 (a larger weight makes that node expand more).
-    pub w_sens: [Real; 8],
-}
-
-impl Default for MorphParams {
-    fn default() -> Self {
-        Self {
-            k_c: 0.98,
-            e: 0.9,
-            m_c: 0.10,
-            floor_frac: 0.2,
-            reach_frac: 1.5,
-            cap_frac: 1.5,
-            k_r: 0.05,
-            relax_rate: 0.01,
-            area_hold: true,
-            w_sens: W_SENS,
-        }
+crate::declare_params! {
+    /// Morphing parameters (ALGORITHM.md §3). Plain fields with `Default`.
+    #[derive(Copy)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct MorphParams {
+        /// Contraction coefficient `k_C` of eq. (1), per step; below 1 (at 1
+        /// an obstructed node would never contract).
+        k_c: Real = 0.98, unit "1", gt 0, lt 1;
+        /// Expansion ratio `e` of eq. (2) (fraction of the contraction's area
+        /// loss that expansion makes up).
+        e: Real = 0.9, unit "1", ge 0, le 1;
+        /// Clearance margin `m_c` kept between an obstructed node and the
+        /// sensed obstacle.
+        m_c: Real = 0.10, unit "m", ge 0, le 10;
+        /// Floor of a contracting node as a fraction of its nominal radius.
+        floor_frac: Real = 0.2, unit "1", gt 0, lt 1;
+        /// Sensor reach `r_max` as a fraction of the nominal radius; a reading
+        /// below it obstructs the sensor. Above 1, so a node at its nominal
+        /// radius senses beyond itself.
+        reach_frac: Real = 1.5, unit "1", gt 1, le 10;
+        /// Largest radius a free node may expand to, as a fraction of its
+        /// nominal radius.
+        cap_frac: Real = 1.5, unit "1", ge 1, le 10;
+        /// Relaxation gain `k_R` toward the nominal node, per step.
+        k_r: Real = 0.05, unit "1", gt 0, le 1;
+        /// Largest radius change of a relaxing node (keep it well below the
+        /// agents' speed margin `v_a − v_f`).
+        relax_rate: Real = 0.01, unit "m/s", gt 0, le 10;
+        /// Area hold during relaxation (our refinement of ALGORITHM.md §3's
+        /// relaxation): while the area is below nominal, a relaxing node above
+        /// its nominal radius holds instead of shrinking, so the nodes that were
+        /// contracted recover first. Default `true`. Measured (block by a wall at
+        /// 0.6 m → partial unblock → free): with it the area ratio stays in
+        /// [0.998, 1.017]; without it (the literal rule, `false`) it dips to
+        /// 0.939, because an expanded node shrinks back in ~27 s while a node
+        /// contracted to half its radius needs ~50 s to recover at 0.01 m/s.
+        area_hold: bool = true;
+        /// Sensor weights `w_sens_i` of eq. (4), node 0 (front) first,
+        /// counter-clockwise (a larger weight makes that node expand more);
+        /// the range holds for each.
+        w_sens: [Real; 8] = W_SENS => "W_SENS = [4, 3, 2, 1, 0, 1, 2, 3]", unit "1", ge 0, le 100;
     }
 }
 

@@ -10,28 +10,17 @@
 use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Real, Vec2, normalize_or};
 
-/// Cardinal spline parameters (ALGORITHM.md §4.1).
-#[derive(
-    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
-)]
-#[serde(default, deny_unknown_fields)]
-pub struct SplineParams {
-    /// Tension `τ` of eq. (5): the tangent at knot `i` is
-    /// `τ (p_{i+1} − p_{i−1})`; dimensionless; default 0.3; valid `[0, 1]`
-    /// (0 = the control polygon, 0.5 = Catmull–Rom).
-    pub tension: Real,
-    /// Intermediate points per knot pair; default 5 (paper), giving
-    /// `8·(5 + 1) = 48` border points; valid 1–100 (checked by the
-    /// scenario validator; 0 would leave only the knots).
-    pub per_pair: usize,
-}
-
-impl Default for SplineParams {
-    fn default() -> Self {
-        Self {
-            tension: 0.3,
-            per_pair: 5,
-        }
+crate::declare_params! {
+    /// Cardinal spline parameters (ALGORITHM.md §4.1).
+    #[derive(Copy)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct SplineParams {
+        /// Tension `τ` of eq. (5): the tangent at knot `i` is
+        /// `τ (p_{i+1} − p_{i−1})` (0 = the control polygon, 0.5 = Catmull–Rom).
+        tension: Real = 0.3, unit "1", ge 0, le 1;
+        /// Intermediate points per knot pair (the paper's 5 give
+        /// `8·(5 + 1) = 48` border points; 0 would leave only the knots).
+        per_pair: usize = 5, unit "count", ge 1, le 100;
     }
 }
 
@@ -137,32 +126,20 @@ pub fn spline_exit(
     }
 }
 
-/// Bounding-force parameters of eq. (6) (ALGORITHM.md §4.1, choice).
-#[derive(
-    Clone, Copy, Debug, PartialEq, serde::Serialize, serde::Deserialize, schemars::JsonSchema,
-)]
-#[serde(default, deny_unknown_fields)]
-pub struct BoundParams {
-    /// Threshold `δL`: the force acts only when the agent is closer than
-    /// this to the border, m; default 0.10 (the agent's sensing semi-axis
-    /// `b`); valid `> 0`.
-    pub delta_l: Real,
-    /// Floor `L_min` of the distance in the denominator, m; default 0.01;
-    /// valid `> 0` (caps the force at `K_r / L_min`).
-    pub l_min: Real,
-    /// Gain `K_r`, in units of the steer force times metres; default
-    /// `K_s·δL/2 = 0.05` with `K_s = 1` (so the force peaks at `5·K_s`);
-    /// valid `≥ 0`.
-    pub k_r: Real,
-}
-
-impl Default for BoundParams {
-    fn default() -> Self {
-        Self {
-            delta_l: 0.10,
-            l_min: 0.01,
-            k_r: 0.05,
-        }
+crate::declare_params! {
+    /// Bounding-force parameters of eq. (6) (ALGORITHM.md §4.1, choice).
+    #[derive(Copy)]
+    #[serde(default, deny_unknown_fields)]
+    pub struct BoundParams {
+        /// Threshold `δL`: the force acts only when the agent is closer than
+        /// this to the border (default: the agent's sensing semi-axis `b`).
+        delta_l: Real = 0.10, unit "m", gt 0, le 10;
+        /// Floor `L_min` of the distance in the denominator (caps the force
+        /// at `K_r / L_min`).
+        l_min: Real = 0.01, unit "m", gt 0, le 1;
+        /// Gain `K_r`, in units of the steer force times metres (default
+        /// `K_s·δL/2` with `K_s = 1`, so the force peaks at `5·K_s`).
+        k_r: Real = 0.05, unit "m", ge 0, le 100;
     }
 }
 

@@ -40,53 +40,36 @@ pub enum GuidanceMode {
     None,
 }
 
-/// Route-guidance parameters (`[guidance]` in scenario files).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct GuidanceParams {
-    /// `"route"` (default) or `"none"` (the paper's goal-bearing mode).
-    pub mode: GuidanceMode,
-    /// Cell side of the planning raster, m. Default 0.05; range [0.01, 1]
-    /// (coarsened automatically above 4·10⁶ cells).
-    pub resolution: Real,
-    /// Clearance kept beyond the formation's smallest admissible half-width,
-    /// m. Default 0.2 (measured: 15 agents lose agents in passages narrower
-    /// than about 1.0–1.1 m over several metres, so the default route needs
-    /// 2·(0.3 + 0.2) = 1.0 m); range [0, 5].
-    pub margin: Real,
-    /// Look-ahead distance along the route, m; 0 means the formation's
-    /// semi-axis a_f. Default 0; range [0, 100].
-    pub lookahead: Real,
-    /// Extra cost per metre of route at zero clearance, relative to the
-    /// nominal half-width b_f (keeps routes centred in corridors).
-    /// Default 2.0; range [0, 100].
-    pub clearance_weight: Real,
-    /// Re-plan when progress along the route stays below `stall_progress`
-    /// for this long, s. Default 10; range (0, 10⁴].
-    pub stall_time: Real,
-    /// Least progress along the route over `stall_time`, m. Default 0.05;
-    /// range [0, 100].
-    pub stall_progress: Real,
-    /// Re-plan when the group's centre strays farther than this from the
-    /// route, m; 0 means max(a_f, b_f). Default 0; range [0, 100].
-    pub corridor: Real,
-    /// Most re-plans per group in a run. Default 20; range 0–1000.
-    pub max_replans: u32,
-}
-
-impl Default for GuidanceParams {
-    fn default() -> Self {
-        Self {
-            mode: GuidanceMode::Route,
-            resolution: 0.05,
-            margin: 0.2,
-            lookahead: 0.0,
-            clearance_weight: 2.0,
-            stall_time: 10.0,
-            stall_progress: 0.05,
-            corridor: 0.0,
-            max_replans: 20,
-        }
+crate::declare_params! {
+    /// Route-guidance parameters (`[guidance]` in scenario files).
+    #[serde(deny_unknown_fields, default)]
+    pub struct GuidanceParams {
+        /// `"route"` (default) or `"none"` (the paper's goal-bearing mode).
+        mode: GuidanceMode = GuidanceMode::Route;
+        /// Cell side of the planning raster (coarsened automatically above
+        /// 4·10⁶ cells).
+        resolution: Real = 0.05, unit "m", ge 0.01, le 1;
+        /// Clearance kept beyond the formation's smallest admissible
+        /// half-width (measured: 15 agents lose agents in passages narrower
+        /// than about 1.0–1.1 m over several metres, so the default route
+        /// needs 2·(0.3 + 0.2) = 1.0 m).
+        margin: Real = 0.2, unit "m", ge 0, le 5;
+        /// Look-ahead distance along the route; 0 means the formation's
+        /// semi-axis a_f.
+        lookahead: Real = 0.0, unit "m", ge 0, le 100;
+        /// Extra cost per metre of route at zero clearance, relative to the
+        /// nominal half-width b_f (keeps routes centred in corridors).
+        clearance_weight: Real = 2.0, unit "1", ge 0, le 100;
+        /// Re-plan when progress along the route stays below `stall_progress`
+        /// for this long.
+        stall_time: Real = 10.0, unit "s", gt 0, le 1e4;
+        /// Least progress along the route over `stall_time`.
+        stall_progress: Real = 0.05, unit "m", ge 0, le 100;
+        /// Re-plan when the group's centre strays farther than this from the
+        /// route; 0 means max(a_f, b_f).
+        corridor: Real = 0.0, unit "m", ge 0, le 100;
+        /// Most re-plans per group in a run.
+        max_replans: u32 = 20, unit "count", ge 0, le 1000;
     }
 }
 

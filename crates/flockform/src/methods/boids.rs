@@ -33,51 +33,33 @@ use crate::math::{Aabb, Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::planner::Guidance;
 use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
-use serde::{Deserialize, Serialize};
 
-/// Boids parameters (`[method.boids]`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct BoidsParams {
-    /// Neighbourhood radius r_n, m. Default 0.5; range (0, 10].
-    pub radius: Real,
-    /// Field of view, degrees (centred on the heading). Default 270; range (0, 360].
-    pub fov_deg: Real,
-    /// Separation distance d_s, m: flockmates closer than this push apart. Default 0.2; range (0, 10].
-    pub separation_distance: Real,
-    /// Separation weight w_s. Default 1.0; range [0, 10].
-    pub w_separation: Real,
-    /// Alignment weight w_l. Default 0.3; range [0, 10].
-    pub w_alignment: Real,
-    /// Cohesion weight w_c. Default 0.3; range [0, 10].
-    pub w_cohesion: Real,
-    /// Cohesion gain k_c, 1/s. Default 0.5; range (0, 10].
-    pub k_cohesion: Real,
-    /// Goal weight w_g. Default 1.0; range (0, 10].
-    pub w_goal: Real,
-    /// Goal approach gain k_a, 1/s (goal speed ≤ k_a · distance). Default 0.5; range (0, 10].
-    pub approach_gain: Real,
-    /// Fade radius r_f, m: the flocking terms scale by min(1, distance to goal / r_f). Default 0.5; range (0, 100].
-    pub fade_radius: Real,
-    /// Park within this distance of the goal point, m. Default 0.02; range (0, 1].
-    pub stop_radius: Real,
-}
-
-impl Default for BoidsParams {
-    fn default() -> Self {
-        Self {
-            radius: 0.5,
-            fov_deg: 270.0,
-            separation_distance: 0.2,
-            w_separation: 1.0,
-            w_alignment: 0.3,
-            w_cohesion: 0.3,
-            k_cohesion: 0.5,
-            w_goal: 1.0,
-            approach_gain: 0.5,
-            fade_radius: 0.5,
-            stop_radius: 0.02,
-        }
+crate::declare_params! {
+    /// Boids parameters (`[method.boids]`).
+    #[serde(deny_unknown_fields, default)]
+    pub struct BoidsParams {
+        /// Neighbourhood radius r_n.
+        radius: Real = 0.5, unit "m", gt 0, le 10;
+        /// Field of view (centred on the heading).
+        fov_deg: Real = 270.0, unit "deg", gt 0, le 360;
+        /// Separation distance d_s: flockmates closer than this push apart.
+        separation_distance: Real = 0.2, unit "m", gt 0, le 10;
+        /// Separation weight w_s.
+        w_separation: Real = 1.0, unit "1", ge 0, le 10;
+        /// Alignment weight w_l.
+        w_alignment: Real = 0.3, unit "1", ge 0, le 10;
+        /// Cohesion weight w_c.
+        w_cohesion: Real = 0.3, unit "1", ge 0, le 10;
+        /// Cohesion gain k_c.
+        k_cohesion: Real = 0.5, unit "1/s", gt 0, le 10;
+        /// Goal weight w_g.
+        w_goal: Real = 1.0, unit "1", gt 0, le 10;
+        /// Goal approach gain k_a (goal speed ≤ k_a · distance).
+        approach_gain: Real = 0.5, unit "1/s", gt 0, le 10;
+        /// Fade radius r_f: the flocking terms scale by min(1, distance to goal / r_f).
+        fade_radius: Real = 0.5, unit "m", gt 0, le 100;
+        /// Park within this distance of the goal point.
+        stop_radius: Real = 0.02, unit "m", gt 0, le 1;
     }
 }
 

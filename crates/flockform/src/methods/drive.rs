@@ -3,33 +3,21 @@
 //! stop within 2 cm. Shared by every method that moves a frame.
 
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
-use serde::{Deserialize, Serialize};
 
-/// Parameters of the formation's own motion.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct DriveParams {
-    /// Heading gain k_ψ, 1/s. Default 1.0; range (0, 10].
-    pub k_psi: Real,
-    /// Turn-rate limit ψ̇_max, rad/s. Default 0.05; range (0, 2].
-    pub psi_rate_max: Real,
-    /// Approach gain near the goal, 1/s (v ≤ gain·distance). Default 0.5.
-    pub approach_gain: Real,
-    /// Distance within which the formation turns to the goal heading, m. Default 0.3.
-    pub align_radius: Real,
-    /// Distance within which the formation stops, m. Default 0.02.
-    pub stop_radius: Real,
-}
-
-impl Default for DriveParams {
-    fn default() -> Self {
-        Self {
-            k_psi: 1.0,
-            psi_rate_max: 0.05,
-            approach_gain: 0.5,
-            align_radius: 0.3,
-            stop_radius: 0.02,
-        }
+crate::declare_params! {
+    /// Parameters of the formation's own motion.
+    #[serde(deny_unknown_fields, default)]
+    pub struct DriveParams {
+        /// Heading gain k_ψ.
+        k_psi: Real = 1.0, unit "1/s", gt 0, le 10;
+        /// Turn-rate limit ψ̇_max.
+        psi_rate_max: Real = 0.05, unit "rad/s", gt 0, le 2;
+        /// Approach gain near the goal (v ≤ gain·distance).
+        approach_gain: Real = 0.5, unit "1/s", gt 0, le 10;
+        /// Distance within which the formation turns to the goal heading.
+        align_radius: Real = 0.3, unit "m", ge 0, le 10;
+        /// Distance within which the formation stops.
+        stop_radius: Real = 0.02, unit "m", gt 0, le 1;
     }
 }
 

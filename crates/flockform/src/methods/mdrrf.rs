@@ -22,7 +22,6 @@ use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_a
 use crate::planner::{Guidance, Shaping};
 use crate::sim::record::{BoundaryKind, GroupSample};
 use crate::world::Candidates;
-use serde::{Deserialize, Serialize};
 
 /// Which boundary the formation fits through its control nodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -33,72 +32,49 @@ pub enum BoundaryMode {
     LsFit,
 }
 
-/// Every constant of the method (`[method.mdrrf]` in scenario files).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct MdrrfParams {
-    /// Morphing: k_C, e, margin, floor, sensor reach, caps, relaxation.
-    pub morph: MorphParams,
-    /// Spline tension τ and points per knot pair.
-    pub spline: SplineParams,
-    /// Bounding force δL, L_min, K_r (eq. 6).
-    pub bound: BoundParams,
-    /// Ridge parameter ε of eq. (11) (normalised coordinates). Default 0.01; range (0, 1].
-    pub eps: Real,
-    /// Obstacle steering gain k_f. Default 1.0; range [0, 10].
-    pub k_f: Real,
-    /// Slowest fraction of v_f when the front sensor is blocked. Default 0.3; range (0, 1].
-    pub front_slow_min: Real,
-    /// Speed fraction of v_f while the formation is pinched. Default 0.3; range (0, 1].
-    pub pinch_speed: Real,
-    /// Concave-obstacle trigger c_lm (fires when ĝ·dir < c_lm). Default 0.5; range [−1, 1].
-    pub c_lm: Real,
-    /// Side latch hold after the front clears T_hf, s. Default 4.0; range [0, 60].
-    pub t_hf: Real,
-    /// Tangential gain while latched κ_tf. Default 1.5; range [0, 10].
-    pub kappa_tf: Real,
-    /// Smoothing time of the front reading τ_f, s. Default 2.0; range (0, 60].
-    pub tau_f: Real,
-    /// Lateral shift gain k_lat. Default 1.5; range [0, 10].
-    pub k_lat: Real,
-    /// Latched slow-down gain k_fs. Default 3.0; range [0, 20].
-    pub k_fs: Real,
-    /// No lateral shift within this distance of the goal, m. Default 0.3.
-    pub no_shift_radius: Real,
-    /// Optional guide path: waypoints the formation heads for in order
-    /// before the goal, m. Default none (the paper's goal-direction mode).
-    pub waypoints: Vec<[Real; 2]>,
-    /// A waypoint counts as passed within this distance, m. Default 0.5; range (0, 100].
-    pub waypoint_radius: Real,
-    /// Ground-speed limit of the reference points (ALGORITHM §5, "General
-    /// rule"), in units of the agent speed v_a: a reference point moves at
-    /// most `ref_speed_cap`·v_a·dt per step, unless the limited point would
-    /// lie outside the boundary. 0 switches the limit off. Default 1.0;
-    /// range 0 or [0.5, 10].
-    pub ref_speed_cap: Real,
-}
-
-impl Default for MdrrfParams {
-    fn default() -> Self {
-        Self {
-            morph: MorphParams::default(),
-            spline: SplineParams::default(),
-            bound: BoundParams::default(),
-            eps: 0.01,
-            k_f: 1.0,
-            front_slow_min: 0.3,
-            pinch_speed: 0.3,
-            c_lm: 0.5,
-            t_hf: 4.0,
-            kappa_tf: 1.5,
-            tau_f: 2.0,
-            k_lat: 1.5,
-            k_fs: 3.0,
-            no_shift_radius: 0.3,
-            waypoints: Vec::new(),
-            waypoint_radius: 0.5,
-            ref_speed_cap: 1.0,
-        }
+crate::declare_params! {
+    /// Every constant of the method (`[method.mdrrf]` in scenario files).
+    #[serde(deny_unknown_fields, default)]
+    pub struct MdrrfParams {
+        /// Morphing: k_C, e, margin, floor, sensor reach, caps, relaxation.
+        morph: MorphParams = MorphParams::default();
+        /// Spline tension τ and points per knot pair.
+        spline: SplineParams = SplineParams::default();
+        /// Bounding force δL, L_min, K_r (eq. 6).
+        bound: BoundParams = BoundParams::default();
+        /// Ridge parameter ε of eq. (11) (normalised coordinates).
+        eps: Real = 0.01, unit "1", gt 0, le 1;
+        /// Obstacle steering gain k_f.
+        k_f: Real = 1.0, unit "1", ge 0, le 10;
+        /// Slowest fraction of v_f when the front sensor is blocked.
+        front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
+        /// Speed fraction of v_f while the formation is pinched.
+        pinch_speed: Real = 0.3, unit "1", gt 0, le 1;
+        /// Concave-obstacle trigger c_lm (fires when ĝ·dir < c_lm).
+        c_lm: Real = 0.5, unit "1", ge -1, le 1;
+        /// Side latch hold after the front clears T_hf.
+        t_hf: Real = 4.0, unit "s", ge 0, le 60;
+        /// Tangential gain while latched κ_tf.
+        kappa_tf: Real = 1.5, unit "1", ge 0, le 10;
+        /// Smoothing time of the front reading τ_f.
+        tau_f: Real = 2.0, unit "s", gt 0, le 60;
+        /// Lateral shift gain k_lat.
+        k_lat: Real = 1.5, unit "1", ge 0, le 10;
+        /// Latched slow-down gain k_fs.
+        k_fs: Real = 3.0, unit "1", ge 0, le 20;
+        /// No lateral shift within this distance of the goal.
+        no_shift_radius: Real = 0.3, unit "m", ge 0, le 100;
+        /// Optional guide path: waypoints [x, y] (m) the formation heads for
+        /// in order before the goal. Default none (the paper's
+        /// goal-direction mode).
+        waypoints: Vec<[Real; 2]> = Vec::new();
+        /// A waypoint counts as passed within this distance.
+        waypoint_radius: Real = 0.5, unit "m", gt 0, le 100;
+        /// Ground-speed limit of the reference points (ALGORITHM §5, "General
+        /// rule"), in units of the agent speed v_a: a reference point moves at
+        /// most `ref_speed_cap`·v_a·dt per step, unless the limited point would
+        /// lie outside the boundary. 0 switches the limit off.
+        ref_speed_cap: Real = 1.0, unit "1", ge 0.5, le 10, or 0;
     }
 }
 

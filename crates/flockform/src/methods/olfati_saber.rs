@@ -74,75 +74,52 @@ use crate::planner::Guidance;
 use crate::sim::AgentIndex;
 use crate::sim::record::GroupSample;
 use crate::world::{Candidates, World};
-use serde::{Deserialize, Serialize};
 
 /// The paper's inter-agent distance d in its own length unit (\[OS06\] §VIII).
 pub const PAPER_D: Real = 7.0;
 
-/// Olfati-Saber parameters (`[method.olfati_saber]`). Lengths in metres.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct OlfatiSaberParams {
-    /// Desired inter-agent distance d, m (the paper's d = 7; sets the unit
-    /// L = d/7). Default 0.25; range (0, 10].
-    pub d: Real,
-    /// Interaction range r, m (paper: 1.2 d). Default 0.30; range (d, 10].
-    pub r: Real,
-    /// Desired agent–obstacle distance d', m (paper: 0.6 d). Default 0.15; range (0, 10].
-    pub d_beta: Real,
-    /// Obstacle sensing range r', m (paper: 1.2 d'). Default 0.18; range (d', 10].
-    pub r_beta: Real,
-    /// σ-norm parameter ε (eq. 8), in the paper's unit. Default 0.1; range (0, 1].
-    pub epsilon: Real,
-    /// Action-function gain a (eq. 16). Default 5; range (0, 100], a ≤ b.
-    pub a: Real,
-    /// Action-function gain b (eq. 16). Default 5; range (0, 100], b ≥ a.
-    pub b: Real,
-    /// Bump parameter h of φ_α and a_ij (eq. 10). Default 0.2; range (0, 1).
-    pub h_alpha: Real,
-    /// Bump parameter h of φ_β and b_ik (eq. 10). Default 0.9; range (0, 1).
-    pub h_beta: Real,
-    /// Gradient gain c1^α of u^α, 1/s² (dimensionless in the paper's unit). Default 1.0; range [0, 1000].
-    pub c1_alpha: Real,
-    /// Consensus gain c2^α of u^α, 1/s. Default 2.0; range [0, 1000].
-    pub c2_alpha: Real,
-    /// Gradient gain c1^β of u^β, 1/s². Default 10; range [0, 1000].
-    pub c1_beta: Real,
-    /// Consensus gain c2^β of u^β, 1/s (2√c1^β). Default 6.3; range [0, 1000].
-    pub c2_beta: Real,
-    /// Navigation gain c1^γ, L/s² (σ₁ saturates at 1, so this is the largest
-    /// pull toward the goal). Default 3.0; range (0, 1000].
-    pub c1_gamma: Real,
-    /// Navigation damping c2^γ, 1/s. The free cruise speed is c1^γ/c2^γ L/s,
-    /// which must exceed v_a/L for agents to reach v_a. Default 1.2; range [0, 1000].
-    pub c2_gamma: Real,
-    /// Rays cast for β-agents (evenly spread, length r'). Default 32; range 4–1024.
-    pub beta_rays: usize,
-    /// Park within this distance of the goal point, m. Default 0.02; range (0, 1].
-    pub stop_radius: Real,
-}
-
-impl Default for OlfatiSaberParams {
-    fn default() -> Self {
-        Self {
-            d: 0.25,
-            r: 0.30,
-            d_beta: 0.15,
-            r_beta: 0.18,
-            epsilon: 0.1,
-            a: 5.0,
-            b: 5.0,
-            h_alpha: 0.2,
-            h_beta: 0.9,
-            c1_alpha: 1.0,
-            c2_alpha: 2.0,
-            c1_beta: 10.0,
-            c2_beta: 6.3,
-            c1_gamma: 3.0,
-            c2_gamma: 1.2,
-            beta_rays: 32,
-            stop_radius: 0.02,
-        }
+crate::declare_params! {
+    /// Olfati-Saber parameters (`[method.olfati_saber]`). Lengths in metres.
+    #[serde(deny_unknown_fields, default)]
+    pub struct OlfatiSaberParams {
+        /// Desired inter-agent distance d (the paper's d = 7; sets the unit
+        /// L = d/7).
+        d: Real = 0.25, unit "m", gt 0, le 10;
+        /// Interaction range r (paper: 1.2 d); must exceed `d`.
+        r: Real = 0.30, unit "m", gt 0, le 10;
+        /// Desired agent–obstacle distance d' (paper: 0.6 d).
+        d_beta: Real = 0.15, unit "m", gt 0, le 10;
+        /// Obstacle sensing range r' (paper: 1.2 d'); must exceed `d_beta`.
+        r_beta: Real = 0.18, unit "m", gt 0, le 10;
+        /// σ-norm parameter ε (eq. 8), in the paper's unit.
+        epsilon: Real = 0.1, unit "1", gt 0, le 1;
+        /// Action-function gain a (eq. 16); a ≤ b.
+        a: Real = 5.0, unit "1", gt 0, le 100;
+        /// Action-function gain b (eq. 16); b ≥ a.
+        b: Real = 5.0, unit "1", gt 0, le 100;
+        /// Bump parameter h of φ_α and a_ij (eq. 10); below 1, as the bump
+        /// divides by 1 − h.
+        h_alpha: Real = 0.2, unit "1", gt 0, lt 1;
+        /// Bump parameter h of φ_β and b_ik (eq. 10); below 1.
+        h_beta: Real = 0.9, unit "1", gt 0, lt 1;
+        /// Gradient gain c1^α of u^α (dimensionless in the paper's unit).
+        c1_alpha: Real = 1.0, unit "1/s²", ge 0, le 1000;
+        /// Consensus gain c2^α of u^α.
+        c2_alpha: Real = 2.0, unit "1/s", ge 0, le 1000;
+        /// Gradient gain c1^β of u^β.
+        c1_beta: Real = 10.0, unit "1/s²", ge 0, le 1000;
+        /// Consensus gain c2^β of u^β (2√c1^β).
+        c2_beta: Real = 6.3, unit "1/s", ge 0, le 1000;
+        /// Navigation gain c1^γ (σ₁ saturates at 1, so this is the largest
+        /// pull toward the goal).
+        c1_gamma: Real = 3.0, unit "L/s²", gt 0, le 1000;
+        /// Navigation damping c2^γ. The free cruise speed is c1^γ/c2^γ L/s,
+        /// which must exceed v_a/L for agents to reach v_a.
+        c2_gamma: Real = 1.2, unit "1/s", ge 0, le 1000;
+        /// Rays cast for β-agents (evenly spread, length r').
+        beta_rays: usize = 32, unit "count", ge 4, le 1024;
+        /// Park within this distance of the goal point.
+        stop_radius: Real = 0.02, unit "m", gt 0, le 1;
     }
 }
 

@@ -40,60 +40,42 @@ use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity, 
 use crate::planner::{Command, Guidance};
 use crate::sim::record::GroupSample;
 use crate::world::World;
-use serde::{Deserialize, Serialize};
 
-/// ORCA parameters (`[method.orca]`; RVO2's names where RVO2 has them).
-/// The maximum speed is the method's agent speed v_a (default 0.117 m/s).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct OrcaParams {
-    /// Neighbour distance: agents whose centres are nearer than this are
-    /// considered, m. Default 0.5; range (0, 10]. Larger costs more per step.
-    pub neighbor_dist: Real,
-    /// Most neighbours considered (the nearest). Default 10; range 0–100.
-    pub max_neighbors: usize,
-    /// Time horizon τ for other agents, s: velocities that stay clear of
-    /// every neighbour for τ are permitted. Default 2; range (0, 100].
-    /// Larger: earlier, gentler avoidance, but less freedom in crowds.
-    pub time_horizon: Real,
-    /// Time horizon τ_obst for obstacles, s. Default 1; range (0, 100].
-    /// Obstacle edges within τ_obst·v_max + radius are considered.
-    pub time_horizon_obst: Real,
-    /// Radius of the disc ORCA keeps clear around each agent, m. Default
-    /// 0.04 (body reach 0.0275 plus a margin for the unicycle's tracking
-    /// error); range (0, 1]. Spacing between agents is at least 2·radius
-    /// where ORCA can keep it.
-    pub radius: Real,
-    /// Holonomic agents: move with ORCA's velocity exactly (RVO2's update)
-    /// instead of tracking it with the unicycle. Default false.
-    pub holonomic: bool,
-    /// Heading time constant τ_h of the unicycle tracking, s: ω = e/τ_h,
-    /// clipped to ω_max. Default 0.25; range (0, 10].
-    pub heading_time: Real,
-    /// Goal approach gain k_a, 1/s: the preferred speed toward the agent's
-    /// own goal is min(v_a, k_a·distance). Default 1; range (0, 100].
-    pub approach_gain: Real,
-    /// Park within this distance of the goal point, m. Default 0.02; range (0, 1].
-    pub stop_radius: Real,
-    /// Sides of the polygon that stands in for each disc obstacle. Default
-    /// 12; range 3–256.
-    pub disc_sides: usize,
-}
-
-impl Default for OrcaParams {
-    fn default() -> Self {
-        Self {
-            neighbor_dist: 0.5,
-            max_neighbors: 10,
-            time_horizon: 2.0,
-            time_horizon_obst: 1.0,
-            radius: 0.04,
-            holonomic: false,
-            heading_time: 0.25,
-            approach_gain: 1.0,
-            stop_radius: 0.02,
-            disc_sides: 12,
-        }
+crate::declare_params! {
+    /// ORCA parameters (`[method.orca]`; RVO2's names where RVO2 has them).
+    /// The maximum speed is the method's agent speed v_a (default 0.117 m/s).
+    #[serde(deny_unknown_fields, default)]
+    pub struct OrcaParams {
+        /// Neighbour distance: agents whose centres are nearer than this are
+        /// considered. Larger costs more per step.
+        neighbor_dist: Real = 0.5, unit "m", gt 0, le 10;
+        /// Most neighbours considered (the nearest).
+        max_neighbors: usize = 10, unit "count", ge 0, le 100;
+        /// Time horizon τ for other agents: velocities that stay clear of
+        /// every neighbour for τ are permitted. Larger: earlier, gentler
+        /// avoidance, but less freedom in crowds.
+        time_horizon: Real = 2.0, unit "s", gt 0, le 100;
+        /// Time horizon τ_obst for obstacles. Obstacle edges within
+        /// τ_obst·v_max + radius are considered.
+        time_horizon_obst: Real = 1.0, unit "s", gt 0, le 100;
+        /// Radius of the disc ORCA keeps clear around each agent (default:
+        /// body reach 0.0275 plus a margin for the unicycle's tracking
+        /// error). Spacing between agents is at least 2·radius where ORCA
+        /// can keep it.
+        radius: Real = 0.04, unit "m", gt 0, le 1;
+        /// Holonomic agents: move with ORCA's velocity exactly (RVO2's update)
+        /// instead of tracking it with the unicycle. Default false.
+        holonomic: bool = false;
+        /// Heading time constant τ_h of the unicycle tracking: ω = e/τ_h,
+        /// clipped to ω_max.
+        heading_time: Real = 0.25, unit "s", gt 0, le 10;
+        /// Goal approach gain k_a: the preferred speed toward the agent's
+        /// own goal is min(v_a, k_a·distance).
+        approach_gain: Real = 1.0, unit "1/s", gt 0, le 100;
+        /// Park within this distance of the goal point.
+        stop_radius: Real = 0.02, unit "m", gt 0, le 1;
+        /// Sides of the polygon that stands in for each disc obstacle.
+        disc_sides: usize = 12, unit "count", ge 3, le 256;
     }
 }
 

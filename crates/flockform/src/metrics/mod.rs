@@ -10,7 +10,7 @@
 //! use flockform::metrics::MetricsCollector;
 //! use flockform::scenario;
 //! let (sc, _) = scenario::load("corridor").unwrap();
-//! let mut sim = sc.build();
+//! let mut sim = sc.build().unwrap();
 //! let mut collector = MetricsCollector::default();
 //! sim.run(|s| collector.observe(s));
 //! let m = collector.finish(&sim);
@@ -40,76 +40,52 @@ use serde::{Deserialize, Serialize};
 use std::collections::VecDeque;
 use std::fmt::Write as _;
 
-/// Settings of the measures. Every field has a default.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct MetricsParams {
-    /// An agent is *moving* (counts in the order parameter) when its forward
-    /// speed exceeds this, m/s. Default 1e-3; range [0, ∞).
-    pub moving_speed_mps: Real,
-    /// Entrapment window W, s. Default 30; range (0, ∞).
-    pub entrapment_window_s: Real,
-    /// Least progress toward its goal an agent must make over the window
-    /// not to count as entrapped, m. Default 0.05; range [0, ∞).
-    pub entrapment_progress_m: Real,
-    /// Least spacing of the entrapment tracker's snapshots, s (the window's
-    /// resolution: the effective window is W to W + this + Δt). Default 0.5;
-    /// range (0, W].
-    pub entrapment_sample_s: Real,
-    /// Keep one time-series row every this many observations (the last
-    /// observation always gets a row at [`MetricsCollector::finish`]).
-    /// Default 1; range ≥ 1.
-    pub series_every: u64,
-    /// Loss causes: an obstacle this close along a lost agent's straight
-    /// line to its goal (and nearer than the goal) blocks it, m. Also the
-    /// reach of the pocket fan's rays. Default 0.6; range (0, ∞).
-    pub loss_block_range_m: Real,
-    /// Loss causes: full width of the fan of rays, centred on the goal
-    /// direction, that must all be blocked within `loss_block_range_m` for a
-    /// concave pocket, degrees. Above 180 so a straight wall can never block
-    /// it all. Default 240; range (180, 360].
-    pub loss_pocket_fan_deg: Real,
-    /// Loss causes: number of rays in the pocket fan, evenly spread over it,
-    /// both edges included. Default 17 (every 15°); range ≥ 3.
-    pub loss_pocket_rays: usize,
-    /// Loss causes: a lost agent that stayed within `loss_stall_radius_m` of
-    /// one point for at least this long at the end is stalled, s.
-    /// Default 10; range (0, ∞).
-    pub loss_stall_s: Real,
-    /// Loss causes: the stall radius ε, m. Default 0.02; range (0, ∞).
-    pub loss_stall_radius_m: Real,
-    /// Boundary exits: the spline is sampled this many times finer than the
-    /// MDRRF-CC border to tell an exit between samples (see
-    /// [`ExitTracker`]). Default 10; range ≥ 1.
-    pub exit_refine: usize,
-    /// Fragmentation: the communication radius r_c joining two agents, m.
-    /// `None` (the default): `comm_radius_factor` × the largest
-    /// nearest-neighbour distance of the group's nominal pattern. Range (0, ∞).
-    pub comm_radius_m: Option<Real>,
-    /// Fragmentation: r_c as a multiple of the nominal pattern's largest
-    /// nearest-neighbour distance, when `comm_radius_m` is not set.
-    /// Default 2; range (1, ∞) (at 1 or below the nominal pattern itself
-    /// may count as split).
-    pub comm_radius_factor: Real,
-}
-
-impl Default for MetricsParams {
-    fn default() -> Self {
-        Self {
-            moving_speed_mps: 1e-3,
-            entrapment_window_s: 30.0,
-            entrapment_progress_m: 0.05,
-            entrapment_sample_s: 0.5,
-            series_every: 1,
-            loss_block_range_m: 0.6,
-            loss_pocket_fan_deg: 240.0,
-            loss_pocket_rays: 17,
-            loss_stall_s: 10.0,
-            loss_stall_radius_m: 0.02,
-            exit_refine: 10,
-            comm_radius_m: None,
-            comm_radius_factor: 2.0,
-        }
+crate::declare_params! {
+    /// Settings of the measures. Every field has a default.
+    #[serde(deny_unknown_fields, default)]
+    pub struct MetricsParams {
+        /// An agent is *moving* (counts in the order parameter) when its
+        /// forward speed exceeds this.
+        moving_speed_mps: Real = 1e-3, unit "m/s", ge 0, inf;
+        /// Entrapment window W.
+        entrapment_window_s: Real = 30.0, unit "s", gt 0, inf;
+        /// Least progress toward its goal an agent must make over the window
+        /// not to count as entrapped.
+        entrapment_progress_m: Real = 0.05, unit "m", ge 0, inf;
+        /// Least spacing of the entrapment tracker's snapshots (the window's
+        /// resolution: the effective window is W to W + this + Δt); at most W.
+        entrapment_sample_s: Real = 0.5, unit "s", gt 0, inf;
+        /// Keep one time-series row every this many observations (the last
+        /// observation always gets a row at [`MetricsCollector::finish`]).
+        series_every: u64 = 1, unit "count", ge 1, inf;
+        /// Loss causes: an obstacle this close along a lost agent's straight
+        /// line to its goal (and nearer than the goal) blocks it. Also the
+        /// reach of the pocket fan's rays.
+        loss_block_range_m: Real = 0.6, unit "m", gt 0, inf;
+        /// Loss causes: full width of the fan of rays, centred on the goal
+        /// direction, that must all be blocked within `loss_block_range_m` for a
+        /// concave pocket. Above 180 so a straight wall can never block it all.
+        loss_pocket_fan_deg: Real = 240.0, unit "deg", gt 180, le 360;
+        /// Loss causes: number of rays in the pocket fan, evenly spread over
+        /// it, both edges included (default: every 15°).
+        loss_pocket_rays: usize = 17, unit "count", ge 3, inf;
+        /// Loss causes: a lost agent that stayed within `loss_stall_radius_m` of
+        /// one point for at least this long at the end is stalled.
+        loss_stall_s: Real = 10.0, unit "s", gt 0, inf;
+        /// Loss causes: the stall radius ε.
+        loss_stall_radius_m: Real = 0.02, unit "m", gt 0, inf;
+        /// Boundary exits: the spline is sampled this many times finer than the
+        /// MDRRF-CC border to tell an exit between samples (see
+        /// [`ExitTracker`]).
+        exit_refine: usize = 10, unit "count", ge 1, inf;
+        /// Fragmentation: the communication radius r_c joining two agents.
+        /// `None` (the default): `comm_radius_factor` × the largest
+        /// nearest-neighbour distance of the group's nominal pattern.
+        comm_radius_m: Option<Real> = None => "none (from comm_radius_factor)", unit "m", gt 0, inf;
+        /// Fragmentation: r_c as a multiple of the nominal pattern's largest
+        /// nearest-neighbour distance, when `comm_radius_m` is not set (at 1
+        /// or below the nominal pattern itself may count as split).
+        comm_radius_factor: Real = 2.0, unit "1", gt 1, inf;
     }
 }
 

@@ -11,67 +11,69 @@ use crate::math::{PI, Pose, Real, Vec2, angle_of, normalize_or, perp, wrap_angle
 use crate::robot::{RayFan, RobotParams};
 use serde::{Deserialize, Serialize};
 
-/// Gains of the agent planner. Defaults are ALGORITHM §2's measured values.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlannerParams {
-    /// Goal gain k_g, 1/s. Default 1.0; range (0, 10].
-    pub k_g: Real,
-    /// Tangential (wall-following) gain κ_t. Default 1.5; range [0, 10].
-    pub kappa_t: Real,
-    /// Side-commitment time T_h, s: the chosen side is kept until nothing has
-    /// been sensed for this long. Default 3.0; range [0, 60].
-    pub t_h: Real,
-    /// Obstacle blending gain κ_o (λ = min(1, κ_o·I)). Default 2.0; range (0, 20].
-    pub kappa_o: Real,
-    /// Steer-force gain K_s. Default 1.0; range (0, 100].
-    pub k_s: Real,
-    /// Heading gain k_ω, 1/s. Default 4.0; range (0, 50].
-    pub k_omega: Real,
-    /// Speed gain k_v, 1/s. Default 1.0; range (0, 10].
-    pub k_v: Real,
-    /// Slow-down by intrusion c_I (v scaled by 1 − c_I·I). Default 0.5; range [0, 1).
-    pub c_i: Real,
-    /// Half-width of the front sector that can stop the agent, degrees. Default 30; range [0, 90].
-    pub front_sector_deg: Real,
-    /// Stop when a front-sector hit is closer than the body plus this margin, m. Default 0.01; range [0, 0.1].
-    pub stop_margin: Real,
-    /// Stop (v = ω = 0) within this distance of a reference point that is not moving, m. Default 0.005.
-    pub settle_radius: Real,
-    /// While sensing an obstacle, drop the part of the goal direction that
-    /// opposes the latched tangent. Default true (measured in
-    /// docs/RESULTS.md: with route guidance in the U-gap, MDRRF-CC arrivals
-    /// 0.80 → 0.97; agents caught in the cup's pocket get out).
-    pub drop_opposing_goal: bool,
-    /// The rule that keeps an agent from driving into what it senses:
-    /// `"swept"` (default; our replacement of ALGORITHM §2's stop rule) or
-    /// `"sector"` (§2 as written: stop when a hit within ±`front_sector_deg`
-    /// is closer than the body plus `stop_margin`).
-    pub safety: Safety,
-    /// Extra distance the swept rule keeps beyond `v_a·Δt`, m. Default 0.0;
-    /// range [0, 0.1] (0.01 lowered MDRRF-LS arrivals in the U-gap with a
-    /// route from 0.93 to 0.87, with no collision either way).
-    pub swept_margin: Real,
-    /// Whether the swept rule limits speed only by what is solid (walls and
-    /// other robots), not by the LS boundary sensed as a virtual obstacle.
-    /// The virtual boundary still steers the agent through the obstacle
-    /// estimate. Default true (measured in docs/RESULTS.md: with `false`,
-    /// MDRRF-LS agents pinned between a neighbour and the boundary near the
-    /// goal stall for good).
-    pub swept_solid_only: bool,
-    /// Keep turning the same way while the heading error is beyond ±3π/4,
-    /// so a saturated turn cannot chatter across ±π. Default true (our
-    /// addition; measured in docs/RESULTS.md).
-    pub turn_hysteresis: bool,
-    /// Plan for the robot's limits and noise in the swept rule: with an
-    /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
-    /// the robot can brake to rest within the free advance
-    /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
-    /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
-    /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
-    /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent
-    /// collisions).
-    pub robot_aware: bool,
+crate::declare_params! {
+    /// Gains of the agent planner. Defaults are ALGORITHM §2's measured values.
+    #[serde(deny_unknown_fields, default)]
+    pub struct PlannerParams {
+        /// Goal gain k_g.
+        k_g: Real = 1.0, unit "1/s", gt 0, le 10;
+        /// Tangential (wall-following) gain κ_t.
+        kappa_t: Real = 1.5, unit "1", ge 0, le 10;
+        /// Side-commitment time T_h: the chosen side is kept until nothing
+        /// has been sensed for this long.
+        t_h: Real = 3.0, unit "s", ge 0, le 60;
+        /// Obstacle blending gain κ_o (λ = min(1, κ_o·I)).
+        kappa_o: Real = 2.0, unit "1", gt 0, le 20;
+        /// Steer-force gain K_s.
+        k_s: Real = 1.0, unit "1", gt 0, le 100;
+        /// Heading gain k_ω.
+        k_omega: Real = 4.0, unit "1/s", gt 0, le 50;
+        /// Speed gain k_v.
+        k_v: Real = 1.0, unit "1/s", gt 0, le 10;
+        /// Slow-down by intrusion c_I (v scaled by 1 − c_I·I). Below 1: at
+        /// c_I = 1 an agent fully intruded upon would stop for good.
+        c_i: Real = 0.5, unit "1", ge 0, lt 1;
+        /// Half-width of the front sector that can stop the agent.
+        front_sector_deg: Real = 30.0, unit "deg", ge 0, le 90;
+        /// Stop when a front-sector hit is closer than the body plus this margin.
+        stop_margin: Real = 0.01, unit "m", ge 0, le 0.1;
+        /// Stop (v = ω = 0) within this distance of a reference point that is not moving.
+        settle_radius: Real = 0.005, unit "m", ge 0, le 0.1;
+        /// While sensing an obstacle, drop the part of the goal direction that
+        /// opposes the latched tangent. Default true (measured in
+        /// docs/RESULTS.md: with route guidance in the U-gap, MDRRF-CC arrivals
+        /// 0.80 → 0.97; agents caught in the cup's pocket get out).
+        drop_opposing_goal: bool = true;
+        /// The rule that keeps an agent from driving into what it senses:
+        /// `"swept"` (default; our replacement of ALGORITHM §2's stop rule) or
+        /// `"sector"` (§2 as written: stop when a hit within ±`front_sector_deg`
+        /// is closer than the body plus `stop_margin`).
+        safety: Safety = Safety::Swept;
+        /// Extra distance the swept rule keeps beyond `v_a·Δt` (0.01 lowered
+        /// MDRRF-LS arrivals in the U-gap with a route from 0.93 to 0.87, with
+        /// no collision either way).
+        swept_margin: Real = 0.0, unit "m", ge 0, le 0.1;
+        /// Whether the swept rule limits speed only by what is solid (walls and
+        /// other robots), not by the LS boundary sensed as a virtual obstacle.
+        /// The virtual boundary still steers the agent through the obstacle
+        /// estimate. Default true (measured in docs/RESULTS.md: with `false`,
+        /// MDRRF-LS agents pinned between a neighbour and the boundary near the
+        /// goal stall for good).
+        swept_solid_only: bool = true;
+        /// Keep turning the same way while the heading error is beyond ±3π/4,
+        /// so a saturated turn cannot chatter across ±π. Default true (our
+        /// addition; measured in docs/RESULTS.md).
+        turn_hysteresis: bool = true;
+        /// Plan for the robot's limits and noise in the swept rule: with an
+        /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
+        /// the robot can brake to rest within the free advance
+        /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
+        /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
+        /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
+        /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent
+        /// collisions).
+        robot_aware: bool = true;
+    }
 }
 
 /// How the planner keeps an agent off what it senses.
@@ -89,30 +91,6 @@ pub enum Safety {
     /// ALGORITHM §2: v = 0 when a front-sector hit is closer than the body
     /// plus `stop_margin`.
     Sector,
-}
-
-impl Default for PlannerParams {
-    fn default() -> Self {
-        Self {
-            k_g: 1.0,
-            kappa_t: 1.5,
-            t_h: 3.0,
-            kappa_o: 2.0,
-            k_s: 1.0,
-            k_omega: 4.0,
-            k_v: 1.0,
-            c_i: 0.5,
-            front_sector_deg: 30.0,
-            stop_margin: 0.01,
-            settle_radius: 0.005,
-            drop_opposing_goal: true,
-            safety: Safety::Swept,
-            swept_margin: 0.0,
-            swept_solid_only: true,
-            turn_hysteresis: true,
-            robot_aware: true,
-        }
-    }
 }
 
 /// What a group method asks of one agent this step.

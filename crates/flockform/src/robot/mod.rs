@@ -12,53 +12,51 @@
 
 use crate::geometry::{Ellipse, ellipse_radius};
 use crate::math::{Pose, Real, TAU, Vec2, unit, v2};
-use serde::{Deserialize, Serialize};
 
-/// Physical robot parameters. Every field has a default; valid ranges are
-/// checked by the scenario validator.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct RobotParams {
-    /// Turn-rate limit ω_max, rad/s. Default 2.0; range (0, 20].
-    pub omega_max: Real,
-    /// Body semi-axis along the heading, m. Default 0.0275 (5.5 cm body); range (0, 1].
-    pub body_a: Real,
-    /// Body semi-axis across the heading, m. Default 0.025; range (0, 1].
-    pub body_b: Real,
-    /// Sensing-zone semi-axis along the heading a, m. Default 0.11; must exceed `body_a`.
-    pub sense_a: Real,
-    /// Sensing-zone semi-axis across the heading b, m. Default 0.10; must exceed `body_b`.
-    pub sense_b: Real,
-    /// Number of range rays N_r over the sensing ellipse. Default 32; range 4–1024.
-    pub rays: usize,
-    /// Linear acceleration limit a_max, m/s²: the executed forward speed
-    /// changes by at most a_max·Δt per step. 0 means no limit (the paper's
-    /// idealised robot, whose speed may jump from 0 to full in one step).
-    /// Default 0; range [0, 100].
-    pub a_max: Real,
-    /// Angular acceleration limit α_max, rad/s²: the executed turn rate
-    /// changes by at most α_max·Δt per step. 0 means no limit.
-    /// Default 0; range [0, 1000].
-    pub alpha_max: Real,
-    /// Range-sensor noise σ_r, m: every ray that returns a hit (a reading
-    /// below its reach) is offset by σ_r·n, n ~ N(0, 1), and clipped to
-    /// [0, reach]. Rays that see nothing return their reach, unchanged.
-    /// Default 0 (noiseless); range [0, 0.05].
-    pub range_sigma: Real,
-    /// Range-sensor dropout: probability that a ray with a hit returns
-    /// nothing (its reach) this step. Default 0; range [0, 1).
-    pub range_dropout: Real,
-    /// Actuation noise on the forward speed, relative (σ_v as a fraction of
-    /// the commanded speed): the set-point is v·(1 + σ_v·n), before the
-    /// acceleration limit. Relative, as wheel-speed errors are, so a robot
-    /// told to creep or stop is not pushed past what its safety rule allows
-    /// (an additive 5 mm/s caused agent–agent collisions, docs/RESULTS.md).
-    /// Default 0; range [0, 0.5].
-    pub v_sigma_rel: Real,
-    /// Actuation noise on the turn rate σ_ω, rad/s: added to the command
-    /// before the acceleration limit (not to a full stop, v = ω = 0, which
-    /// the robot executes exactly). Default 0; range [0, 2].
-    pub omega_sigma: Real,
+crate::declare_params! {
+    /// Physical robot parameters. Every field has a default; the declared
+    /// ranges are checked by the scenario validator.
+    #[serde(deny_unknown_fields, default)]
+    pub struct RobotParams {
+        /// Turn-rate limit ω_max.
+        omega_max: Real = 2.0, unit "rad/s", gt 0, le 20;
+        /// Body semi-axis along the heading (default: a 5.5 cm body).
+        body_a: Real = 0.0275, unit "m", gt 0, le 1;
+        /// Body semi-axis across the heading.
+        body_b: Real = 0.025, unit "m", gt 0, le 1;
+        /// Sensing-zone semi-axis along the heading a; must exceed `body_a`.
+        sense_a: Real = 0.11, unit "m", gt 0, le 5;
+        /// Sensing-zone semi-axis across the heading b; must exceed `body_b`.
+        sense_b: Real = 0.10, unit "m", gt 0, le 5;
+        /// Number of range rays N_r over the sensing ellipse.
+        rays: usize = 32, unit "count", ge 4, le 1024;
+        /// Linear acceleration limit a_max: the executed forward speed
+        /// changes by at most a_max·Δt per step. 0 means no limit (the paper's
+        /// idealised robot, whose speed may jump from 0 to full in one step).
+        a_max: Real = 0.0, unit "m/s²", ge 0, le 100;
+        /// Angular acceleration limit α_max: the executed turn rate
+        /// changes by at most α_max·Δt per step. 0 means no limit.
+        alpha_max: Real = 0.0, unit "rad/s²", ge 0, le 1000;
+        /// Range-sensor noise σ_r: every ray that returns a hit (a reading
+        /// below its reach) is offset by σ_r·n, n ~ N(0, 1), and clipped to
+        /// [0, reach]. Rays that see nothing return their reach, unchanged.
+        /// 0: noiseless.
+        range_sigma: Real = 0.0, unit "m", ge 0, le 0.05;
+        /// Range-sensor dropout: probability that a ray with a hit returns
+        /// nothing (its reach) this step. Below 1: at 1 the range sensors
+        /// would never see anything.
+        range_dropout: Real = 0.0, unit "1", ge 0, lt 1;
+        /// Actuation noise on the forward speed, relative (σ_v as a fraction of
+        /// the commanded speed): the set-point is v·(1 + σ_v·n), before the
+        /// acceleration limit. Relative, as wheel-speed errors are, so a robot
+        /// told to creep or stop is not pushed past what its safety rule allows
+        /// (an additive 5 mm/s caused agent–agent collisions, docs/RESULTS.md).
+        v_sigma_rel: Real = 0.0, unit "1", ge 0, le 0.5;
+        /// Actuation noise on the turn rate σ_ω: added to the command
+        /// before the acceleration limit (not to a full stop, v = ω = 0, which
+        /// the robot executes exactly).
+        omega_sigma: Real = 0.0, unit "rad/s", ge 0, le 2;
+    }
 }
 
 /// Linear acceleration limit of a small differential-drive robot of the
@@ -120,25 +118,6 @@ impl RobotPreset {
                 omega_sigma: NOISY_OMEGA_SIGMA,
                 ..r.ideal().limited()
             },
-        }
-    }
-}
-
-impl Default for RobotParams {
-    fn default() -> Self {
-        Self {
-            omega_max: 2.0,
-            body_a: 0.0275,
-            body_b: 0.025,
-            sense_a: 0.11,
-            sense_b: 0.10,
-            rays: 32,
-            a_max: 0.0,
-            alpha_max: 0.0,
-            range_sigma: 0.0,
-            range_dropout: 0.0,
-            v_sigma_rel: 0.0,
-            omega_sigma: 0.0,
         }
     }
 }

@@ -19,6 +19,7 @@ use crate::guidance::{ClearanceGrid, GuidanceMode, NoRoute, RouteGuide, SearchSp
 use crate::math::{Aabb, Pose, Real, Vec2, rotate, v2};
 use crate::methods::drive::DriveParams;
 use crate::methods::{GroupMethod, MethodArgs, frf::nominal_layout, method_names};
+use crate::params::{ParamInfo, param};
 use crate::rng::Rng;
 use crate::sim::{Group, SimConfig, SimSetup, Simulation};
 use crate::world::map::{Cell, MapError, OccupancyMap};
@@ -547,26 +548,21 @@ impl Checker {
             hint: hint.into(),
         });
     }
-    /// Checks `lo < x <= hi` (or `lo <= x` when `closed_lo`) and finiteness.
-    fn range(&mut self, path: &str, x: f64, lo: f64, hi: f64, closed_lo: bool) -> bool {
-        if !x.is_finite() {
-            self.push(
-                path,
-                format!("must be a finite number, got {x}"),
-                "write a plain number such as 1.0",
-            );
-            return false;
+    /// Checks obstacle field `name` of the obstacle at `base` against its
+    /// declared range ([`ObstacleFields`]).
+    fn declared<T: crate::params::Numbers>(&mut self, base: &str, name: &str, v: &T) {
+        if let Some(r) = &param(ObstacleFields::PARAMS, name).range {
+            crate::params::check_field(&format!("{}{base}.", self.1), name, v, r, &mut self.0);
         }
-        let ok = (if closed_lo { x >= lo } else { x > lo }) && x <= hi;
-        if !ok {
-            let l = if closed_lo { "[" } else { "(" };
-            self.push(
-                path,
-                format!("{x} is out of range"),
-                format!("valid range is {l}{lo}, {hi}]"),
-            );
-        }
-        ok
+    }
+    /// Checks every declared range of `t` (paths `prefix` + field).
+    fn params<T: Params>(&mut self, prefix: &str, t: &T) {
+        t.check(&format!("{}{prefix}", self.1), &mut self.0);
+    }
+    /// Whether no problem has been found at `path` (under the group's prefix).
+    fn ok(&self, path: &str) -> bool {
+        let full = format!("{}{path}", self.1);
+        !self.0.iter().any(|p| p.path == full)
     }
     fn point(&mut self, path: &str, p: [f64; 2]) -> bool {
         if !p.iter().all(|c| c.is_finite()) {
@@ -634,10 +630,12 @@ pub fn displace_obstacles(obstacles: &mut [ObstacleSpec], s: f64, seed: u64) {
 /// is checked as written and, when that is sound, as perturbed
 /// ([`Scenario::perturbed`]); problems of the perturbed scene say so.
 pub fn validate(sc: &Scenario) -> Vec<Problem> {
-    let mut c = Checker::new();
-    if !c.range("perturb", sc.perturb, 0.0, MAX_PERTURB, true) || sc.perturb == 0.0 {
-        c.0.extend(validate_geometry(sc));
-        return c.0;
+    // An invalid perturbation is reported with the other top-level numbers.
+    let perturb_ok = param(Scenario::PARAMS, "perturb")
+        .range
+        .is_some_and(|r| r.contains(sc.perturb));
+    if !perturb_ok || sc.perturb == 0.0 {
+        return validate_geometry(sc);
     }
     let base = validate_geometry(&Scenario {
         perturb: 0.0,
@@ -675,15 +673,11 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
             "use 1–100 letters, digits, spaces, `-`, `_` or `.`, not starting with `.` (no `/`, `\\` or `..`)",
         );
     }
-    c.range("dt", sc.dt, 0.0, 1.0, false);
-    c.range("time_limit", sc.time_limit, 0.0, 1e6, false);
-    c.range("stall_time", sc.stall_time, 1.0, 1e6, true);
-    if sc.agents == 0 || sc.agents > MAX_AGENTS {
-        c.push(
-            "agents",
-            format!("{} agents is out of range", sc.agents),
-            "valid range is 1–100000",
-        );
+    // The top-level numbers (dt, time_limit, stall_time, agents, perturb)
+    // and each group's own `agents`, against their declared ranges.
+    c.params("", sc);
+    for (i, g) in sc.groups.iter().enumerate() {
+        c.params(&format!("groups[{i}]."), g);
     }
     let groups = sc.groups();
     if sc.groups.is_empty() {
@@ -874,11 +868,11 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
                 for (k, p) in points.iter().enumerate() {
                     c.point(&format!("{base}.points[{k}]"), *p);
                 }
-                c.range(&format!("{base}.thickness"), *thickness, 0.0, 100.0, false);
+                c.declared(&base, "thickness", thickness);
             }
             ObstacleSpec::Circle { center, radius } => {
                 c.point(&format!("{base}.center"), *center);
-                c.range(&format!("{base}.radius"), *radius, 0.0, 1e4, false);
+                c.declared(&base, "radius", radius);
             }
             ObstacleSpec::Rectangle {
                 center,
@@ -886,15 +880,8 @@ fn validate_geometry(sc: &Scenario) -> Vec<Problem> {
                 angle_deg,
             } => {
                 c.point(&format!("{base}.center"), *center);
-                c.range(&format!("{base}.size[0]"), size[0], 0.0, 1e4, false);
-                c.range(&format!("{base}.size[1]"), size[1], 0.0, 1e4, false);
-                c.range(
-                    &format!("{base}.angle_deg"),
-                    *angle_deg,
-                    -360.0,
-                    360.0,
-                    true,
-                );
+                c.declared(&base, "size", size);
+                c.declared(&base, "angle_deg", angle_deg);
             }
         }
     }
@@ -933,17 +920,10 @@ fn validate_group(
 ) {
     let w = &sc.world;
     // Poses.
-    let start_ok = c.point("start.position", g.start.position)
-        & c.range(
-            "start.heading_deg",
-            g.start.heading_deg,
-            -360.0,
-            360.0,
-            true,
-        );
-    let goal_ok = c.point("goal.position", g.goal.position)
-        & c.range("goal.heading_deg", g.goal.heading_deg, -360.0, 360.0, true);
-    c.range("goal.radius", g.goal.radius, 0.0, 10.0, false);
+    c.params("start.", &g.start);
+    c.params("goal.", &g.goal);
+    let start_ok = c.point("start.position", g.start.position) & c.ok("start.heading_deg");
+    let goal_ok = c.point("goal.position", g.goal.position) & c.ok("goal.heading_deg");
     let inside = format!(
         "put it inside [{:.3}, {:.3}] – [{:.3}, {:.3}]",
         bounds.min.x, bounds.min.y, bounds.max.x, bounds.max.y
@@ -963,25 +943,18 @@ fn validate_group(
             inside,
         );
     }
-    // Formation, jitter, robot, planner, method.
-    if g.agents == 0 || g.agents > MAX_AGENTS {
-        c.push(
-            "agents",
-            format!("{} agents is out of range", g.agents),
-            "valid range is 1–100000",
-        );
-    }
+    // Every declared range of the group's tables (crate::params).
     let (a_f, b_f) = g.size();
-    let f_ok = c.range("formation.a_f", a_f, 0.0, 100.0, false)
-        & c.range("formation.b_f", b_f, 0.0, 100.0, false);
-    c.range("jitter.position", g.jitter.position, 0.0, 1.0, true);
-    c.range("jitter.heading_deg", g.jitter.heading_deg, 0.0, 180.0, true);
+    c.params("formation.", &g.formation);
+    // The density rule's sizes (an axis not written) are checked too.
+    let size_range = param(FormationSpec::PARAMS, "a_f").range;
+    let f_ok = size_range.is_some_and(|r| r.contains(a_f) && r.contains(b_f))
+        && c.ok("formation.a_f")
+        && c.ok("formation.b_f");
+    c.params("jitter.", &g.jitter);
     let r = &g.robot;
-    c.range("robot.omega_max", r.omega_max, 0.0, 20.0, false);
-    let body_ok = c.range("robot.body_a", r.body_a, 0.0, 1.0, false)
-        & c.range("robot.body_b", r.body_b, 0.0, 1.0, false);
-    c.range("robot.sense_a", r.sense_a, 0.0, 5.0, false);
-    c.range("robot.sense_b", r.sense_b, 0.0, 5.0, false);
+    c.params("robot.", r);
+    let body_ok = c.ok("robot.body_a") & c.ok("robot.body_b");
     if r.sense_a <= r.body_a || r.sense_b <= r.body_b {
         c.push(
             "robot.sense_a",
@@ -989,45 +962,21 @@ fn validate_group(
             "make sense_a > body_a and sense_b > body_b",
         );
     }
-    c.range("robot.a_max", r.a_max, 0.0, 100.0, true);
-    c.range("robot.alpha_max", r.alpha_max, 0.0, 1000.0, true);
-    c.range("robot.range_sigma", r.range_sigma, 0.0, 0.05, true);
-    if c.range("robot.range_dropout", r.range_dropout, 0.0, 1.0, true) && r.range_dropout >= 1.0 {
-        c.push(
-            "robot.range_dropout",
-            "a dropout of 1 means the range sensors never see anything",
-            "valid range is [0, 1); use a probability such as 0.05",
-        );
-    }
-    c.range("robot.v_sigma_rel", r.v_sigma_rel, 0.0, 0.5, true);
-    c.range("robot.omega_sigma", r.omega_sigma, 0.0, 2.0, true);
-    if !(4..=1024).contains(&r.rays) {
-        c.push(
-            "robot.rays",
-            format!("{} rays is out of range", r.rays),
-            "valid range is 4–1024",
-        );
-    }
-    let p = &g.planner;
-    c.range("planner.k_g", p.k_g, 0.0, 10.0, false);
-    c.range("planner.kappa_t", p.kappa_t, 0.0, 10.0, true);
-    c.range("planner.t_h", p.t_h, 0.0, 60.0, true);
-    c.range("planner.kappa_o", p.kappa_o, 0.0, 20.0, false);
-    c.range("planner.k_s", p.k_s, 0.0, 100.0, false);
-    c.range("planner.k_omega", p.k_omega, 0.0, 50.0, false);
-    c.range("planner.k_v", p.k_v, 0.0, 10.0, false);
-    c.range("planner.c_i", p.c_i, 0.0, 0.999, true);
-    c.range(
-        "planner.front_sector_deg",
-        p.front_sector_deg,
-        0.0,
-        90.0,
-        true,
-    );
-    c.range("planner.stop_margin", p.stop_margin, 0.0, 0.1, true);
-    c.range("planner.swept_margin", p.swept_margin, 0.0, 0.1, true);
-    c.range("planner.settle_radius", p.settle_radius, 0.0, 0.1, true);
+    c.params("planner.", &g.planner);
     let m = &g.method;
+    c.params("method.", m);
+    c.params("method.drive.", &m.drive);
+    let md = &m.mdrrf;
+    c.params("method.mdrrf.", md);
+    c.params("method.mdrrf.morph.", &md.morph);
+    c.params("method.mdrrf.spline.", &md.spline);
+    c.params("method.mdrrf.bound.", &md.bound);
+    c.params("method.boids.", &m.boids);
+    let o = &m.olfati_saber;
+    c.params("method.olfati_saber.", o);
+    c.params("method.orca.", &m.orca);
+    c.params("guidance.", &g.guidance);
+    // Rules between fields.
     if crate::methods::method(&m.name).is_none() {
         c.push(
             "method.name",
@@ -1036,14 +985,12 @@ fn validate_group(
         );
     }
     let (vf, va) = g.speeds();
-    let sp_ok = c.range("method.formation_speed", vf, 0.0, 10.0, false)
-        & c.range("method.agent_speed", va, 0.0, 10.0, false);
+    let sp_ok = c.ok("method.formation_speed") & c.ok("method.agent_speed");
     if sp_ok && va < vf {
         c.push("method.agent_speed", format!("agent speed {va} is below the formation speed {vf}"), "agents must be a little faster than the formation to catch up (paper: 0.075 vs 0.07 m/s)");
     }
     // One step may not carry a robot past what its sensing zone sees
     // beyond its body (it would meet walls and robots unseen).
-    let r = &g.robot;
     let seen = r.sense_a.min(r.sense_b) - r.body_reach();
     if sp_ok && sc.dt.is_finite() && sc.dt > 0.0 && seen > 0.0 && va * sc.dt > seen {
         c.push(
@@ -1056,119 +1003,6 @@ fn validate_group(
                 "lower dt to at most {:.3} s, or the agent speed (method.agent_speed), or enlarge robot.sense_a and robot.sense_b",
                 seen / va
             ),
-        );
-    }
-    let d = &m.drive;
-    c.range("method.drive.k_psi", d.k_psi, 0.0, 10.0, false);
-    c.range("method.drive.psi_rate_max", d.psi_rate_max, 0.0, 2.0, false);
-    c.range(
-        "method.drive.approach_gain",
-        d.approach_gain,
-        0.0,
-        10.0,
-        false,
-    );
-    c.range("method.drive.align_radius", d.align_radius, 0.0, 10.0, true);
-    c.range("method.drive.stop_radius", d.stop_radius, 0.0, 1.0, false);
-    let md = &m.mdrrf;
-    let mp = &md.morph;
-    c.range("method.mdrrf.morph.k_c", mp.k_c, 0.0, 0.99999, false);
-    c.range("method.mdrrf.morph.e", mp.e, 0.0, 1.0, true);
-    c.range("method.mdrrf.morph.m_c", mp.m_c, 0.0, 10.0, true);
-    c.range(
-        "method.mdrrf.morph.floor_frac",
-        mp.floor_frac,
-        0.0,
-        0.99,
-        false,
-    );
-    c.range(
-        "method.mdrrf.morph.reach_frac",
-        mp.reach_frac,
-        1.0,
-        10.0,
-        false,
-    );
-    c.range("method.mdrrf.morph.cap_frac", mp.cap_frac, 1.0, 10.0, true);
-    c.range("method.mdrrf.morph.k_r", mp.k_r, 0.0, 1.0, false);
-    c.range(
-        "method.mdrrf.morph.relax_rate",
-        mp.relax_rate,
-        0.0,
-        10.0,
-        false,
-    );
-    for (k, w) in mp.w_sens.iter().enumerate() {
-        c.range(
-            &format!("method.mdrrf.morph.w_sens[{k}]"),
-            *w,
-            0.0,
-            100.0,
-            true,
-        );
-    }
-    c.range(
-        "method.mdrrf.spline.tension",
-        md.spline.tension,
-        0.0,
-        1.0,
-        true,
-    );
-    if !(1..=100).contains(&md.spline.per_pair) {
-        c.push(
-            "method.mdrrf.spline.per_pair",
-            format!(
-                "{} points per knot pair is out of range",
-                md.spline.per_pair
-            ),
-            "valid range is 1–100 (paper: 5)",
-        );
-    }
-    c.range(
-        "method.mdrrf.bound.delta_l",
-        md.bound.delta_l,
-        0.0,
-        10.0,
-        false,
-    );
-    c.range("method.mdrrf.bound.l_min", md.bound.l_min, 0.0, 1.0, false);
-    c.range("method.mdrrf.bound.k_r", md.bound.k_r, 0.0, 100.0, true);
-    c.range("method.mdrrf.eps", md.eps, 0.0, 1.0, false);
-    c.range("method.mdrrf.k_f", md.k_f, 0.0, 10.0, true);
-    c.range(
-        "method.mdrrf.front_slow_min",
-        md.front_slow_min,
-        0.0,
-        1.0,
-        false,
-    );
-    c.range("method.mdrrf.pinch_speed", md.pinch_speed, 0.0, 1.0, false);
-    c.range("method.mdrrf.c_lm", md.c_lm, -1.0, 1.0, true);
-    c.range("method.mdrrf.t_hf", md.t_hf, 0.0, 60.0, true);
-    c.range("method.mdrrf.kappa_tf", md.kappa_tf, 0.0, 10.0, true);
-    c.range("method.mdrrf.tau_f", md.tau_f, 0.0, 60.0, false);
-    c.range("method.mdrrf.k_lat", md.k_lat, 0.0, 10.0, true);
-    c.range("method.mdrrf.k_fs", md.k_fs, 0.0, 20.0, true);
-    c.range(
-        "method.mdrrf.no_shift_radius",
-        md.no_shift_radius,
-        0.0,
-        100.0,
-        true,
-    );
-    c.range(
-        "method.mdrrf.waypoint_radius",
-        md.waypoint_radius,
-        0.0,
-        100.0,
-        false,
-    );
-    let cap = md.ref_speed_cap;
-    if cap != 0.0 && !(cap.is_finite() && (0.5..=10.0).contains(&cap)) {
-        c.push(
-            "method.mdrrf.ref_speed_cap",
-            format!("{cap} is out of range"),
-            "write a multiple of the agent speed in [0.5, 10] (default 1.0), or 0 to switch the reference points' speed limit off",
         );
     }
     for (k, w) in md.waypoints.iter().enumerate() {
@@ -1206,42 +1040,15 @@ fn validate_group(
             "shrink the formation (formation.a_f, formation.b_f), lower method.drive.psi_rate_max (default 0.05 rad/s) or raise method.agent_speed",
         );
     }
-    let b = &m.boids;
-    c.range("method.boids.radius", b.radius, 0.0, 10.0, false);
-    c.range("method.boids.fov_deg", b.fov_deg, 0.0, 360.0, false);
-    c.range(
-        "method.boids.separation_distance",
-        b.separation_distance,
-        0.0,
-        10.0,
-        false,
-    );
-    c.range("method.boids.w_separation", b.w_separation, 0.0, 10.0, true);
-    c.range("method.boids.w_alignment", b.w_alignment, 0.0, 10.0, true);
-    c.range("method.boids.w_cohesion", b.w_cohesion, 0.0, 10.0, true);
-    c.range("method.boids.k_cohesion", b.k_cohesion, 0.0, 10.0, false);
-    c.range("method.boids.w_goal", b.w_goal, 0.0, 10.0, false);
-    c.range(
-        "method.boids.approach_gain",
-        b.approach_gain,
-        0.0,
-        10.0,
-        false,
-    );
-    c.range("method.boids.fade_radius", b.fade_radius, 0.0, 100.0, false);
-    c.range("method.boids.stop_radius", b.stop_radius, 0.0, 1.0, false);
-    let o = &m.olfati_saber;
-    let d_ok = c.range("method.olfati_saber.d", o.d, 0.0, 10.0, false);
-    if c.range("method.olfati_saber.r", o.r, 0.0, 10.0, false) && d_ok && o.r <= o.d {
+    if c.ok("method.olfati_saber.r") && c.ok("method.olfati_saber.d") && o.r <= o.d {
         c.push(
             "method.olfati_saber.r",
             format!("interaction range r = {} is not above d = {}", o.r, o.d),
             "make r > d (the paper uses r = 1.2 d)",
         );
     }
-    let db_ok = c.range("method.olfati_saber.d_beta", o.d_beta, 0.0, 10.0, false);
-    if c.range("method.olfati_saber.r_beta", o.r_beta, 0.0, 10.0, false)
-        && db_ok
+    if c.ok("method.olfati_saber.r_beta")
+        && c.ok("method.olfati_saber.d_beta")
         && o.r_beta <= o.d_beta
     {
         c.push(
@@ -1253,132 +1060,11 @@ fn validate_group(
             "make r_beta > d_beta (the paper uses r' = 1.2 d')",
         );
     }
-    c.range("method.olfati_saber.epsilon", o.epsilon, 0.0, 1.0, false);
-    let a_ok = c.range("method.olfati_saber.a", o.a, 0.0, 100.0, false);
-    if c.range("method.olfati_saber.b", o.b, 0.0, 100.0, false) && a_ok && o.a > o.b {
+    if c.ok("method.olfati_saber.a") && c.ok("method.olfati_saber.b") && o.a > o.b {
         c.push(
             "method.olfati_saber.b",
             format!("b = {} is below a = {}", o.b, o.a),
             "the action function needs 0 < a <= b (the paper uses a = b = 5)",
-        );
-    }
-    c.range("method.olfati_saber.h_alpha", o.h_alpha, 0.0, 0.999, false);
-    c.range("method.olfati_saber.h_beta", o.h_beta, 0.0, 0.999, false);
-    c.range(
-        "method.olfati_saber.c1_alpha",
-        o.c1_alpha,
-        0.0,
-        1000.0,
-        true,
-    );
-    c.range(
-        "method.olfati_saber.c2_alpha",
-        o.c2_alpha,
-        0.0,
-        1000.0,
-        true,
-    );
-    c.range("method.olfati_saber.c1_beta", o.c1_beta, 0.0, 1000.0, true);
-    c.range("method.olfati_saber.c2_beta", o.c2_beta, 0.0, 1000.0, true);
-    c.range(
-        "method.olfati_saber.c1_gamma",
-        o.c1_gamma,
-        0.0,
-        1000.0,
-        false,
-    );
-    c.range(
-        "method.olfati_saber.c2_gamma",
-        o.c2_gamma,
-        0.0,
-        1000.0,
-        true,
-    );
-    if !(4..=1024).contains(&o.beta_rays) {
-        c.push(
-            "method.olfati_saber.beta_rays",
-            format!("{} rays is out of range", o.beta_rays),
-            "valid range is 4–1024",
-        );
-    }
-    c.range(
-        "method.olfati_saber.stop_radius",
-        o.stop_radius,
-        0.0,
-        1.0,
-        false,
-    );
-    let q = &m.orca;
-    c.range(
-        "method.orca.neighbor_dist",
-        q.neighbor_dist,
-        0.0,
-        10.0,
-        false,
-    );
-    if q.max_neighbors > 100 {
-        c.push(
-            "method.orca.max_neighbors",
-            format!("{} neighbours is out of range", q.max_neighbors),
-            "valid range is 0–100 (default 10)",
-        );
-    }
-    c.range(
-        "method.orca.time_horizon",
-        q.time_horizon,
-        0.0,
-        100.0,
-        false,
-    );
-    c.range(
-        "method.orca.time_horizon_obst",
-        q.time_horizon_obst,
-        0.0,
-        100.0,
-        false,
-    );
-    c.range("method.orca.radius", q.radius, 0.0, 1.0, false);
-    c.range("method.orca.heading_time", q.heading_time, 0.0, 10.0, false);
-    c.range(
-        "method.orca.approach_gain",
-        q.approach_gain,
-        0.0,
-        100.0,
-        false,
-    );
-    c.range("method.orca.stop_radius", q.stop_radius, 0.0, 1.0, false);
-    if !(3..=256).contains(&q.disc_sides) {
-        c.push(
-            "method.orca.disc_sides",
-            format!("{} sides is out of range", q.disc_sides),
-            "valid range is 3–256 (default 12)",
-        );
-    }
-    let gp = &g.guidance;
-    c.range("guidance.resolution", gp.resolution, 0.01, 1.0, true);
-    c.range("guidance.margin", gp.margin, 0.0, 5.0, true);
-    c.range("guidance.lookahead", gp.lookahead, 0.0, 100.0, true);
-    c.range(
-        "guidance.clearance_weight",
-        gp.clearance_weight,
-        0.0,
-        100.0,
-        true,
-    );
-    c.range("guidance.stall_time", gp.stall_time, 0.0, 1e4, false);
-    c.range(
-        "guidance.stall_progress",
-        gp.stall_progress,
-        0.0,
-        100.0,
-        true,
-    );
-    c.range("guidance.corridor", gp.corridor, 0.0, 100.0, true);
-    if gp.max_replans > 1000 {
-        c.push(
-            "guidance.max_replans",
-            format!("{} re-plans is out of range", gp.max_replans),
-            "valid range is 0–1000",
         );
     }
     // Impossible starts and goals: only when the geometry itself is sound.
@@ -1568,15 +1254,20 @@ pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
             continue;
         }
         if let Err(e) = found {
-            out.push(Problem {
-                path: format!("{}goal.position", g.path),
-                line: None,
-                message: e.to_string(),
-                hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
-            });
+            out.push(route_problem(g, &e));
         }
     }
     out
+}
+
+/// A group's route that cannot be planned, as a problem at its goal.
+fn route_problem(g: &ResolvedGroup, e: &NoRoute) -> Problem {
+    Problem {
+        path: format!("{}goal.position", g.path),
+        line: None,
+        message: e.to_string(),
+        hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
+    }
 }
 
 /// The first pair (lowest `a`, then `b`) of non-adjacent polygon edges
@@ -1962,9 +1653,25 @@ impl Scenario {
         toml::to_string(self).unwrap_or_default()
     }
 
-    /// Builds a ready-to-run simulation (the scenario must be valid):
-    /// groups get consecutive agent ids in their order.
-    pub fn build(&self) -> Simulation {
+    /// Validates the scenario ([`validate`]) and builds a ready-to-run
+    /// simulation: groups get consecutive agent ids in their order. An
+    /// invalid scenario cannot run: its problems come back as
+    /// [`ScenarioError::Invalid`] (labelled by the scenario's name, with
+    /// paths but no lines; [`parse`] adds lines for file text), as does a
+    /// route-guided group whose route cannot be planned.
+    pub fn build(&self) -> Result<Simulation, ScenarioError> {
+        let problems = validate(self);
+        if !problems.is_empty() {
+            return Err(ScenarioError::Invalid {
+                file: self.name.clone(),
+                problems,
+            });
+        }
+        self.build_valid()
+    }
+
+    /// [`Scenario::build`] after validation.
+    fn build_valid(&self) -> Result<Simulation, ScenarioError> {
         let world = Arc::new(build_world(self));
         let specs = self.groups();
         let mut poses: Vec<Pose> = Vec::new();
@@ -2005,15 +1712,20 @@ impl Scenario {
             let group_goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
             let method = g.make_method(start, goal, &group_goals);
             goals.extend_from_slice(&group_goals);
-            // Validation has planned this route once already; a scenario
-            // that was never validated runs without guidance rather than
-            // panicking.
-            let guide = (g.guidance.mode == GuidanceMode::Route)
-                .then(|| {
-                    let grid = g.clearance_grid(&world, &mut grids);
-                    g.route_guide(grid, start.p, goal.p).ok()
-                })
-                .flatten();
+            let guide = if g.guidance.mode == GuidanceMode::Route {
+                let grid = g.clearance_grid(&world, &mut grids);
+                match g.route_guide(grid, start.p, goal.p) {
+                    Ok(r) => Some(r),
+                    Err(e) => {
+                        return Err(ScenarioError::Invalid {
+                            file: self.name.clone(),
+                            problems: vec![route_problem(g, &e)],
+                        });
+                    }
+                }
+            } else {
+                None
+            };
             groups.push(Group {
                 method,
                 agents: first..first + n,
@@ -2030,13 +1742,13 @@ impl Scenario {
             noise_seed: self.seed,
             ..SimConfig::default()
         };
-        Simulation::new(SimSetup {
+        Ok(Simulation::new(SimSetup {
             world,
             cfg,
             groups,
             poses,
             goals,
-        })
+        }))
     }
 }
 
@@ -2267,6 +1979,124 @@ fn jittered_starts(
         placed.add(chosen, r);
         out.push(chosen);
     }
+}
+
+/// Every table of scenario parameters with the path prefix of its fields
+/// (`[]` for entries of a list), in the order of a scenario file. The
+/// declarations ([`crate::declare_params!`]) are the one source of the
+/// checks, `flockform params`, docs/PARAMETERS.md and the JSON Schema.
+pub fn param_tables() -> Vec<(&'static str, &'static [ParamInfo])> {
+    use crate::formation::{BoundParams, MorphParams, SplineParams};
+    use crate::methods::MdrrfParams;
+    use crate::methods::boids::BoidsParams;
+    use crate::methods::olfati_saber::OlfatiSaberParams;
+    use crate::methods::orca::OrcaParams;
+    vec![
+        ("", Scenario::PARAMS),
+        ("world.obstacles[].", ObstacleFields::PARAMS),
+        ("start.", PoseSpec::PARAMS),
+        ("goal.", GoalSpec::PARAMS),
+        ("formation.", FormationSpec::PARAMS),
+        ("jitter.", JitterSpec::PARAMS),
+        ("robot.", crate::robot::RobotParams::PARAMS),
+        ("planner.", crate::planner::PlannerParams::PARAMS),
+        ("method.", MethodSpec::PARAMS),
+        ("method.drive.", DriveParams::PARAMS),
+        ("method.mdrrf.", MdrrfParams::PARAMS),
+        ("method.mdrrf.morph.", MorphParams::PARAMS),
+        ("method.mdrrf.spline.", SplineParams::PARAMS),
+        ("method.mdrrf.bound.", BoundParams::PARAMS),
+        ("method.boids.", BoidsParams::PARAMS),
+        ("method.olfati_saber.", OlfatiSaberParams::PARAMS),
+        ("method.orca.", OrcaParams::PARAMS),
+        ("guidance.", crate::guidance::GuidanceParams::PARAMS),
+        ("groups[].", GroupSpec::PARAMS),
+    ]
+}
+
+/// The TOML table a prefix names (`method.mdrrf.` → `[method.mdrrf]`,
+/// `` → the top level).
+fn table_title(prefix: &str) -> String {
+    let t = prefix.trim_end_matches('.');
+    if t.is_empty() {
+        "top level".into()
+    } else if let Some(list) = t.strip_suffix("[]") {
+        format!("[[{list}]]")
+    } else {
+        format!("[{t}]")
+    }
+}
+
+/// Every scenario parameter as plain text (`flockform params`): per
+/// table, each field with its kind, unit, default, valid range and doc.
+pub fn parameters_text() -> String {
+    let mut out = String::new();
+    for (prefix, table) in param_tables() {
+        out.push_str(&format!("{}\n", table_title(prefix)));
+        for p in table {
+            let mut line = format!("  {:<22} {}", p.name, p.kind());
+            if let Some(r) = &p.range {
+                line.push_str(&format!(", {}, range {}", p.unit, r.text()));
+            }
+            line.push_str(&format!(", default {}", p.default_shown()));
+            out.push_str(&line);
+            out.push('\n');
+            out.push_str(&format!("      {}\n", p.doc_text()));
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// docs/PARAMETERS.md: every scenario parameter and the measures'
+/// settings ([`crate::metrics::MetricsParams`]) in Markdown tables, from
+/// the declarations.
+pub fn parameters_markdown() -> String {
+    fn cell(s: &str) -> String {
+        s.replace('|', "\\|")
+    }
+    fn section(out: &mut String, title: &str, table: &[ParamInfo]) {
+        out.push_str(&format!("## {title}\n\n"));
+        out.push_str("| key | kind | unit | default | valid range | meaning |\n");
+        out.push_str("|---|---|---|---|---|---|\n");
+        for p in table {
+            let range = p.range.map_or("—".to_string(), |r| r.text());
+            let unit = if p.unit.is_empty() { "—" } else { p.unit };
+            out.push_str(&format!(
+                "| `{}` | {} | {} | {} | {} | {} |\n",
+                p.name,
+                p.kind(),
+                cell(unit),
+                cell(&p.default_shown()),
+                cell(&range),
+                cell(&p.doc_text())
+            ));
+        }
+        out.push('\n');
+    }
+    let mut out = String::from(
+        "# Scenario parameters\n\n\
+         Generated from the parameter declarations (`crate::params`): the same \
+         declarations give the validator's range checks, `flockform params` and the \
+         JSON Schema (docs/scenario.schema.json). Do not edit by hand: run \
+         `cargo run --release -- params --markdown > docs/PARAMETERS.md` \
+         (a test checks that this file is current).\n\n\
+         Ranges: `[a, b]` includes both ends, `(a, b]` excludes a, `[a, b)` excludes b; \
+         `4–1024` is a range of whole numbers; `0 or [0.5, 10]` admits 0 besides the range. \
+         Unit `1` is dimensionless. Rules between fields (sensing zone larger than \
+         the body, agent speed at least the formation speed, one step within the \
+         sensing reach, the formation fitting its start, start and goal connected) \
+         are checked too; `flockform validate` reports them.\n\n",
+    );
+    for (prefix, table) in param_tables() {
+        section(&mut out, &table_title(prefix), table);
+    }
+    section(
+        &mut out,
+        "Measures (library setting `metrics::MetricsParams`; not in scenario files)",
+        crate::metrics::MetricsParams::PARAMS,
+    );
+    out
 }
 
 /// The JSON Schema (draft 2020-12) of scenario files, generated from the

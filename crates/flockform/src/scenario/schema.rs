@@ -12,119 +12,124 @@ use crate::planner::PlannerParams;
 use crate::robot::RobotParams;
 use crate::world::map::{OccupancyMap, UnknownCells};
 use serde::{Deserialize, Serialize};
+
+pub use crate::params::Params;
 use std::sync::Arc;
 
-/// A whole scenario file.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct Scenario {
-    /// Short name (used in output folders). Default "scenario".
-    #[serde(default = "default_name")]
-    pub name: String,
-    /// Free text shown by `flockform scenarios`.
-    #[serde(default)]
-    pub description: String,
-    /// Seed of the run's randomness (start jitter, random scenario content). Default 1.
-    #[serde(default = "default_seed")]
-    pub seed: u64,
-    /// Step length Δt, s. Default 0.05; range (0, 1].
-    #[serde(default = "default_dt")]
-    pub dt: f64,
-    /// Time limit, s. Default 600; range (0, 10⁶].
-    #[serde(default = "default_time_limit")]
-    pub time_limit: f64,
-    /// Stall time, s: the run ends with `stop_reason` "trapped" when no
-    /// agent off its goal has come 1 cm nearer it for this long (a run that
-    /// can make no progress ends, whatever its time limit). Default 600;
-    /// range [1, 10⁶].
-    #[serde(default = "default_stall_time")]
-    pub stall_time: f64,
-    /// Number of agents (of the one group, or the default of every
-    /// `[[groups]]` entry). Default 15; range 1–100000 (all groups together).
-    #[serde(default = "default_agents")]
-    pub agents: usize,
-    /// Scene perturbation, m: every obstacle vertex (polygon and wall
-    /// points, circle and rectangle centres) is displaced uniformly in a
-    /// disc of this radius, drawn from `seed` (identical points move
-    /// together, so walls that share a corner stay joined). Default 0 (none,
-    /// not written); range [0, 0.5].
-    #[serde(default, skip_serializing_if = "is_zero")]
-    pub perturb: f64,
-    /// The static world.
-    pub world: WorldSpec,
-    /// Formation start pose (required without `[[groups]]`; with them each
-    /// group has its own and this must be absent).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub start: Option<PoseSpec>,
-    /// Goal pose and goal circles (required without `[[groups]]`, like `start`).
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub goal: Option<GoalSpec>,
-    /// Nominal formation shape (default size: the agent-density rule, [`FormationSpec::size`]).
-    #[serde(default)]
-    pub formation: FormationSpec,
-    /// Start jitter.
-    #[serde(default)]
-    pub jitter: JitterSpec,
-    /// Robot parameters.
-    #[serde(default)]
-    pub robot: RobotParams,
-    /// Agent planner gains.
-    #[serde(default)]
-    pub planner: PlannerParams,
-    /// Group method and its parameters.
-    #[serde(default)]
-    pub method: MethodSpec,
-    /// Route guidance (`[guidance]`; beyond the paper, ALGORITHM §7b):
-    /// `mode = "route"` (default) or `"none"` (the paper's goal bearing).
-    #[serde(default)]
-    pub guidance: GuidanceParams,
-    /// Several formations in one world (`[[groups]]`, at most
-    /// [`MAX_GROUPS`]). Absent: the top-level `agents`, `start`, `goal`,
-    /// … describe the one group. Present: each entry is a group with its
-    /// own `start` and `goal`; its `agents`, `formation`, `jitter`,
-    /// `robot`, `planner`, `method` and `guidance` default to the top-level
-    /// ones, field by field.
-    #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub groups: Vec<GroupSpec>,
+crate::declare_params! {
+    /// A whole scenario file.
+    #[serde(deny_unknown_fields)]
+    pub struct Scenario {
+        /// Short name (used in output folders; 1–100 letters, digits, spaces,
+        /// `-`, `_` or `.`, not starting with `.`). Default "scenario".
+        [serde(default = "default_name")]
+        name: String = "scenario".into();
+        /// Free text shown by `flockform scenarios`.
+        [serde(default)]
+        description: String = String::new();
+        /// Seed of the run's randomness (start jitter, random scenario
+        /// content). Default 1; any whole number 0 or more.
+        [serde(default = "default_seed")]
+        seed: u64 = 1;
+        /// Step length Δt.
+        [serde(default = "default_dt")]
+        dt: f64 = 0.05, unit "s", gt 0, le 1;
+        /// Time limit.
+        [serde(default = "default_time_limit")]
+        time_limit: f64 = 600.0, unit "s", gt 0, le 1e6;
+        /// Stall time: the run ends with `stop_reason` "trapped" when no
+        /// agent off its goal has come 1 cm nearer it for this long (a run that
+        /// can make no progress ends, whatever its time limit).
+        [serde(default = "default_stall_time")]
+        stall_time: f64 = 600.0, unit "s", ge 1, le 1e6;
+        /// Number of agents (of the one group, or the default of every
+        /// `[[groups]]` entry; also at most 100000 in all groups together).
+        [serde(default = "default_agents")]
+        agents: usize = 15, unit "count", ge 1, le 100000;
+        /// Scene perturbation: every obstacle vertex (polygon and wall
+        /// points, circle and rectangle centres) is displaced uniformly in a
+        /// disc of this radius, drawn from `seed` (identical points move
+        /// together, so walls that share a corner stay joined). 0: none (not
+        /// written).
+        [serde(default, skip_serializing_if = "is_zero")]
+        perturb: f64 = 0.0, unit "m", ge 0, le 0.5;
+        /// The static world (required).
+        world: WorldSpec;
+        /// Formation start pose (required without `[[groups]]`; with them each
+        /// group has its own and this must be absent).
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        start: Option<PoseSpec> = None;
+        /// Goal pose and goal circles (required without `[[groups]]`, like `start`).
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        goal: Option<GoalSpec> = None;
+        /// Nominal formation shape (default size: the agent-density rule, [`FormationSpec::size`]).
+        [serde(default)]
+        formation: FormationSpec = FormationSpec::default();
+        /// Start jitter.
+        [serde(default)]
+        jitter: JitterSpec = JitterSpec::default();
+        /// Robot parameters.
+        [serde(default)]
+        robot: RobotParams = RobotParams::default();
+        /// Agent planner gains.
+        [serde(default)]
+        planner: PlannerParams = PlannerParams::default();
+        /// Group method and its parameters.
+        [serde(default)]
+        method: MethodSpec = MethodSpec::default();
+        /// Route guidance (`[guidance]`; beyond the paper, ALGORITHM §7b):
+        /// `mode = "route"` (default) or `"none"` (the paper's goal bearing).
+        [serde(default)]
+        guidance: GuidanceParams = GuidanceParams::default();
+        /// Several formations in one world (`[[groups]]`, at most
+        /// [`MAX_GROUPS`]). Absent: the top-level `agents`, `start`, `goal`,
+        /// … describe the one group. Present: each entry is a group with its
+        /// own `start` and `goal`; its `agents`, `formation`, `jitter`,
+        /// `robot`, `planner`, `method` and `guidance` default to the top-level
+        /// ones, field by field.
+        [serde(default, skip_serializing_if = "Vec::is_empty")]
+        groups: Vec<GroupSpec> = Vec::new();
+    }
 }
 
 /// Most groups a scenario may hold.
 pub const MAX_GROUPS: usize = 10_000;
 
-/// One formation of a multi-group scenario (`[[groups]]`). Tables it does
-/// not write come from the scenario's top level; tables it writes override
-/// the top level's field by field (when read from a file).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct GroupSpec {
-    /// Label in outputs (1–40 letters, digits, `-`, `_`). Default `g0`, `g1`, … by position.
-    #[serde(default, skip_serializing_if = "String::is_empty")]
-    pub name: String,
-    /// Number of agents. Default: the top-level `agents`; range 1–100000.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub agents: Option<usize>,
-    /// The group's start pose (required).
-    pub start: PoseSpec,
-    /// The group's goal (required).
-    pub goal: GoalSpec,
-    /// Nominal formation shape. Default: the top-level `[formation]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub formation: Option<FormationSpec>,
-    /// Start jitter. Default: the top-level `[jitter]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub jitter: Option<JitterSpec>,
-    /// Robot parameters. Default: the top-level `[robot]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub robot: Option<RobotParams>,
-    /// Planner gains. Default: the top-level `[planner]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub planner: Option<PlannerParams>,
-    /// Method. Default: the top-level `[method]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub method: Option<MethodSpec>,
-    /// Route guidance. Default: the top-level `[guidance]`.
-    #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub guidance: Option<GuidanceParams>,
+crate::declare_params! {
+    /// One formation of a multi-group scenario (`[[groups]]`). Tables it does
+    /// not write come from the scenario's top level; tables it writes override
+    /// the top level's field by field (when read from a file).
+    #[serde(deny_unknown_fields)]
+    pub struct GroupSpec {
+        /// Label in outputs (1–40 letters, digits, `-`, `_`). Default `g0`, `g1`, … by position.
+        [serde(default, skip_serializing_if = "String::is_empty")]
+        name: String = String::new();
+        /// Number of agents.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        agents: Option<usize> = None => "the top-level `agents`", unit "count", ge 1, le 100000;
+        /// The group's start pose (required).
+        start: PoseSpec;
+        /// The group's goal (required).
+        goal: GoalSpec;
+        /// Nominal formation shape. Default: the top-level `[formation]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        formation: Option<FormationSpec> = None;
+        /// Start jitter. Default: the top-level `[jitter]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        jitter: Option<JitterSpec> = None;
+        /// Robot parameters. Default: the top-level `[robot]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        robot: Option<RobotParams> = None;
+        /// Planner gains. Default: the top-level `[planner]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        planner: Option<PlannerParams> = None;
+        /// Method. Default: the top-level `[method]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        method: Option<MethodSpec> = None;
+        /// Route guidance. Default: the top-level `[guidance]`.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        guidance: Option<GuidanceParams> = None;
+    }
 }
 
 /// The tables of a [`GroupSpec`] that default to the top level's.
@@ -177,22 +182,22 @@ impl ResolvedGroup {
 }
 
 fn default_name() -> String {
-    "scenario".into()
+    Scenario::default().name
 }
 fn default_seed() -> u64 {
-    1
+    Scenario::default().seed
 }
 fn default_dt() -> f64 {
-    0.05
+    Scenario::default().dt
 }
 fn default_time_limit() -> f64 {
-    600.0
+    Scenario::default().time_limit
 }
 fn default_stall_time() -> f64 {
-    600.0
+    Scenario::default().stall_time
 }
 fn default_agents() -> usize {
-    15
+    Scenario::default().agents
 }
 fn is_zero(x: &f64) -> bool {
     *x == 0.0
@@ -201,7 +206,7 @@ fn is_zero(x: &f64) -> bool {
 /// The world: a rectangular boundary and obstacles inside it, or a ROS
 /// occupancy-grid map (its extent the boundary, its blocked cells
 /// obstacles) with any extra obstacles on top.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
     /// Lower-left corner of the boundary [x, y], m; coordinates within ±1e5 m.
@@ -270,52 +275,72 @@ pub enum ObstacleSpec {
 }
 
 fn default_thickness() -> f64 {
-    0.05
+    ObstacleFields::default().thickness
 }
 
-/// A pose written by people.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct PoseSpec {
-    /// Position [x, y], m; inside the world (required).
-    pub position: [f64; 2],
-    /// Heading, degrees counter-clockwise from +x. Default 0; range [−360, 360].
-    #[serde(default)]
-    pub heading_deg: f64,
+crate::declare_params! {
+    /// The numbers of the obstacle kinds ([`ObstacleSpec`]), declared once:
+    /// the validator checks each obstacle's fields against these ranges.
+    /// (Not a table of its own in scenario files.)
+    #[serde(deny_unknown_fields, default)]
+    pub struct ObstacleFields {
+        /// Wall thickness (`kind = "wall"`).
+        thickness: f64 = 0.05, unit "m", gt 0, le 100;
+        /// Disc radius (`kind = "circle"`).
+        radius: f64, unit "m", gt 0, le 1e4;
+        /// Rectangle size [w, h] (`kind = "rectangle"`); the range holds for each.
+        size: [f64; 2], unit "m", gt 0, le 1e4;
+        /// Rectangle rotation (`kind = "rectangle"`).
+        angle_deg: f64 = 0.0, unit "deg", ge -360, le 360;
+    }
 }
 
-/// The goal: a pose for the formation and one circle per agent laid out as
-/// the nominal reference layout at that pose.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct GoalSpec {
-    /// Goal position of the formation centre [x, y], m; inside the world (required).
-    pub position: [f64; 2],
-    /// Goal heading, degrees. Default 0; range [−360, 360].
-    #[serde(default)]
-    pub heading_deg: f64,
-    /// Radius of each agent's goal circle, m. Default 0.05; range (0, 10].
-    #[serde(default = "default_goal_radius")]
-    pub radius: f64,
+crate::declare_params! {
+    /// A pose written by people.
+    #[serde(deny_unknown_fields)]
+    pub struct PoseSpec {
+        /// Position [x, y], m; inside the world (required).
+        position: [f64; 2];
+        /// Heading, degrees counter-clockwise from +x.
+        [serde(default)]
+        heading_deg: f64 = 0.0, unit "deg", ge -360, le 360;
+    }
+}
+
+crate::declare_params! {
+    /// The goal: a pose for the formation and one circle per agent laid out as
+    /// the nominal reference layout at that pose.
+    #[serde(deny_unknown_fields)]
+    pub struct GoalSpec {
+        /// Goal position of the formation centre [x, y], m; inside the world (required).
+        position: [f64; 2];
+        /// Goal heading, degrees counter-clockwise from +x.
+        [serde(default)]
+        heading_deg: f64 = 0.0, unit "deg", ge -360, le 360;
+        /// Radius of each agent's goal circle.
+        [serde(default = "default_goal_radius")]
+        radius: f64 = 0.05, unit "m", gt 0, le 10;
+    }
 }
 
 fn default_goal_radius() -> f64 {
-    0.05
+    GoalSpec::default().radius
 }
 
-/// Nominal formation zone: an ellipse with semi-axes `a_f` (along the
-/// heading) and `b_f`, m.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema, Default)]
-#[serde(deny_unknown_fields, default)]
-pub struct FormationSpec {
-    /// Semi-axis along the heading, m. Default: the density rule
-    /// ([`FormationSpec::size`]; 1.10 m, the paper's, up to 15 agents); range (0, 100].
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub a_f: Option<f64>,
-    /// Semi-axis across the heading, m. Default: the density rule (1.00 m,
-    /// the paper's, up to 15 agents); range (0, 100].
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pub b_f: Option<f64>,
+crate::declare_params! {
+    /// Nominal formation zone: an ellipse with semi-axes `a_f` (along the
+    /// heading) and `b_f`, m.
+    #[serde(deny_unknown_fields, default)]
+    pub struct FormationSpec {
+        /// Semi-axis along the heading.
+        [serde(skip_serializing_if = "Option::is_none")]
+        a_f: Option<f64> = None => "the density rule (FormationSpec::size; 1.10 m, the paper's, up to 15 agents)",
+            unit "m", gt 0, le 100;
+        /// Semi-axis across the heading.
+        [serde(skip_serializing_if = "Option::is_none")]
+        b_f: Option<f64> = None => "the density rule (1.00 m, the paper's, up to 15 agents)",
+            unit "m", gt 0, le 100;
+    }
 }
 
 /// The paper's formation: 15 agents in a 1.10 × 1.00 m ellipse.
@@ -342,73 +367,39 @@ impl FormationSpec {
     }
 }
 
-/// Start jitter around each agent's reference point (ALGORITHM §7).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields, default)]
-pub struct JitterSpec {
-    /// Radius of the uniform position disc, m. Default 0.05; range [0, 1].
-    pub position: f64,
-    /// Heading jitter ±, degrees. Default 10; range [0, 180].
-    pub heading_deg: f64,
-}
-
-impl Default for JitterSpec {
-    fn default() -> Self {
-        Self {
-            position: 0.05,
-            heading_deg: 10.0,
-        }
+crate::declare_params! {
+    /// Start jitter around each agent's reference point (ALGORITHM §7).
+    #[serde(deny_unknown_fields, default)]
+    pub struct JitterSpec {
+        /// Radius of the uniform position disc.
+        position: f64 = 0.05, unit "m", ge 0, le 1;
+        /// Heading jitter ±.
+        heading_deg: f64 = 10.0, unit "deg", ge 0, le 180;
     }
 }
 
-/// The group method and its parameters.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
-#[serde(deny_unknown_fields)]
-pub struct MethodSpec {
-    /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
-    #[serde(default = "default_method")]
-    pub name: String,
-    /// Formation speed v_f, m/s. Default per method: 0.11 for `mdrrf-ls`,
-    /// 0.07 for `mdrrf-cc` and `frf` (the paper's values).
-    #[serde(default)]
-    pub formation_speed: Option<f64>,
-    /// Agent reference speed v_a, m/s (a little above v_f). Default per
-    /// method: 0.117 for `mdrrf-ls`, 0.075 for `mdrrf-cc` and `frf`.
-    #[serde(default)]
-    pub agent_speed: Option<f64>,
-    /// The formation's own motion near the goal and its turn limits.
-    #[serde(default)]
-    pub drive: DriveParams,
-    /// MDRRF constants (used by `mdrrf-cc` and `mdrrf-ls`).
-    #[serde(default)]
-    pub mdrrf: MdrrfParams,
-    /// Reynolds boids parameters (`[method.boids]`; used when `name = "boids"`).
-    #[serde(default)]
-    pub boids: BoidsParams,
-    /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
-    #[serde(default)]
-    pub olfati_saber: OlfatiSaberParams,
-    /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
-    #[serde(default)]
-    pub orca: OrcaParams,
-}
-
-fn default_method() -> String {
-    "mdrrf-ls".into()
-}
-
-impl Default for MethodSpec {
-    fn default() -> Self {
-        Self {
-            name: default_method(),
-            formation_speed: None,
-            agent_speed: None,
-            drive: DriveParams::default(),
-            mdrrf: MdrrfParams::default(),
-            boids: BoidsParams::default(),
-            olfati_saber: OlfatiSaberParams::default(),
-            orca: OrcaParams::default(),
-        }
+crate::declare_params! {
+    /// The group method and its parameters.
+    #[serde(deny_unknown_fields, default)]
+    pub struct MethodSpec {
+        /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
+        name: String = "mdrrf-ls".into();
+        /// Formation speed v_f.
+        formation_speed: Option<f64> = None => "per method: 0.11 for mdrrf-ls, 0.07 for mdrrf-cc and frf (the paper's values)",
+            unit "m/s", gt 0, le 10;
+        /// Agent reference speed v_a (a little above v_f).
+        agent_speed: Option<f64> = None => "per method: 0.117 for mdrrf-ls, 0.075 for mdrrf-cc and frf",
+            unit "m/s", gt 0, le 10;
+        /// The formation's own motion near the goal and its turn limits.
+        drive: DriveParams = DriveParams::default();
+        /// MDRRF constants (used by `mdrrf-cc` and `mdrrf-ls`).
+        mdrrf: MdrrfParams = MdrrfParams::default();
+        /// Reynolds boids parameters (`[method.boids]`; used when `name = "boids"`).
+        boids: BoidsParams = BoidsParams::default();
+        /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
+        olfati_saber: OlfatiSaberParams = OlfatiSaberParams::default();
+        /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
+        orca: OrcaParams = OrcaParams::default();
     }
 }
 
