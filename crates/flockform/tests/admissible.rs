@@ -12,16 +12,28 @@ use proptest::prelude::*;
 /// different situations meet: starts next to walls, first contractions).
 const STEPS: u64 = 120;
 
-proptest! {
-    #![proptest_config(ProptestConfig::with_cases(600))]
+/// Random draws (generator, seed, method, route or not).
+const DRAWS: u32 = 600;
 
-    #[test]
-    fn random_admissible_scenes_keep_every_pose_finite_and_out_of_walls(
-        g in 0..GENERATORS.len(),
-        seed in 0u64..1_000_000,
-        m in 0usize..16,
-        route in any::<bool>(),
-    ) {
+/// Largest share of draws that may be skipped as refused (a rule between
+/// generator parameters, or no route for the formation): above it the
+/// property would say little about the generators' ranges.
+const MAX_SKIPPED: f64 = 0.25;
+
+#[test]
+fn random_admissible_scenes_keep_every_pose_finite_and_out_of_walls() {
+    use std::sync::atomic::{AtomicU32, Ordering};
+    let refused = AtomicU32::new(0);
+    let unchecked = AtomicU32::new(0);
+    let ran = AtomicU32::new(0);
+    let mut runner = proptest::test_runner::TestRunner::new(ProptestConfig::with_cases(DRAWS));
+    let strategy = (
+        0..GENERATORS.len(),
+        0u64..1_000_000,
+        0usize..16,
+        any::<bool>(),
+    );
+    let result = runner.run(&strategy, |(g, seed, m, route)| {
         let generator = &GENERATORS[g];
         // The swarm's counts stay small (its whole range, up to 100,000
         // agents, is the scale benchmarks' business); every other parameter
@@ -37,7 +49,10 @@ proptest! {
         let params = generator.random_params_fixing(seed, &fixed);
         // A draw the generator refuses (a documented rule between
         // parameters) is not admissible: nothing to run.
-        let Ok(sc) = generator.generate(&params, seed) else { return Ok(()) };
+        let Ok(sc) = generator.generate(&params, seed) else {
+            refused.fetch_add(1, Ordering::Relaxed);
+            return Ok(());
+        };
         let methods = method_names();
         let guidance = if route {
             flockform::guidance::GuidanceMode::Route
@@ -50,8 +65,10 @@ proptest! {
             ..Overrides::default()
         });
         if !scenario::check(&sc).is_empty() {
+            unchecked.fetch_add(1, Ordering::Relaxed);
             return Ok(());
         }
+        ran.fetch_add(1, Ordering::Relaxed);
         sc.time_limit = STEPS as f64 * sc.dt;
         let mut sim = sc.build().expect("valid");
         let world = sim.world().clone();
@@ -60,16 +77,46 @@ proptest! {
             for (i, p) in sim.poses().iter().enumerate() {
                 prop_assert!(
                     p.p.x.is_finite() && p.p.y.is_finite() && p.theta.is_finite(),
-                    "{} {:?} agent {}: {:?}", generator.name, params, i, p
+                    "{} {:?} agent {}: {:?}",
+                    generator.name,
+                    params,
+                    i,
+                    p
                 );
                 prop_assert!(
                     !world.inside_obstacle(p.p),
                     "{} {:?} {} seed {}: agent {} at {:?} is inside a wall at t = {}",
-                    generator.name, params, sc.method.name, seed, i, p.p, sim.time()
+                    generator.name,
+                    params,
+                    sc.method.name,
+                    seed,
+                    i,
+                    p.p,
+                    sim.time()
                 );
             }
         }
+        Ok(())
+    });
+    if let Err(e) = result {
+        panic!("{e}");
     }
+    let (refused, unchecked, ran) = (
+        refused.into_inner(),
+        unchecked.into_inner(),
+        ran.into_inner(),
+    );
+    let total = refused + unchecked + ran;
+    let skipped = (refused + unchecked) as f64 / total as f64;
+    eprintln!(
+        "{total} draws: {ran} ran, {refused} refused by the generator, {unchecked} refused by the checks (mostly no route): {:.1} % skipped",
+        100.0 * skipped
+    );
+    assert!(
+        skipped < MAX_SKIPPED,
+        "{:.1} % of the draws were skipped as refused",
+        100.0 * skipped
+    );
 }
 
 /// Mutations of a valid scenario's text: a byte replaced, a span deleted or

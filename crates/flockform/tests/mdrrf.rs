@@ -169,7 +169,10 @@ fn formation_slows_when_the_front_is_blocked() {
         "[start]",
         "[[world.obstacles]]\nkind = \"wall\"\npoints = [[5.0, -10.0], [5.0, 10.0]]\nthickness = 0.05\n\n[start]",
     );
-    let sc = scenario::parse(&text, "wall-ahead").expect("valid");
+    let mut sc = scenario::parse(&text, "wall-ahead").expect("valid");
+    // The wall closes the field: no route, so the paper's reactive mode
+    // (what an unguided build used to fall back to).
+    sc.guidance.mode = flockform::guidance::GuidanceMode::None;
     let dt = sc.dt;
     let mut sim = sc.build().expect("valid");
     let track = centers(&mut sim, 1500);
@@ -215,7 +218,7 @@ fn ref_speed_cap_is_validated() {
                 problems
                     .iter()
                     .any(|p| p.path == "method.mdrrf.ref_speed_cap"
-                        && p.hint.contains("0 to switch")),
+                        && p.hint.contains("0 or [0.5, 10]")),
                 "cap {cap}: {problems:?}"
             );
         }

@@ -104,6 +104,24 @@ fn every_field_of_every_parameter_struct_is_declared() {
     }
 }
 
+#[test]
+fn the_limits_used_elsewhere_are_the_declared_ones() {
+    let hi = |name: &str| {
+        flockform::params::param(Scenario::PARAMS, name)
+            .range
+            .unwrap()
+            .hi
+    };
+    // Generators check --perturb against MAX_PERTURB; groups together
+    // against MAX_AGENTS.
+    assert_eq!(hi("perturb"), scenario::MAX_PERTURB);
+    assert_eq!(hi("agents"), scenario::MAX_AGENTS as f64);
+    assert_eq!(
+        flockform::params::param(GroupSpec::PARAMS, "agents").range,
+        flockform::params::param(Scenario::PARAMS, "agents").range
+    );
+}
+
 fn problems<T: Params>(v: &T) -> Vec<String> {
     let mut out = Vec::new();
     v.check("", &mut out);

@@ -142,10 +142,13 @@ fn a_wall_ahead_is_never_crossed() {
         "[[world.obstacles]]\nkind = \"wall\"\npoints = [[4.0, -10.0], [4.0, 10.0]]\nthickness = 0.02\n\n[start]",
     );
     let sc = scenario::parse(&text, "wall-ahead").expect("valid");
-    let sc = flockform::scenario::Scenario {
+    let mut sc = flockform::scenario::Scenario {
         time_limit: 200.0,
         ..sc
     };
+    // The wall closes the field: no route, so the paper's reactive mode
+    // (what an unguided build used to fall back to).
+    sc.guidance.mode = flockform::guidance::GuidanceMode::None;
     let mut sim = sc.build().expect("valid");
     sim.run(|s| {
         assert!(
