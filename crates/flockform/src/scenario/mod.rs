@@ -383,7 +383,7 @@ pub fn parse_at(text: &str, label: &str, base: Option<&Path>) -> Result<Scenario
         } else if msg.contains("unknown variant") {
             "use one of the listed names".into()
         } else if msg.contains("invalid value") {
-            "the value does not fit the field (e.g. a negative count); see the field's range in `flockform scenarios show open-field`".into()
+            "the value does not fit the field (e.g. a negative count); `flockform params` lists every field's range".into()
         } else if msg.contains("invalid type") {
             "give the value the type the schema expects (numbers as 1.0, points as [x, y])".into()
         } else {
