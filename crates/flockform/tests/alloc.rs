@@ -37,7 +37,7 @@ fn count(sim: &mut Simulation, warm: usize, steps: usize) -> u64 {
 
 fn built(scene: &str, o: Overrides) -> Simulation {
     let (sc, _) = scenario::load(scene).expect("built-in loads");
-    sc.with(&o).build()
+    sc.with(&o).build().expect("valid")
 }
 
 /// After a warm-up no step allocates: what remains over a window is buffer
@@ -96,7 +96,8 @@ fn steps_after_warm_up_do_not_allocate() {
     ];
     let mut swarm = scenario::generate("swarm", &params, 1)
         .expect("swarm generates")
-        .build();
+        .build()
+        .expect("valid");
     swarm.set_parallel_threshold(0);
     let n = count(&mut swarm, 50, 200);
     report.push(("swarm 8 x 25 parallel".into(), 200, n));

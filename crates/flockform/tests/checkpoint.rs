@@ -23,7 +23,7 @@ fn build(scene: &str, method: &str, robot: RobotPreset) -> Simulation {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    sc.build()
+    sc.build().expect("valid")
 }
 
 /// N steps, checkpoint, M more: the hash, the whole state, the events and
@@ -78,8 +78,9 @@ fn a_state_of_another_scenario_is_refused() {
             agents: Some(7),
             ..Overrides::default()
         })
-        .build();
-    let mut sim = sc.build();
+        .build()
+        .expect("valid");
+    let mut sim = sc.build().expect("valid");
     let err = sim.restore(other.checkpoint()).unwrap_err();
     assert!(err.to_string().contains("15 agents"), "{err}");
     assert_eq!(sim.steps(), 0, "nothing restored");

@@ -13,7 +13,7 @@ fn run(name: &str, method: &str, seed: u64) -> Simulation {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let mut refs_outside = 0usize;
     sim.run(|s| {
         // Reference points must lie inside the boundary they are spaced in.
@@ -93,7 +93,7 @@ fn paper_speeds_are_the_defaults() {
             ..Overrides::default()
         });
         assert_eq!(scenario::speeds(&sc), (vf, va), "{m}");
-        let sim = sc.build();
+        let sim = sc.build().expect("valid");
         assert_eq!(sim.groups()[0].method.agent_speed(), va);
         assert_eq!(sim.groups()[0].method.name(), m);
     }
@@ -111,7 +111,7 @@ fn reference_points_start_inside_for_any_group_size() {
                 agents: Some(n),
                 ..Overrides::default()
             });
-            let sim = sc.build();
+            let sim = sc.build().expect("valid");
             let g = &sim.groups()[0];
             let mut s = Default::default();
             g.method.sample(&mut s);
@@ -145,7 +145,7 @@ fn waypoints_guide_the_formation() {
     );
     assert!(text.contains("waypoints"));
     let sc = scenario::parse(&text, "waypoint").expect("valid");
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let track = centers(&mut sim, 3000);
     let closest = track
         .iter()
@@ -157,7 +157,7 @@ fn waypoints_guide_the_formation() {
     );
     // Without the waypoint the frame goes straight (y stays near 0).
     let (plain, _) = scenario::load("open-field").unwrap();
-    let mut sim = plain.build();
+    let mut sim = plain.build().expect("valid");
     let track = centers(&mut sim, 3000);
     assert!(track.iter().all(|(c, _)| c.y.abs() < 0.05));
 }
@@ -169,9 +169,12 @@ fn formation_slows_when_the_front_is_blocked() {
         "[start]",
         "[[world.obstacles]]\nkind = \"wall\"\npoints = [[5.0, -10.0], [5.0, 10.0]]\nthickness = 0.05\n\n[start]",
     );
-    let sc = scenario::parse(&text, "wall-ahead").expect("valid");
+    let mut sc = scenario::parse(&text, "wall-ahead").expect("valid");
+    // The wall closes the field: no route, so the paper's reactive mode
+    // (what an unguided build used to fall back to).
+    sc.guidance.mode = flockform::guidance::GuidanceMode::None;
     let dt = sc.dt;
-    let mut sim = sc.build();
+    let mut sim = sc.build().expect("valid");
     let track = centers(&mut sim, 1500);
     let speed = |k: usize| (track[k].0 - track[k - 1].0).length() / dt;
     let free = (1..track.len())
@@ -215,7 +218,7 @@ fn ref_speed_cap_is_validated() {
                 problems
                     .iter()
                     .any(|p| p.path == "method.mdrrf.ref_speed_cap"
-                        && p.hint.contains("0 to switch")),
+                        && p.hint.contains("0 or [0.5, 10]")),
                 "cap {cap}: {problems:?}"
             );
         }
@@ -234,7 +237,7 @@ fn hand_over_brings_a_large_formation_onto_its_goal_layout() {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty());
-    let mut on = sc.build();
+    let mut on = sc.build().expect("valid");
     on.run(|_| {});
     assert_eq!(arrived(&on), 100);
     assert_eq!(on.counters().agent_agent_collisions, 0);
@@ -243,7 +246,7 @@ fn hand_over_brings_a_large_formation_onto_its_goal_layout() {
     off_sc.method.mdrrf.handover_radius = 0.0;
     // As long again as the hand-over needed, plus 30 s.
     off_sc.time_limit = on.time() + 30.0;
-    let mut off = off_sc.build();
+    let mut off = off_sc.build().expect("valid");
     off.run(|_| {});
     assert!(
         arrived(&off) < 100,

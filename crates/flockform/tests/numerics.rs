@@ -22,7 +22,7 @@ fn setup(name: &str, method: &str) -> SimSetup {
         ..Overrides::default()
     });
     assert!(scenario::validate(&sc).is_empty(), "{name} {method}");
-    sc.setup()
+    sc.setup().expect("route planned")
 }
 
 fn parse_setup(text: &str, method: &str) -> SimSetup {
@@ -33,6 +33,7 @@ fn parse_setup(text: &str, method: &str) -> SimSetup {
         ..Overrides::default()
     })
     .setup()
+    .expect("route planned (or guidance none)")
 }
 
 fn finite(p: &Pose) -> bool {
@@ -129,6 +130,8 @@ fn agents_touching_or_inside_a_wall_stay_finite() {
 const SLOT: &str = r#"
 name = "slot"
 time_limit = 60.0
+[guidance]
+mode = "none"
 [world]
 min = [-3.0, -2.0]
 max = [3.0, 2.0]
