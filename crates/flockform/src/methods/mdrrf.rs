@@ -129,6 +129,9 @@ pub struct Mdrrf {
     frame: Pose,
     goal: Pose,
     nominal: [Vec2; 8],
+    /// Unit directions of the nominal nodes in the body frame (the sensor
+    /// rays' directions before the frame's rotation).
+    unit_nominal: [Vec2; 8],
     reach: [Real; 8],
     nodes: [Vec2; 8],
     readings: [Option<Real>; 8],
@@ -174,6 +177,7 @@ impl Mdrrf {
             frame: start,
             goal,
             nominal,
+            unit_nominal: nominal.map(|q| normalize_or(q, Vec2::X)),
             reach,
             nodes: nominal,
             readings: [None; 8],
@@ -261,14 +265,26 @@ impl Mdrrf {
 
     /// The 8 sensor readings from p_cm along each node's ray (world hits
     /// only: the sensors look for walls, not for the formation's own agents).
+    /// The frame's rotation is computed once for all 8 rays. (One world
+    /// query for the box holding all 8 rays gives the same readings but
+    /// tests more edges per ray: slower in the tunnel.)
     fn sense(&mut self, ctx: &GroupContext<'_>) {
-        for i in 0..8 {
-            let dir = rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta);
+        let dirs = self.sensor_dirs();
+        for (i, dir) in dirs.into_iter().enumerate() {
             self.readings[i] = ctx
                 .world
                 .ray_cast_with(&mut self.cand, self.frame.p, dir, self.reach[i])
                 .filter(|&d| d < self.reach[i]);
         }
+    }
+
+    /// The sensor rays' world directions: the nominal nodes' directions
+    /// rotated by the frame's heading, the same arithmetic as [`rotate`]
+    /// with one `sin_cos` for all 8.
+    fn sensor_dirs(&self) -> [Vec2; 8] {
+        let (s, c) = self.frame.theta.sin_cos();
+        self.unit_nominal
+            .map(|v| Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y))
     }
 
     /// Largest reference-point offset from p_cm, m (ρ of the turning cap).
@@ -335,10 +351,11 @@ impl Mdrrf {
         // F_obs = −k_f Σ_{i∈O} δ_i û_i.
         let mut f_obs = Vec2::ZERO;
         let mut delta = [0.0; 8];
+        let dirs = self.sensor_dirs();
         for i in 0..8 {
             if let Some(d) = self.readings[i] {
                 delta[i] = (self.reach[i] - d) / self.reach[i];
-                let u = rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta);
+                let u = dirs[i];
                 f_obs -= u * (p.k_f * delta[i]);
             }
         }

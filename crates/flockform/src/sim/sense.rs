@@ -40,6 +40,8 @@ pub struct AgentIndex {
 }
 
 const EMPTY: u32 = u32::MAX;
+/// Agent count up to which [`AgentIndex::near`] returns every agent.
+pub const SMALL_INDEX: usize = 32;
 /// Radix digit width of the rebuild's sort, bits.
 const DIGIT: u32 = 11;
 
@@ -190,8 +192,16 @@ impl AgentIndex {
     }
     /// Ids of agents whose centres lie in cells meeting `area` (cells row
     /// by row, ids ascending within a cell), into `out` (cleared first).
+    ///
+    /// With at most [`SMALL_INDEX`] agents it returns every agent (a
+    /// superset, as cells are: callers test distances exactly, and no
+    /// result depends on the order), which is cheaper than hashing cells.
     pub fn near(&self, area: Aabb, out: &mut Vec<u32>) {
         out.clear();
+        if self.items.len() <= SMALL_INDEX {
+            out.extend_from_slice(&self.items);
+            return;
+        }
         let (x0, x1) = (self.ix(area.min.x), self.ix(area.max.x));
         let (y0, y1) = (self.iy(area.min.y), self.iy(area.max.y));
         for y in y0..=y1 {
@@ -457,6 +467,13 @@ mod tests {
                 );
             }
         }
+        // Few agents: every agent, whatever the area (a superset).
+        let few = &poses[..SMALL_INDEX];
+        let mut small = AgentIndex::new(0.14);
+        small.rebuild(few);
+        small.near(Aabb::around(few[0].p, 0.1), &mut out);
+        out.sort_unstable();
+        assert_eq!(out, (0..SMALL_INDEX as u32).collect::<Vec<_>>());
         // A fresh index over the same poses gives the same order.
         let mut again = AgentIndex::new(0.14);
         again.rebuild(&poses);
