@@ -570,14 +570,48 @@ pub fn nearest_neighbour_distances(poses: &[Pose], out: &mut Vec<Real>) {
 /// a lower bound on the true body-to-obstacle gap (exact for a round body).
 /// `None` for N = 0.
 pub fn min_clearance(world: &World, poses: &[Pose], body_reach: Real) -> Option<(Real, usize)> {
-    // Each agent's search stops at the best distance so far: only the first
-    // agent pays for a search as wide as its distance to the nearest wall
-    // (exact: a capped distance is returned only when it cannot win).
+    min_clearance_with(world, poses, body_reach, &mut Vec::new())
+}
+
+/// [`min_clearance`] with a reusable buffer. Agents are searched in order
+/// of the grid's lower bound on their distance
+/// ([`World::distance_lower_bound`], ties by id), each search capped by
+/// the best so far, and agents whose bound cannot beat it are skipped: in
+/// an open world the first searched is the one nearest a wall, so no
+/// search spans the open area (exact; on equal clearances the lowest id
+/// is reported, as in id order).
+pub fn min_clearance_with(
+    world: &World,
+    poses: &[Pose],
+    body_reach: Real,
+    order: &mut Vec<(Real, u32)>,
+) -> Option<(Real, usize)> {
+    order.clear();
+    order.extend(
+        poses
+            .iter()
+            .enumerate()
+            .map(|(i, p)| (world.distance_lower_bound(p.p), i as u32)),
+    );
+    order.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
     let mut best: Option<(Real, usize)> = None;
-    for (i, p) in poses.iter().enumerate() {
-        let cap = best.map_or(Real::INFINITY, |b| b.0 + body_reach);
-        let d = world.distance_capped(p.p, cap) - body_reach;
-        if best.is_none_or(|b| d < b.0) {
+    for &(lb, i) in order.iter() {
+        let i = i as usize;
+        // A cap safely above the best's distance: a search that reaches it
+        // is certainly worse (and stops there); one below it is exact.
+        let cap = best.map_or(Real::INFINITY, |b| {
+            (b.0 + body_reach) * (1.0 + 1e-9) + 1e-12
+        });
+        if lb >= cap {
+            // Sorted: no later agent can beat or tie the best either.
+            break;
+        }
+        let raw = world.distance_capped(poses[i].p, cap);
+        if best.is_some() && raw >= cap {
+            continue;
+        }
+        let d = raw - body_reach;
+        if best.is_none_or(|b| d < b.0 || (d == b.0 && i < b.1)) {
             best = Some((d, i));
         }
     }
@@ -1110,6 +1144,8 @@ pub struct MetricsCollector {
     nn: Vec<Real>,
     /// Whether each agent is travelling (moving, not on its goal), by id.
     travel: Vec<bool>,
+    /// Scratch of [`min_clearance_with`].
+    clear_order: Vec<(Real, u32)>,
     nn_travel: Vec<Real>,
     dist_goal: Vec<Real>,
     anchors: Vec<(Vec2, Real)>,
@@ -1158,6 +1194,7 @@ impl MetricsCollector {
             neighbours: Neighbours::new(1.0),
             nn: Vec::new(),
             travel: Vec::new(),
+            clear_order: Vec::new(),
             nn_travel: Vec::new(),
             dist_goal: Vec::new(),
             anchors: Vec::new(),
@@ -1226,7 +1263,13 @@ impl MetricsCollector {
         {
             self.min_sep = Some((s, t));
         }
-        let clear = min_clearance(sim.world(), poses, sim.bodies().reach).map(|c| c.0);
+        let clear = min_clearance_with(
+            sim.world(),
+            poses,
+            sim.bodies().reach,
+            &mut self.clear_order,
+        )
+        .map(|c| c.0);
         if let Some(c) = clear
             && self.min_clear.is_none_or(|m| c < m.0)
         {

@@ -355,6 +355,23 @@ impl World {
         self.distance_capped(p, Real::INFINITY)
     }
 
+    /// A lower bound on [`World::distance`] from the grid alone (no
+    /// primitive tested), m: the cells between `p`'s cell and the nearest
+    /// cell holding an edge or a disc (0 inside an obstacle or outside the
+    /// boundary). O(1) plus the containment test.
+    pub fn distance_lower_bound(&self, p: Vec2) -> Real {
+        if self.inside_obstacle(p) {
+            return 0.0;
+        }
+        let (nx, _) = self.grid.dims();
+        let (cx, cy) = (self.grid.ix(p.x), self.grid.iy(p.y));
+        let k0 = self.empty_rings[cy * nx + cx];
+        if k0 == u32::MAX {
+            return Real::INFINITY;
+        }
+        k0.saturating_sub(1) as Real * self.grid.cell()
+    }
+
     /// [`World::distance`], but the search stops once it is sure the
     /// distance is at least `cap` (m), and then returns `cap`: the exact
     /// distance when it is below `cap`, `cap` otherwise.
