@@ -277,7 +277,7 @@ fn hand_over_and_dropout_hold_are_validated() {
                 problems
                     .iter()
                     .any(|p| p.path == "method.mdrrf.handover_radius"
-                        && p.hint.contains("0 to switch")),
+                        && p.hint.contains("0 or [0.05, 10]")),
                 "{problems:?}"
             );
         }

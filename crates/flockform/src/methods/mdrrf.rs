@@ -131,6 +131,9 @@ pub struct Mdrrf {
     frame: Pose,
     goal: Pose,
     nominal: [Vec2; 8],
+    /// Unit directions of the nominal nodes in the body frame (the sensor
+    /// rays' directions before the frame's rotation).
+    unit_nominal: [Vec2; 8],
     reach: [Real; 8],
     nodes: [Vec2; 8],
     readings: [Option<Real>; 8],
@@ -185,6 +188,7 @@ impl Mdrrf {
             frame: start,
             goal,
             nominal,
+            unit_nominal: nominal.map(|q| normalize_or(q, Vec2::X)),
             reach,
             nodes: nominal,
             readings: [None; 8],
@@ -311,12 +315,12 @@ impl Mdrrf {
     /// with [`MdrrfParams::sense_other_groups`] other groups' robots (never
     /// the formation's own agents), with the robot's range noise
     /// (`robot.range_sigma`, `robot.range_dropout`) drawn from the step's
-    /// counter-based noise key.
+    /// counter-based noise key. The frame's rotation is computed once for
+    /// all 8 rays. (One world query for the box holding all 8 rays gives the
+    /// same readings but tests more edges per ray: slower in the tunnel.)
     #[allow(clippy::needless_range_loop)] // sensors are indexed 0..8 across several arrays
     fn sense(&mut self, ctx: &GroupContext<'_>) {
-        let dirs: [Vec2; 8] = std::array::from_fn(|i| {
-            rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta)
-        });
+        let dirs = self.sensor_dirs();
         for i in 0..8 {
             self.readings[i] = ctx
                 .world
@@ -365,6 +369,15 @@ impl Mdrrf {
                 (None, _) => self.last_hit[i] = None,
             }
         }
+    }
+
+    /// The sensor rays' world directions: the nominal nodes' directions
+    /// rotated by the frame's heading, the same arithmetic as [`rotate`]
+    /// with one `sin_cos` for all 8.
+    fn sensor_dirs(&self) -> [Vec2; 8] {
+        let (s, c) = self.frame.theta.sin_cos();
+        self.unit_nominal
+            .map(|v| Vec2::new(c * v.x - s * v.y, s * v.x + c * v.y))
     }
 
     /// Largest reference-point offset from p_cm, m (ρ of the turning cap).
@@ -431,10 +444,11 @@ impl Mdrrf {
         // F_obs = −k_f Σ_{i∈O} δ_i û_i.
         let mut f_obs = Vec2::ZERO;
         let mut delta = [0.0; 8];
+        let dirs = self.sensor_dirs();
         for i in 0..8 {
             if let Some(d) = self.readings[i] {
                 delta[i] = (self.reach[i] - d) / self.reach[i];
-                let u = rotate(normalize_or(self.nominal[i], Vec2::X), self.frame.theta);
+                let u = dirs[i];
                 f_obs -= u * (p.k_f * delta[i]);
             }
         }

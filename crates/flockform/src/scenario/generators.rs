@@ -130,11 +130,11 @@ params! {
     /// `u-gap`: a straight corridor with a U-shaped cup on its centre line,
     /// open toward the start, and a dead-end side corridor (Fig. 7).
     pub struct UGapParams {
-        /// Corridor width.
+        /// Corridor width. A route (at the default route margin, `[guidance]`) needs 1.0 m free beside the cup on at least one side, width >= cup_width + 2.0; narrower gaps make a valid scene that `validate` and `run` refuse with "no route" (use `--guidance none`, or a smaller route margin).
         width: f64 = 3.0, "m", [2.4, 8.0];
         /// Distance from the start to the cup's mouth.
         cup_distance: f64 = 4.0, "m", [2.0, 20.0];
-        /// Outer width of the cup (across the corridor).
+        /// Outer width of the cup (across the corridor); with route guidance at most width - 2.0 (see `width`).
         cup_width: f64 = 0.8, "m", [0.2, 2.0];
         /// Outer depth of the cup (along the corridor, mouth to back face).
         cup_depth: f64 = 0.8, "m", [0.2, 2.0];
