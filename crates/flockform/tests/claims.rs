@@ -26,11 +26,14 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
             // ALGORITHM §2 as written (front-sector stop, goal term kept
             // whole, no turn hysteresis). The project's defaults (route
             // guidance, swept safety, dropped opposing goal, turn
-            // hysteresis) are measured in docs/RESULTS.md.
+            // hysteresis) are measured in docs/RESULTS.md. T_h is §2's 3 s,
+            // not the project's default 1 s: with 1 s and the sector rule an
+            // agent touches a U-gap wall (RESULTS §17).
             let mut sc = sc;
             sc.planner.safety = flockform::planner::Safety::Sector;
             sc.planner.drop_opposing_goal = false;
             sc.planner.turn_hysteresis = false;
+            sc.planner.t_h = 3.0;
             assert!(scenario::validate(&sc).is_empty());
             sc
         },

@@ -40,9 +40,11 @@ fn arrived(s: &Simulation) -> usize {
 
 /// Issue 3: in the 1.2 m corridor (narrower than the 2.0 m formation)
 /// MDRRF-LS brings at least 14 of 15 agents home without touching a wall,
-/// and does better than FRF on the same seed.
+/// and FRF does no better on the same seed. (With T_h = 3 s FRF lost agents
+/// at the corridor's mouth and LS did strictly better; with the default
+/// T_h = 1 s FRF brings all 15 too, docs/RESULTS.md §17.)
 #[test]
-fn mdrrf_ls_beats_frf_in_the_corridor() {
+fn mdrrf_ls_passes_the_corridor_and_frf_does_no_better() {
     let (mut ls_total, mut frf_total) = (0, 0);
     for seed in 1..=3 {
         let ls = run("corridor", "mdrrf-ls", seed);
@@ -64,7 +66,7 @@ fn mdrrf_ls_beats_frf_in_the_corridor() {
         frf_total += arrived(&frf);
     }
     assert!(
-        ls_total > frf_total,
+        ls_total >= frf_total && ls_total >= 14 * 3,
         "over seeds 1-3: ls {ls_total}, frf {frf_total}"
     );
 }

@@ -15,11 +15,22 @@ fn run_full(
     method: &str,
     params: MetricsParams,
 ) -> (Simulation, RunMetrics, TimeSeries, MetricsCollector) {
+    run_full_with(name, method, params, |_| {})
+}
+
+/// [`run_full`] with the scenario edited before it is built.
+fn run_full_with(
+    name: &str,
+    method: &str,
+    params: MetricsParams,
+    edit: impl FnOnce(&mut scenario::Scenario),
+) -> (Simulation, RunMetrics, TimeSeries, MetricsCollector) {
     let (sc, _) = scenario::load(name).expect("built-in loads");
-    let sc = sc.with(&Overrides {
+    let mut sc = sc.with(&Overrides {
         method: Some(method.into()),
         ..Overrides::default()
     });
+    edit(&mut sc);
     assert!(scenario::validate(&sc).is_empty());
     let mut sim = sc.build();
     let mut collector = MetricsCollector::new(params);
@@ -243,7 +254,13 @@ fn frf_has_no_crossings_and_a_sparse_series_keeps_the_last_row() {
 
 #[test]
 fn corridor_frf_metrics_match_the_simulation() {
-    let (sim, m, ts, collector) = run_full("corridor", "frf", MetricsParams::default());
+    // A run that loses agents: FRF with ALGORITHM §2's side-commitment
+    // time T_h = 3 s leaves agents at the corridor's mouth (with the
+    // default 1 s it brings all 15, docs/RESULTS.md §17).
+    let (sim, m, ts, collector) =
+        run_full_with("corridor", "frf", MetricsParams::default(), |sc| {
+            sc.planner.t_h = 3.0
+        });
     check_consistent(&sim, &m, &ts);
     // Every agent that did not arrive is listed, by id, with its cause.
     let lost = collector.lost_agents();

@@ -20,7 +20,9 @@ pub struct PlannerParams {
     /// Tangential (wall-following) gain κ_t. Default 1.5; range [0, 10].
     pub kappa_t: Real,
     /// Side-commitment time T_h, s: the chosen side is kept until nothing has
-    /// been sensed for this long. Default 3.0; range [0, 60].
+    /// been sensed for this long. Default 1.0 (ALGORITHM §2 says 3.0; with
+    /// 3 s flank agents stay latched on the wrong side at the corridor's
+    /// mouth and the bottleneck's gap, RESULTS §17); range [0, 60].
     pub t_h: Real,
     /// Obstacle blending gain κ_o (λ = min(1, κ_o·I)). Default 2.0; range (0, 20].
     pub kappa_o: Real,
@@ -96,7 +98,7 @@ impl Default for PlannerParams {
         Self {
             k_g: 1.0,
             kappa_t: 1.5,
-            t_h: 3.0,
+            t_h: 1.0,
             kappa_o: 2.0,
             k_s: 1.0,
             k_omega: 4.0,
