@@ -50,15 +50,8 @@ fn built(scene: &str, o: Overrides) -> Simulation {
 #[test]
 fn steps_after_warm_up_do_not_allocate() {
     let mut report = Vec::new();
-    let methods = [
-        "mdrrf-ls",
-        "mdrrf-cc",
-        "frf",
-        "boids",
-        "olfati-saber",
-        "orca",
-    ];
-    for method in methods {
+    // Every method of the registry, so a new one is covered too.
+    for method in flockform::methods::METHODS.iter().map(|m| m.name) {
         for (guidance, robot) in [
             (GuidanceMode::Route, RobotPreset::Ideal),
             (GuidanceMode::None, RobotPreset::Noisy),

@@ -1,18 +1,10 @@
 //! Simulation state apart from scratch: a checkpoint restored into a fresh
 //! simulation of the same scenario continues bit for bit.
 
+use flockform::methods::METHODS;
 use flockform::robot::RobotPreset;
 use flockform::scenario::{self, Overrides};
 use flockform::sim::Simulation;
-
-const METHODS: [&str; 6] = [
-    "mdrrf-ls",
-    "mdrrf-cc",
-    "frf",
-    "boids",
-    "olfati-saber",
-    "orca",
-];
 
 fn build(scene: &str, method: &str, robot: RobotPreset) -> Simulation {
     let (sc, _) = scenario::load(scene).expect("built-in loads");
@@ -34,7 +26,8 @@ fn build(scene: &str, method: &str, robot: RobotPreset) -> Simulation {
 #[test]
 fn a_restored_checkpoint_continues_bit_for_bit() {
     let (n, m) = (300, 300);
-    for method in METHODS {
+    // Every method of the registry, so a new one is covered too.
+    for method in METHODS.iter().map(|m| m.name) {
         for robot in [RobotPreset::Ideal, RobotPreset::Noisy] {
             let what = format!("{method}, {robot:?}");
             let mut a = build("tunnel", method, robot);
