@@ -55,9 +55,10 @@ pub fn radius_of_gyration(points: &[Vec2]) -> Option<Real> {
 
 /// Connected components of the graph joining agents whose centres are at
 /// most `radius` (m) apart: union–find over the pairs an [`AgentIndex`]
-/// with cells of side `radius` offers (each agent looks at the cells its
-/// square of half-side `radius` meets), so it costs O(N) for bounded
-/// density, not O(N²).
+/// offers (each agent looks at the cells its square of half-side `radius`
+/// meets), so it costs O(N) for bounded density, not O(N²). In a run the
+/// index is the step's shared one ([`Components::count_in`]); standalone,
+/// an index of its own with cells of side `radius` ([`Components::count`]).
 #[derive(Clone, Debug)]
 pub struct Components {
     index: AgentIndex,
@@ -77,32 +78,74 @@ impl Components {
         }
     }
 
-    /// Number of connected components of `poses` (0 for none).
+    /// Number of connected components of `poses` (0 for none), through an
+    /// index of its own.
     pub fn count(&mut self, poses: &[Pose]) -> usize {
-        let n = poses.len();
-        self.parent.clear();
-        self.parent.extend(0..n as u32);
         self.index.rebuild(poses);
-        let mut comps = n;
-        for i in 0..n {
-            self.index
-                .near(Aabb::around(poses[i].p, self.radius), &mut self.near);
-            for &j in &self.near {
-                let j = j as usize;
-                if j <= i || (poses[j].p - poses[i].p).length() > self.radius {
-                    continue;
-                }
-                let (a, b) = (find(&mut self.parent, i), find(&mut self.parent, j));
-                if a != b {
-                    // Union by smaller id: the result does not depend on order.
-                    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-                    self.parent[hi] = lo as u32;
-                    comps -= 1;
-                }
+        union_count(
+            &mut self.parent,
+            &mut self.near,
+            self.radius,
+            poses,
+            &self.index,
+            0,
+        )
+    }
+
+    /// Number of connected components of `poses`, a group whose first
+    /// agent has global id `first` in `index` (the step's shared agent
+    /// index over every group, built from the same poses): no index of
+    /// its own. The count does not depend on the index or on other groups.
+    pub fn count_in(&mut self, poses: &[Pose], index: &AgentIndex, first: usize) -> usize {
+        union_count(
+            &mut self.parent,
+            &mut self.near,
+            self.radius,
+            poses,
+            index,
+            first,
+        )
+    }
+}
+
+/// Union–find over the pairs of `poses` at most `radius` apart, found
+/// through `index` (the group's first global id `first`).
+fn union_count(
+    parent: &mut Vec<u32>,
+    near: &mut Vec<u32>,
+    radius: Real,
+    poses: &[Pose],
+    index: &AgentIndex,
+    first: usize,
+) -> usize {
+    let n = poses.len();
+    parent.clear();
+    parent.extend(0..n as u32);
+    let mut comps = n;
+    for i in 0..n {
+        crate::methods::group_neighbours(
+            index,
+            Aabb::around(poses[i].p, radius),
+            first,
+            n,
+            i,
+            near,
+        );
+        for &j in near.iter() {
+            let j = j as usize;
+            if j <= i || (poses[j].p - poses[i].p).length() > radius {
+                continue;
+            }
+            let (a, b) = (find(parent, i), find(parent, j));
+            if a != b {
+                // Union by smaller id: the result does not depend on order.
+                let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+                parent[hi] = lo as u32;
+                comps -= 1;
             }
         }
-        comps
     }
+    comps
 }
 
 /// Root of `i` with path halving.
@@ -254,6 +297,10 @@ pub(crate) struct GroupView<'a> {
     pub on_goal: &'a [bool],
     pub goals: &'a [Vec2],
     pub moving_speed: Real,
+    /// The step's shared agent index over every group and this group's
+    /// first global id in it (`None`: the components use an index of
+    /// their own).
+    pub index: Option<(&'a AgentIndex, usize)>,
 }
 
 impl GroupTrack {
@@ -308,7 +355,10 @@ impl GroupTrack {
             if let Some(r) = radius_of_gyration(&self.points) {
                 self.gyration.add(r);
             }
-            let c = self.components.count(g.poses);
+            let c = match g.index {
+                Some((index, first)) => self.components.count_in(g.poses, index, first),
+                None => self.components.count(g.poses),
+            };
             self.comps.add(c as Real);
             if !first {
                 let dt = g.t - self.prev_t;
@@ -475,6 +525,18 @@ mod tests {
         }
         let brute = (0..pts.len()).filter(|&i| parent[i] == i).count();
         assert_eq!(c.count(&poses(&pts)), brute);
+        // Through a shared index over this group and two others (one on
+        // top of it, one far away), with a different cell size: the same.
+        let mut all = poses(&pts);
+        let before: Vec<Pose> = (0..50)
+            .map(|_| Pose::new(v2(rng.range(0.0, 12.0), rng.range(0.0, 12.0)), 0.0))
+            .collect();
+        let after = poses(&[v2(500.0, 0.0), v2(500.2, 0.0)]);
+        all.splice(0..0, before);
+        all.extend(after);
+        let mut shared = AgentIndex::new(0.37);
+        shared.rebuild(&all);
+        assert_eq!(c.count_in(&all[50..50 + pts.len()], &shared, 50), brute);
     }
 
     #[test]
@@ -519,6 +581,7 @@ mod tests {
                 on_goal: &[false],
                 goals: &goals,
                 moving_speed: 1e-3,
+                index: None,
             };
             tr.observe(&g, &mut ra, &mut rw);
         }

@@ -1397,6 +1397,7 @@ impl MetricsCollector {
                 on_goal: &sim.arrived()[r.clone()],
                 goals: &goals[r],
                 moving_speed: self.params.moving_speed_mps,
+                index: Some((sim.agent_index(), g.agents.start)),
             };
             tr.observe(&view, &mut self.run_accel, &mut self.run_alpha);
         }

@@ -719,36 +719,66 @@ impl Simulation {
                 plan_one(i, c, m, s);
             }
         }
-        // Phase 2: commit in id order: the robot executes the command
-        // through its acceleration limits and actuation noise, and the
-        // executed (v, ω) is integrated exactly.
-        for i in 0..n {
-            let c = self.commands[i];
+        // Phase 2: commit: the robot executes the command through its
+        // acceleration limits and actuation noise (counter-based: the same
+        // draw whatever thread commits the agent), and the executed (v, ω)
+        // is integrated exactly. Each agent writes only its own slots, so
+        // the chunks run in parallel above the threshold.
+        let (commands, robots, group_of) = (&self.commands, &self.robots, &self.group_of);
+        let noise_seed = self.cfg.noise_seed ^ ACTUATION_STREAM;
+        let step = self.state.step;
+        let commit_one = |i: usize, pose: &mut Pose, rot: &mut Vec2, v: &mut Real, w: &mut Real| {
+            let c = commands[i];
             if let Some(h) = c.heading
                 && h.is_finite()
             {
-                self.state.poses[i].theta = h;
+                pose.theta = h;
             }
-            let robot = &self.robots[self.group_of[i] as usize];
+            let robot = &robots[group_of[i] as usize];
             let noise = if robot.actuation_noisy() {
-                let s = self.cfg.noise_seed ^ ACTUATION_STREAM;
                 (
-                    gaussian_at(&[s, self.state.step, i as u64, 0]),
-                    gaussian_at(&[s, self.state.step, i as u64, 1]),
+                    gaussian_at(&[noise_seed, step, i as u64, 0]),
+                    gaussian_at(&[noise_seed, step, i as u64, 1]),
                 )
             } else {
                 (0.0, 0.0)
             };
-            let (v, w) = robot.actuate(
-                (self.state.speed[i], self.state.omega[i]),
-                (c.v, c.omega),
-                noise,
-                dt,
-            );
-            self.state.poses[i] = integrate(self.state.poses[i], v, w, dt);
-            self.rot[i] = inverse_rotation(self.state.poses[i].theta);
-            self.state.speed[i] = v;
-            self.state.omega[i] = w;
+            let (v1, w1) = robot.actuate((*v, *w), (c.v, c.omega), noise, dt);
+            *pose = integrate(*pose, v1, w1, dt);
+            *rot = inverse_rotation(pose.theta);
+            *v = v1;
+            *w = w1;
+        };
+        let st = &mut self.state;
+        if parallel {
+            st.poses
+                .par_chunks_mut(CHUNK)
+                .zip(self.rot.par_chunks_mut(CHUNK))
+                .zip(st.speed.par_chunks_mut(CHUNK))
+                .zip(st.omega.par_chunks_mut(CHUNK))
+                .enumerate()
+                .for_each(|(c, (((ps, rs), vs), ws))| {
+                    for (k, (((p, r), v), w)) in ps
+                        .iter_mut()
+                        .zip(rs.iter_mut())
+                        .zip(vs.iter_mut())
+                        .zip(ws.iter_mut())
+                        .enumerate()
+                    {
+                        commit_one(c * CHUNK + k, p, r, v, w);
+                    }
+                });
+        } else {
+            for (i, (((p, r), v), w)) in st
+                .poses
+                .iter_mut()
+                .zip(self.rot.iter_mut())
+                .zip(st.speed.iter_mut())
+                .zip(st.omega.iter_mut())
+                .enumerate()
+            {
+                commit_one(i, p, r, v, w);
+            }
         }
         self.state.t = (self.state.step + 1) as Real * dt;
         self.state.step += 1;

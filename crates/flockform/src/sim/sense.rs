@@ -25,23 +25,52 @@ pub struct AgentIndex {
     oy: Real,
     nx: u64,
     ny: u64,
-    /// Cell key of each agent, by id (scratch).
+    /// Each agent's cell key and id packed as `key << id_bits | id`
+    /// (scratch; sorted in place, so the order is (cell, id)).
     keys: Vec<u64>,
     /// Agent ids sorted by (cell, id).
     items: Vec<u32>,
-    tmp: Vec<u32>,
+    tmp: Vec<u64>,
     hist: Vec<u32>,
     /// Occupied cells' keys, ascending, and where their agents start in
     /// `items` (one more entry than cells).
     cell_keys: Vec<u64>,
     cell_start: Vec<u32>,
-    /// Open-addressed table: cell key hash → index into `cell_keys`.
-    table: Vec<u32>,
+    /// Open-addressed table keyed by cell key hash: each slot holds the
+    /// cell's key and its span in `items` (one cache line holds several
+    /// slots, so a lookup costs one miss, not three).
+    table: Vec<Slot>,
+    /// Dense layout, used instead of `table` when the box holds at most
+    /// [`DENSE_CELLS_PER_AGENT`] cells per agent: where each cell's agents
+    /// start in `items`, for every cell row by row (`nx·ny + 1` entries;
+    /// empty when the table is in use). A row's span of cells is then one
+    /// contiguous run of `items`, found with two reads.
+    dense: Vec<u32>,
+    /// Cells per agent up to which the dense layout is used
+    /// ([`DENSE_CELLS_PER_AGENT`]; tests set 0 to force the table).
+    dense_limit: u64,
 }
 
-const EMPTY: u32 = u32::MAX;
+/// A hash-table slot of [`AgentIndex`]: an occupied cell's key and the
+/// span of its agents in `items` (`key == EMPTY_KEY`: a free slot).
+#[derive(Clone, Copy, Debug)]
+struct Slot {
+    key: u64,
+    start: u32,
+    end: u32,
+}
+
+const EMPTY_KEY: u64 = u64::MAX;
+const FREE: Slot = Slot {
+    key: EMPTY_KEY,
+    start: 0,
+    end: 0,
+};
 /// Agent count up to which [`AgentIndex::near`] returns every agent.
 pub const SMALL_INDEX: usize = 32;
+/// Cells per agent up to which [`AgentIndex`] stores every cell densely
+/// (at most this many `u32`s per agent) instead of hashing occupied cells.
+pub const DENSE_CELLS_PER_AGENT: u64 = 16;
 /// Radix digit width of the rebuild's sort, bits.
 const DIGIT: u32 = 11;
 
@@ -63,6 +92,8 @@ impl AgentIndex {
             cell_keys: Vec::new(),
             cell_start: vec![0],
             table: Vec::new(),
+            dense: Vec::new(),
+            dense_limit: DENSE_CELLS_PER_AGENT,
         }
     }
     /// Cell side in use, m.
@@ -107,8 +138,11 @@ impl AgentIndex {
             (area.max.y - area.min.y).max(self.cell),
         );
         self.h = self.cell;
-        // Keys must fit comfortably in 64 bits.
-        while (w / self.h).ceil() * (hgt / self.h).ceil() > 1e15 {
+        // Key and id are packed into one u64: the keys must fit in the bits
+        // the ids leave.
+        let id_bits = (64 - (n.max(2) as u64 - 1).leading_zeros()).max(1);
+        let key_limit = 2f64.powi((64 - id_bits).min(60) as i32);
+        while (w / self.h).ceil() * (hgt / self.h).ceil() > key_limit {
             self.h *= 2.0;
         }
         self.ox = area.min.x;
@@ -116,61 +150,84 @@ impl AgentIndex {
         self.nx = ((w / self.h).ceil() as u64).max(1);
         self.ny = ((hgt / self.h).ceil() as u64).max(1);
         self.keys.clear();
-        for p in poses {
+        for (id, p) in poses.iter().enumerate() {
             let k = self.iy(p.p.y) * self.nx + self.ix(p.p.x);
-            self.keys.push(k);
+            self.keys.push((k << id_bits) | id as u64);
         }
-        // Sorted by (key, id): ids ascend within a cell. Few agents: a
-        // comparison sort; many: a stable LSD radix sort from id order.
-        self.items.clear();
-        self.items.extend(0..n as u32);
-        self.tmp.resize(n, 0);
+        // Sorted by the packed value, i.e. by (key, id): ids ascend within a
+        // cell. Few agents: a comparison sort; many: an LSD radix sort over
+        // the key's bits (the packed values are unique, so any correct sort
+        // gives this one order).
         let bits = 64 - (self.nx * self.ny - 1).leading_zeros();
-        let mut shift = if n <= 512 { bits } else { 0 };
         if n <= 512 {
-            let keys = &self.keys;
-            self.items
-                .sort_unstable_by_key(|&id| (keys[id as usize], id));
+            self.keys.sort_unstable();
+        } else {
+            self.tmp.resize(n, 0);
+            let mut shift = 0;
+            while shift < bits {
+                self.hist.clear();
+                self.hist.resize((1 << DIGIT) + 1, 0);
+                let digit = |k: u64| ((k >> (id_bits + shift)) & ((1 << DIGIT) - 1)) as usize;
+                for &k in &self.keys {
+                    self.hist[digit(k) + 1] += 1;
+                }
+                for d in 1..self.hist.len() {
+                    self.hist[d] += self.hist[d - 1];
+                }
+                for &k in &self.keys {
+                    let d = digit(k);
+                    self.tmp[self.hist[d] as usize] = k;
+                    self.hist[d] += 1;
+                }
+                std::mem::swap(&mut self.keys, &mut self.tmp);
+                shift += DIGIT;
+            }
         }
-        while shift < bits {
-            self.hist.clear();
-            self.hist.resize((1 << DIGIT) + 1, 0);
-            let digit = |k: u64| ((k >> shift) & ((1 << DIGIT) - 1)) as usize;
-            for &id in &self.items {
-                self.hist[digit(self.keys[id as usize]) + 1] += 1;
-            }
-            for d in 1..self.hist.len() {
-                self.hist[d] += self.hist[d - 1];
-            }
-            for &id in &self.items {
-                let d = digit(self.keys[id as usize]);
-                self.tmp[self.hist[d] as usize] = id;
-                self.hist[d] += 1;
-            }
-            std::mem::swap(&mut self.items, &mut self.tmp);
-            shift += DIGIT;
-        }
-        // Occupied cells.
+        // Agents in order, and the occupied cells.
+        let id_mask = (1u64 << id_bits) - 1;
+        self.items.clear();
         self.cell_keys.clear();
         self.cell_start.clear();
-        for (pos, &id) in self.items.iter().enumerate() {
-            let k = self.keys[id as usize];
+        for (pos, &packed) in self.keys.iter().enumerate() {
+            self.items.push((packed & id_mask) as u32);
+            let k = packed >> id_bits;
             if self.cell_keys.last() != Some(&k) {
                 self.cell_keys.push(k);
                 self.cell_start.push(pos as u32);
             }
         }
         self.cell_start.push(n as u32);
-        let cap = (2 * self.cell_keys.len()).next_power_of_two().max(8);
         self.table.clear();
-        self.table.resize(cap, EMPTY);
+        self.dense.clear();
+        let cells = self.nx * self.ny;
+        if cells <= self.dense_limit * (n as u64).max(64) {
+            // Every cell: an agent count per cell, then a running sum.
+            self.dense.resize(cells as usize + 1, 0);
+            for (c, &k) in self.cell_keys.iter().enumerate() {
+                self.dense[k as usize + 1] = self.cell_start[c + 1] - self.cell_start[c];
+            }
+            for c in 1..self.dense.len() {
+                self.dense[c] += self.dense[c - 1];
+            }
+            return;
+        }
+        let cap = (2 * self.cell_keys.len()).next_power_of_two().max(8);
+        self.table.resize(cap, FREE);
         for (c, &k) in self.cell_keys.iter().enumerate() {
             let mut s = self.slot(k);
-            while self.table[s] != EMPTY {
+            while self.table[s].key != EMPTY_KEY {
                 s = (s + 1) & (cap - 1);
             }
-            self.table[s] = c as u32;
+            self.table[s] = Slot {
+                key: k,
+                start: self.cell_start[c],
+                end: self.cell_start[c + 1],
+            };
         }
+    }
+    /// Whether the last rebuild used the dense layout.
+    pub fn is_dense(&self) -> bool {
+        !self.dense.is_empty()
     }
     /// The agents of the cell with key `key` (empty if none).
     fn cell_items(&self, key: u64) -> &[u32] {
@@ -179,13 +236,12 @@ impl AgentIndex {
         }
         let mut s = self.slot(key);
         loop {
-            let c = self.table[s];
-            if c == EMPTY {
-                return &[];
+            let slot = self.table[s];
+            if slot.key == key {
+                return &self.items[slot.start as usize..slot.end as usize];
             }
-            if self.cell_keys[c as usize] == key {
-                let c = c as usize;
-                return &self.items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize];
+            if slot.key == EMPTY_KEY {
+                return &[];
             }
             s = (s + 1) & (self.table.len() - 1);
         }
@@ -204,6 +260,20 @@ impl AgentIndex {
         }
         let (x0, x1) = (self.ix(area.min.x), self.ix(area.max.x));
         let (y0, y1) = (self.iy(area.min.y), self.iy(area.max.y));
+        if !self.dense.is_empty() {
+            for y in y0..=y1 {
+                let row = (y * self.nx) as usize;
+                let (a, b) = (
+                    self.dense[row + x0 as usize] as usize,
+                    self.dense[row + x1 as usize + 1] as usize,
+                );
+                // Cells hold a few agents: a loop beats a memcpy call.
+                for &id in &self.items[a..b] {
+                    out.push(id);
+                }
+            }
+            return;
+        }
         for y in y0..=y1 {
             for x in x0..=x1 {
                 // Cells hold a few agents: a loop beats a memcpy call.
@@ -428,26 +498,24 @@ mod tests {
     use super::*;
     use crate::rng::Rng;
 
-    #[test]
-    fn agent_index_finds_every_agent_in_an_area_and_only_near_ones() {
-        let mut rng = Rng::new(3);
-        // Clustered agents far apart: a sparse spread over ~1 km.
-        let poses: Vec<Pose> = (0..3000)
-            .map(|k| {
-                let c = [(0.0, 0.0), (900.0, -400.0), (-300.0, 700.0)][k % 3];
-                Pose::new(
-                    v2(c.0 + rng.range(-5.0, 5.0), c.1 + rng.range(-5.0, 5.0)),
-                    0.0,
-                )
-            })
-            .collect();
+    /// Checks `near` against brute force on `poses`, in both layouts, and
+    /// that both layouts return the same ids in the same order.
+    fn check_index(poses: &[Pose], want_dense: bool, rng: &mut Rng) {
         let mut index = AgentIndex::new(0.14);
-        index.rebuild(&poses);
-        let mut out = Vec::new();
+        index.rebuild(poses);
+        assert_eq!(index.is_dense(), want_dense);
+        let mut hashed = AgentIndex::new(0.14);
+        hashed.dense_limit = 0;
+        hashed.rebuild(poses);
+        assert!(!hashed.is_dense());
+        let (mut out, mut other) = (Vec::new(), Vec::new());
+        let n = poses.len() as u64;
         for _ in 0..300 {
-            let c = poses[(rng.next_u64() % 3000) as usize].p + v2(rng.range(-1.0, 1.0), 0.3);
+            let c = poses[(rng.next_u64() % n) as usize].p + v2(rng.range(-1.0, 1.0), 0.3);
             let area = Aabb::around(c, rng.range(0.0, 0.6));
             index.near(area, &mut out);
+            hashed.near(area, &mut other);
+            assert_eq!(out, other, "both layouts: the same ids in the same order");
             let mut want: Vec<u32> = (0..poses.len() as u32)
                 .filter(|&j| area.contains(poses[j as usize].p))
                 .collect();
@@ -467,6 +535,31 @@ mod tests {
                 );
             }
         }
+    }
+
+    #[test]
+    fn agent_index_finds_every_agent_in_an_area_and_only_near_ones() {
+        let mut rng = Rng::new(3);
+        // Clustered agents far apart: a sparse spread over ~1 km (the
+        // hashed layout).
+        let poses: Vec<Pose> = (0..3000)
+            .map(|k| {
+                let c = [(0.0, 0.0), (900.0, -400.0), (-300.0, 700.0)][k % 3];
+                Pose::new(
+                    v2(c.0 + rng.range(-5.0, 5.0), c.1 + rng.range(-5.0, 5.0)),
+                    0.0,
+                )
+            })
+            .collect();
+        check_index(&poses, false, &mut rng);
+        // Agents filling a 9 m square (the dense layout).
+        let packed: Vec<Pose> = (0..3000)
+            .map(|_| Pose::new(v2(rng.range(-4.5, 4.5), rng.range(-4.5, 4.5)), 0.0))
+            .collect();
+        check_index(&packed, true, &mut rng);
+        let mut out = Vec::new();
+        let mut index = AgentIndex::new(0.14);
+        index.rebuild(&poses);
         // Few agents: every agent, whatever the area (a superset).
         let few = &poses[..SMALL_INDEX];
         let mut small = AgentIndex::new(0.14);
