@@ -47,6 +47,14 @@ crate::declare_params! {
         eps: Real = 0.01, unit "1", gt 0, le 1;
         /// Obstacle steering gain k_f.
         k_f: Real = 1.0, unit "1", ge 0, le 10;
+        /// Obstacle steering gain for walls while the formation follows a
+        /// route (route guidance; our addition, docs/RESULTS.md §18). The
+        /// route is planned on the map and keeps clear of its walls, so their
+        /// repulsion only corrects it; at k_f it pulled the frame off the
+        /// route's line and into turns that the turning cap pays for in speed.
+        /// Other groups' robots, which the route does not know, keep k_f.
+        /// Without a route (the paper's mode) walls steer with k_f.
+        k_f_route: Real = 0.25, unit "1", ge 0, le 10;
         /// Slowest fraction of v_f when the front sensor is blocked.
         front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
         /// Speed fraction of v_f while the formation is pinched.
@@ -141,6 +149,8 @@ pub struct Mdrrf {
     last_hit: [Option<Real>; 8],
     held_for: [Real; 8],
     obstructed: [bool; 8],
+    /// Whether each sensor's ray hit another group's robot before any wall.
+    robot_hit: [bool; 8],
     area_ratio: Real,
     pinched: bool,
     front_smooth: Real,
@@ -195,6 +205,7 @@ impl Mdrrf {
             last_hit: [None; 8],
             held_for: [0.0; 8],
             obstructed: [false; 8],
+            robot_hit: [false; 8],
             area_ratio: 1.0,
             pinched: false,
             front_smooth: 0.0,
@@ -327,6 +338,7 @@ impl Mdrrf {
                 .ray_cast_with(&mut self.cand, self.frame.p, dirs[i], self.reach[i])
                 .filter(|&d| d < self.reach[i]);
         }
+        let walls = self.readings;
         if self.p.sense_other_groups
             && let Some(others) = &ctx.others
         {
@@ -337,6 +349,10 @@ impl Mdrrf {
                 &mut self.readings,
                 &mut self.near,
             );
+        }
+        // A reading the other robots lowered is a robot, not a wall.
+        for i in 0..8 {
+            self.robot_hit[i] = self.readings[i] != walls[i];
         }
         // The robot's range noise (σ_r, dropout), as on the agents' rays.
         if ctx.robot.range_noisy() {
@@ -441,7 +457,9 @@ impl Mdrrf {
         }
         self.settled = false;
         let g = normalize_or(target - self.frame.p, psi_hat);
-        // F_obs = −k_f Σ_{i∈O} δ_i û_i.
+        // F_obs = −Σ_{i∈O} k_i δ_i û_i: k_i = k_f, or k_f_route for a wall
+        // while following a route (which already keeps clear of the walls).
+        let k_wall = if aim.is_some() { p.k_f_route } else { p.k_f };
         let mut f_obs = Vec2::ZERO;
         let mut delta = [0.0; 8];
         let dirs = self.sensor_dirs();
@@ -449,7 +467,8 @@ impl Mdrrf {
             if let Some(d) = self.readings[i] {
                 delta[i] = (self.reach[i] - d) / self.reach[i];
                 let u = dirs[i];
-                f_obs -= u * (p.k_f * delta[i]);
+                let k = if self.robot_hit[i] { p.k_f } else { k_wall };
+                f_obs -= u * (k * delta[i]);
             }
         }
         let front_blocked = self.readings[0].is_some();
@@ -897,6 +916,68 @@ mod tests {
             ..MdrrfParams::default()
         });
         assert_eq!(blind, [None; 8]);
+    }
+
+    /// With a route, a wall steers the frame with k_f_route (the route
+    /// already keeps clear of it); another group's robot, which the route
+    /// does not know, with k_f either way; without a route a wall with k_f.
+    #[test]
+    fn walls_steer_with_k_f_route_on_a_route_and_robots_with_k_f() {
+        let robot = RobotParams::default();
+        let start = Pose::new(v2(0.0, 0.0), 0.0);
+        let goal = Pose::new(v2(8.0, 0.0), 0.0);
+        // The left sensor (reach 1.5 m) alone sees something 1.4 m away: a
+        // wall's face, or another group's robot.
+        let wall = World::new(
+            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
+            &[crate::world::Obstacle::Rectangle {
+                center: v2(0.0, 1.9),
+                size: v2(20.0, 1.0),
+                angle: 0.0,
+            }],
+        );
+        let open = open_world();
+        let poses = [
+            Pose::new(v2(0.0, 0.0), 0.0),
+            Pose::new(v2(0.0, 1.4 + robot.body_b), 0.0),
+        ];
+        let mut index = AgentIndex::new(0.3);
+        index.rebuild(&poses);
+        let robots = [robot.clone(), robot.clone()];
+        let bodies = Bodies {
+            robots: &robots,
+            group_of: &[0, 1],
+            reach: robot.body_reach(),
+        };
+        // The heading after one step, the reading of sensor 2 and its source.
+        let turn = |world: &World, other: bool, route: bool| {
+            let mut m = formation(1, start, goal, MdrrfParams::default());
+            let mut g = vec![Guidance::default(); 1];
+            let others = other.then_some((&poses[..], &index, bodies, 0..1));
+            let mut c = ctx(world, &robot, others, [0; 3]);
+            c.aim = route.then_some(goal.p);
+            m.update(&c, &mut g);
+            assert!(m.readings[2].is_some_and(|d| (d - 1.4).abs() < 1e-9));
+            assert_eq!(m.robot_hit[2], other);
+            m.frame.theta
+        };
+        let (wall_none, wall_route) = (turn(&wall, false, false), turn(&wall, false, true));
+        // δ = (1.5 − 1.4)/1.5: k_f turns at the 0.05 rad/s limit, k_f_route
+        // (0.25) at a quarter of k_ψ·atan(δ).
+        assert!(
+            wall_none < 0.0 && wall_route < 0.0,
+            "{wall_none} {wall_route}"
+        );
+        assert!((wall_none + 0.05 * 0.05).abs() < 1e-12, "{wall_none}");
+        let delta: Real = 0.1 / 1.5;
+        let expect = -(0.25 * delta).atan() * 0.05;
+        assert!(
+            (wall_route - expect).abs() < 1e-9,
+            "{wall_route} vs {expect}"
+        );
+        let (robot_none, robot_route) = (turn(&open, true, false), turn(&open, true, true));
+        assert_eq!(robot_none, wall_none);
+        assert_eq!(robot_route, robot_none);
     }
 
     /// With range noise the formation sensors read noisily, as a pure
