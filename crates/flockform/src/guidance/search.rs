@@ -178,6 +178,59 @@ pub struct Bottleneck {
     pub width: Real,
 }
 
+/// Label of cells no path may use in [`components`].
+pub const NO_COMPONENT: u32 = u32::MAX;
+
+/// Connected components of the cells a path may use at a width above zero
+/// (free, with clearance > 0), 8-connected as [`widest`] moves: one label
+/// per cell, [`NO_COMPONENT`] for the others. `a` and `b` lie in one
+/// component exactly when [`widest`] finds a bottleneck width above zero
+/// between them; one pass over the raster answers that for every pair.
+pub fn components(g: &ClearanceGrid) -> Vec<u32> {
+    let o = &g.occ;
+    let n = o.cells.len();
+    let open = |j: usize| !o.cells[j] && g.clear[j] > 0.0;
+    let mut label = vec![NO_COMPONENT; n];
+    let mut stack = Vec::new();
+    let mut next = 0u32;
+    for s in 0..n {
+        if label[s] != NO_COMPONENT || !open(s) {
+            continue;
+        }
+        label[s] = next;
+        stack.push(s);
+        while let Some(i) = stack.pop() {
+            let (x, y) = ((i % o.nx) as i64, (i / o.nx) as i64);
+            for &(dx, dy, _) in &NEIGHBOURS {
+                let (qx, qy) = (x + dx, y + dy);
+                if qx < 0 || qy < 0 || qx >= o.nx as i64 || qy >= o.ny as i64 {
+                    continue;
+                }
+                let j = qy as usize * o.nx + qx as usize;
+                if label[j] == NO_COMPONENT && open(j) {
+                    label[j] = next;
+                    stack.push(j);
+                }
+            }
+        }
+        next += 1;
+    }
+    label
+}
+
+/// Whether `a` and `b` lie in one component of `labels` (from
+/// [`components`] on `g`).
+pub fn same_component(g: &ClearanceGrid, labels: &[u32], a: Vec2, b: Vec2) -> bool {
+    let o = &g.occ;
+    match (o.cell_of(a), o.cell_of(b)) {
+        (Some(sa), Some(sb)) => {
+            let (la, lb) = (labels[sa.1 * o.nx + sa.0], labels[sb.1 * o.nx + sb.0]);
+            la != NO_COMPONENT && la == lb
+        }
+        _ => false,
+    }
+}
+
 /// The narrowest point of the best way from `a` to `b`: the widest path's
 /// least clearance w* (the largest clearance any path can keep), then the
 /// clearance-weighted route that keeps w*, and on it the first cell with
@@ -305,6 +358,47 @@ mod tests {
             thickness: 0.1,
         };
         World::new(Aabb::from_corners(v2(0.0, 0.0), v2(10.0, 6.0)), &[wall])
+    }
+
+    /// One labelling answers what `widest` answers pair by pair: start and
+    /// goal connected at a width above zero. Random posts and walls, some
+    /// closing the box off into pockets; random pairs, ends inside
+    /// obstacles included.
+    #[test]
+    fn components_agree_with_widest_on_random_worlds() {
+        let mut rng = crate::rng::Rng::new(11);
+        let (mut same, mut apart) = (0, 0);
+        for _ in 0..6 {
+            let mut obs = Vec::new();
+            for _ in 0..12 {
+                obs.push(Obstacle::Circle {
+                    center: v2(rng.range(0.0, 10.0), rng.range(0.0, 6.0)),
+                    radius: rng.range(0.1, 0.6),
+                });
+            }
+            for _ in 0..3 {
+                let x = rng.range(1.0, 9.0);
+                obs.push(Obstacle::Wall {
+                    points: vec![v2(x, -1.0), v2(x + rng.range(-1.0, 1.0), 7.0)],
+                    thickness: 0.1,
+                });
+            }
+            let w = World::new(Aabb::from_corners(v2(0.0, 0.0), v2(10.0, 6.0)), &obs);
+            let g = ClearanceGrid::build(&w, 0.1, 0.5);
+            let labels = components(&g);
+            for _ in 0..40 {
+                let a = v2(rng.range(0.0, 10.0), rng.range(0.0, 6.0));
+                let b = v2(rng.range(0.0, 10.0), rng.range(0.0, 6.0));
+                let joined = same_component(&g, &labels, a, b);
+                assert_eq!(joined, widest(&g, a, b, &spec(0.1)).is_some(), "{a} {b}");
+                if joined {
+                    same += 1;
+                } else {
+                    apart += 1;
+                }
+            }
+        }
+        assert!(same > 20 && apart > 20, "{same} joined, {apart} apart");
     }
 
     #[test]

@@ -1229,11 +1229,36 @@ pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
     let groups = sc.groups();
     let world = build_world(sc);
     let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
+    // Components of each clearance raster, computed once it is needed.
+    let mut labels: Vec<(Arc<ClearanceGrid>, Vec<u32>)> = Vec::new();
     let mut out = Vec::new();
     for g in &groups {
         let grid = g.clearance_grid(&world, &mut grids);
         let start = vec(g.start.position);
         let goal = vec(g.goal.position);
+        if g.guidance.mode != GuidanceMode::Route {
+            // Every leg (start, waypoints, goal) connected at a width above
+            // zero: widest() would find a bottleneck, so no problem, without
+            // planning a route per group (a 100,000-agent swarm has 2,000).
+            let k = match labels.iter().position(|(gr, _)| Arc::ptr_eq(gr, &grid)) {
+                Some(k) => k,
+                None => {
+                    labels.push((grid.clone(), crate::guidance::search::components(&grid)));
+                    labels.len() - 1
+                }
+            };
+            let stops: Vec<Vec2> = std::iter::once(start)
+                .chain(g.method.mdrrf.waypoints.iter().map(|&w| vec(w)))
+                .chain(std::iter::once(goal))
+                .collect();
+            let lab = &labels[k].1;
+            if stops
+                .windows(2)
+                .all(|w| crate::guidance::search::same_component(&grid, lab, w[0], w[1]))
+            {
+                continue;
+            }
+        }
         let found = g.route_guide(grid, start, goal);
         // Without route guidance a narrow way is the reactive method's to
         // find (or not), but a start or goal walled in is never reachable.
