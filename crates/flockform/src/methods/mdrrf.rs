@@ -53,8 +53,12 @@ crate::declare_params! {
         /// repulsion only corrects it; at k_f it pulled the frame off the
         /// route's line and into turns that the turning cap pays for in speed.
         /// Other groups' robots, which the route does not know, keep k_f.
-        /// Without a route (the paper's mode) walls steer with k_f.
-        k_f_route: Real = 0.25, unit "1", ge 0, le 10;
+        /// Without a route (the paper's mode) walls steer with k_f. Unset, it
+        /// is 0.25 for `mdrrf-ls` and k_f for `mdrrf-cc`, whose slower agents
+        /// (v_a 0.075 m/s) lose the faster frame at the U-gap's cup with 0.25
+        /// (RESULTS §18).
+        k_f_route: Option<Real> = None => "0.25 for mdrrf-ls; k_f (1.0) for mdrrf-cc",
+            unit "1", ge 0, le 10;
         /// Slowest fraction of v_f when the front sensor is blocked.
         front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
         /// Speed fraction of v_f while the formation is pinched.
@@ -111,6 +115,10 @@ crate::declare_params! {
         dropout_hold: Real = 0.15, unit "s", ge 0, le 5;
     }
 }
+
+/// Default wall gain of `mdrrf-ls` along a route
+/// ([`MdrrfParams::k_f_route`] unset; docs/RESULTS.md §18).
+pub const K_F_ROUTE_LS: Real = 0.25;
 
 /// The fitted boundary in world coordinates.
 #[derive(Clone, Debug)]
@@ -459,7 +467,14 @@ impl Mdrrf {
         let g = normalize_or(target - self.frame.p, psi_hat);
         // F_obs = −Σ_{i∈O} k_i δ_i û_i: k_i = k_f, or k_f_route for a wall
         // while following a route (which already keeps clear of the walls).
-        let k_wall = if aim.is_some() { p.k_f_route } else { p.k_f };
+        let k_wall = match (aim, p.k_f_route) {
+            (None, _) => p.k_f,
+            (Some(_), Some(k)) => k,
+            (Some(_), None) => match self.mode {
+                BoundaryMode::LsFit => K_F_ROUTE_LS,
+                BoundaryMode::Spline => p.k_f,
+            },
+        };
         let mut f_obs = Vec2::ZERO;
         let mut delta = [0.0; 8];
         let dirs = self.sensor_dirs();
@@ -737,12 +752,22 @@ mod tests {
     }
 
     fn formation(n: usize, start: Pose, goal: Pose, p: MdrrfParams) -> Mdrrf {
+        formation_in(BoundaryMode::LsFit, n, start, goal, p)
+    }
+
+    fn formation_in(
+        mode: BoundaryMode,
+        n: usize,
+        start: Pose,
+        goal: Pose,
+        p: MdrrfParams,
+    ) -> Mdrrf {
         let goals = crate::methods::frf::nominal_layout(n, 1.1, 1.0)
             .iter()
             .map(|&q| goal.to_world(q))
             .collect();
         Mdrrf::new(
-            BoundaryMode::LsFit,
+            mode,
             n,
             1.1,
             1.0,
@@ -950,16 +975,26 @@ mod tests {
             reach: robot.body_reach(),
         };
         // The heading after one step, the reading of sensor 2 and its source.
+        let turn_in =
+            |mode: BoundaryMode, p: MdrrfParams, world: &World, other: bool, route: bool| {
+                let mut m = formation_in(mode, 1, start, goal, p);
+                let mut g = vec![Guidance::default(); 1];
+                let others = other.then_some((&poses[..], &index, bodies, 0..1));
+                let mut c = ctx(world, &robot, others, [0; 3]);
+                c.aim = route.then_some(goal.p);
+                m.update(&c, &mut g);
+                assert!(m.readings[2].is_some_and(|d| (d - 1.4).abs() < 1e-9));
+                assert_eq!(m.robot_hit[2], other);
+                m.frame.theta
+            };
         let turn = |world: &World, other: bool, route: bool| {
-            let mut m = formation(1, start, goal, MdrrfParams::default());
-            let mut g = vec![Guidance::default(); 1];
-            let others = other.then_some((&poses[..], &index, bodies, 0..1));
-            let mut c = ctx(world, &robot, others, [0; 3]);
-            c.aim = route.then_some(goal.p);
-            m.update(&c, &mut g);
-            assert!(m.readings[2].is_some_and(|d| (d - 1.4).abs() < 1e-9));
-            assert_eq!(m.robot_hit[2], other);
-            m.frame.theta
+            turn_in(
+                BoundaryMode::LsFit,
+                MdrrfParams::default(),
+                world,
+                other,
+                route,
+            )
         };
         let (wall_none, wall_route) = (turn(&wall, false, false), turn(&wall, false, true));
         // δ = (1.5 − 1.4)/1.5: k_f turns at the 0.05 rad/s limit, k_f_route
@@ -978,6 +1013,14 @@ mod tests {
         let (robot_none, robot_route) = (turn(&open, true, false), turn(&open, true, true));
         assert_eq!(robot_none, wall_none);
         assert_eq!(robot_route, robot_none);
+        // mdrrf-cc keeps k_f for walls along a route unless k_f_route is set.
+        let cc = |p: MdrrfParams| turn_in(BoundaryMode::Spline, p, &wall, false, true);
+        assert_eq!(cc(MdrrfParams::default()), wall_none);
+        let set = MdrrfParams {
+            k_f_route: Some(0.25),
+            ..MdrrfParams::default()
+        };
+        assert!((cc(set) - expect).abs() < 1e-9);
     }
 
     /// With range noise the formation sensors read noisily, as a pure
