@@ -751,6 +751,23 @@ mod tests {
         World::new(Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)), &[])
     }
 
+    /// An agent index over `poses` (agent 0 the formation's, agent 1
+    /// another group's) and both agents' robots.
+    fn two_groups(poses: &[Pose], robot: &RobotParams) -> (AgentIndex, [RobotParams; 2]) {
+        let mut index = AgentIndex::new(0.3);
+        index.rebuild(poses);
+        (index, [robot.clone(), robot.clone()])
+    }
+
+    /// The bodies of [`two_groups`]' agents, each in its own group.
+    fn two_bodies(robots: &[RobotParams; 2]) -> Bodies<'_> {
+        Bodies {
+            robots,
+            group_of: &[0, 1],
+            reach: robots[0].body_reach(),
+        }
+    }
+
     fn formation(n: usize, start: Pose, goal: Pose, p: MdrrfParams) -> Mdrrf {
         formation_in(BoundaryMode::LsFit, n, start, goal, p)
     }
@@ -916,14 +933,8 @@ mod tests {
         // Agent 0 is the formation's own, dead ahead at 0.8 m; agent 1
         // another group's, 1.0 m to the left (sensor 2 looks along +y).
         let poses = [Pose::new(v2(0.8, 0.0), 0.0), Pose::new(v2(0.0, 1.0), 0.0)];
-        let mut index = AgentIndex::new(0.3);
-        index.rebuild(&poses);
-        let robots = [robot.clone(), robot.clone()];
-        let bodies = Bodies {
-            robots: &robots,
-            group_of: &[0, 1],
-            reach: robot.body_reach(),
-        };
+        let (index, robots) = two_groups(&poses, &robot);
+        let bodies = two_bodies(&robots);
         let run = |p: MdrrfParams| {
             let mut m = formation(1, start, goal, p);
             let mut g = vec![Guidance::default(); 1];
@@ -966,14 +977,8 @@ mod tests {
             Pose::new(v2(0.0, 0.0), 0.0),
             Pose::new(v2(0.0, 1.4 + robot.body_b), 0.0),
         ];
-        let mut index = AgentIndex::new(0.3);
-        index.rebuild(&poses);
-        let robots = [robot.clone(), robot.clone()];
-        let bodies = Bodies {
-            robots: &robots,
-            group_of: &[0, 1],
-            reach: robot.body_reach(),
-        };
+        let (index, robots) = two_groups(&poses, &robot);
+        let bodies = two_bodies(&robots);
         // The heading after one step, the reading of sensor 2 and its source.
         let turn_in =
             |mode: BoundaryMode, p: MdrrfParams, world: &World, other: bool, route: bool| {

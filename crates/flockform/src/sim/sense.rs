@@ -11,10 +11,11 @@ use crate::robot::{RayFan, RobotParams};
 use crate::world::{Candidates, World};
 
 /// The agent index: agents sorted by the cell of a uniform grid (cells the
-/// size of the sensing reach plus a body), rebuilt once per step. Only the
-/// occupied cells are stored (sorted, with a hash table from cell to its
-/// agents), so memory and rebuild time are O(agents) whatever the area the
-/// agents are spread over. Ids ascend within a cell and a query visits
+/// size of the sensing reach plus a body), rebuilt once per step. Agents
+/// packed closely (at most [`DENSE_CELLS_PER_AGENT`] cells per agent) get a
+/// dense table of every cell's start; otherwise only the occupied cells are
+/// stored (a hash table from cell to its agents), so memory and rebuild
+/// time are O(agents) whatever the area the agents are spread over. Ids ascend within a cell and a query visits
 /// cells row by row: the order is deterministic.
 #[derive(Clone, Debug)]
 pub struct AgentIndex {
@@ -32,10 +33,6 @@ pub struct AgentIndex {
     items: Vec<u32>,
     tmp: Vec<u64>,
     hist: Vec<u32>,
-    /// Occupied cells' keys, ascending, and where their agents start in
-    /// `items` (one more entry than cells).
-    cell_keys: Vec<u64>,
-    cell_start: Vec<u32>,
     /// Open-addressed table keyed by cell key hash: each slot holds the
     /// cell's key and its span in `items` (one cache line holds several
     /// slots, so a lookup costs one miss, not three).
@@ -89,8 +86,6 @@ impl AgentIndex {
             items: Vec::new(),
             tmp: Vec::new(),
             hist: Vec::new(),
-            cell_keys: Vec::new(),
-            cell_start: vec![0],
             table: Vec::new(),
             dense: Vec::new(),
             dense_limit: DENSE_CELLS_PER_AGENT,
@@ -183,46 +178,51 @@ impl AgentIndex {
                 shift += DIGIT;
             }
         }
-        // Agents in order, and the occupied cells.
+        // Agents in order, and the number of occupied cells.
         let id_mask = (1u64 << id_bits) - 1;
         self.items.clear();
-        self.cell_keys.clear();
-        self.cell_start.clear();
-        for (pos, &packed) in self.keys.iter().enumerate() {
+        let mut occupied = 0;
+        let mut last = EMPTY_KEY;
+        for &packed in &self.keys {
             self.items.push((packed & id_mask) as u32);
             let k = packed >> id_bits;
-            if self.cell_keys.last() != Some(&k) {
-                self.cell_keys.push(k);
-                self.cell_start.push(pos as u32);
-            }
+            occupied += usize::from(k != last);
+            last = k;
         }
-        self.cell_start.push(n as u32);
         self.table.clear();
         self.dense.clear();
         let cells = self.nx * self.ny;
         if cells <= self.dense_limit * (n as u64).max(64) {
             // Every cell: an agent count per cell, then a running sum.
             self.dense.resize(cells as usize + 1, 0);
-            for (c, &k) in self.cell_keys.iter().enumerate() {
-                self.dense[k as usize + 1] = self.cell_start[c + 1] - self.cell_start[c];
+            for &packed in &self.keys {
+                self.dense[(packed >> id_bits) as usize + 1] += 1;
             }
             for c in 1..self.dense.len() {
                 self.dense[c] += self.dense[c - 1];
             }
             return;
         }
-        let cap = (2 * self.cell_keys.len()).next_power_of_two().max(8);
+        // One slot per occupied cell: each run of equal keys in `keys`.
+        let cap = (2 * occupied).next_power_of_two().max(8);
         self.table.resize(cap, FREE);
-        for (c, &k) in self.cell_keys.iter().enumerate() {
+        let mut start = 0;
+        while start < n {
+            let k = self.keys[start] >> id_bits;
+            let mut end = start + 1;
+            while end < n && self.keys[end] >> id_bits == k {
+                end += 1;
+            }
             let mut s = self.slot(k);
             while self.table[s].key != EMPTY_KEY {
                 s = (s + 1) & (cap - 1);
             }
             self.table[s] = Slot {
                 key: k,
-                start: self.cell_start[c],
-                end: self.cell_start[c + 1],
+                start: start as u32,
+                end: end as u32,
             };
+            start = end;
         }
     }
     /// Whether the last rebuild used the dense layout.
