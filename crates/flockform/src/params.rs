@@ -22,7 +22,10 @@
 //! end `le HI`, `lt HI` or `inf` (unbounded), and optionally `, or V` for one
 //! value admitted outside the range (e.g. 0 for "off"). Fields without
 //! `unit …` (bools, enums, lists, nested tables) have no range and carry
-//! their documentation in their doc lines.
+//! their documentation in their doc lines. A nested table written `@table
+//! name: OtherParams = …;` is checked with its own ranges and listed
+//! after its parent ([`Params::tables`]): declaring the field is all it
+//! takes for its checks and docs.
 
 use crate::scenario::Problem;
 
@@ -170,9 +173,15 @@ impl ParamInfo {
 pub trait Params {
     /// Every field, in declaration order.
     const PARAMS: &'static [ParamInfo];
-    /// Checks every numeric field against its declared range; each problem
-    /// has path `prefix` + field name (+ `[k]` for an array element).
+    /// Checks every numeric field against its declared range, and every
+    /// nested table marked `@table` with its own checks; each problem has
+    /// path `prefix` + field name (+ `[k]` for an array element; nested
+    /// tables add `field.`).
     fn check(&self, prefix: &str, out: &mut Vec<Problem>);
+    /// This table (under `prefix`) and, depth first, every nested table
+    /// marked `@table`, each under `prefix` + `field.`: the list
+    /// `flockform params` and docs/PARAMETERS.md are written from.
+    fn tables(prefix: &str, out: &mut Vec<(String, &'static [ParamInfo])>);
 }
 
 /// The declared field `name` of `table`.
@@ -491,6 +500,7 @@ macro_rules! declare_params {
         pub struct $name:ident {
             $(
                 $(#[doc = $d:literal])*
+                $(@ $table:ident)?
                 $([$fmeta:meta])*
                 $field:ident : $ty:ty
                     $(= $def:expr $(=> $dtext:literal)?)?
@@ -567,6 +577,28 @@ macro_rules! declare_params {
                             out,
                         );
                     )?
+                    $(
+                        let _ = stringify!($table);
+                        $crate::params::Params::check(
+                            &self.$field,
+                            &format!("{prefix}{}.", stringify!($field)),
+                            out,
+                        );
+                    )?
+                )*
+            }
+
+            #[allow(unused_variables)]
+            fn tables(prefix: &str, out: &mut Vec<(String, &'static [$crate::params::ParamInfo])>) {
+                out.push((prefix.to_string(), Self::PARAMS));
+                $(
+                    $(
+                        let _ = stringify!($table);
+                        <$ty as $crate::params::Params>::tables(
+                            &format!("{prefix}{}.", stringify!($field)),
+                            out,
+                        );
+                    )?
                 )*
             }
         }
@@ -596,6 +628,37 @@ mod tests {
             /// A switch.
             on: bool = true;
         }
+    }
+
+    crate::declare_params! {
+        /// A table holding another.
+        #[serde(deny_unknown_fields, default)]
+        pub struct Outer {
+            /// A length.
+            x: f64 = 1.0, unit "m", gt 0, le 10;
+            /// A nested table, checked and listed through its declaration.
+            @table inner: Demo = Demo::default();
+            /// A nested table not marked: neither checked nor listed.
+            plain: Demo = Demo::default();
+        }
+    }
+
+    #[test]
+    fn nested_tables_marked_table_are_checked_and_listed_under_their_field() {
+        let mut o = Outer {
+            x: 0.0,
+            ..Outer::default()
+        };
+        o.inner.k = 11.0;
+        o.plain.k = 11.0;
+        let mut out = Vec::new();
+        o.check("t.", &mut out);
+        let paths: Vec<&str> = out.iter().map(|p| p.path.as_str()).collect();
+        assert_eq!(paths, ["t.x", "t.inner.k"]);
+        let mut tables = Vec::new();
+        Outer::tables("t.", &mut tables);
+        let names: Vec<(&str, usize)> = tables.iter().map(|(p, t)| (p.as_str(), t.len())).collect();
+        assert_eq!(names, [("t.", 3), ("t.inner.", 7)]);
     }
 
     fn problems(d: &Demo) -> Vec<String> {

@@ -38,11 +38,11 @@ crate::declare_params! {
     #[serde(deny_unknown_fields, default)]
     pub struct MdrrfParams {
         /// Morphing: k_C, e, margin, floor, sensor reach, caps, relaxation.
-        morph: MorphParams = MorphParams::default();
+        @table morph: MorphParams = MorphParams::default();
         /// Spline tension τ and points per knot pair.
-        spline: SplineParams = SplineParams::default();
+        @table spline: SplineParams = SplineParams::default();
         /// Bounding force δL, L_min, K_r (eq. 6).
-        bound: BoundParams = BoundParams::default();
+        @table bound: BoundParams = BoundParams::default();
         /// Ridge parameter ε of eq. (11) (normalised coordinates).
         eps: Real = 0.01, unit "1", gt 0, le 1;
         /// Obstacle steering gain k_f.

@@ -368,7 +368,7 @@ impl OwnGoals {
 }
 
 /// What every method's constructor is given: one group's agents, frame,
-/// speeds and each method's parameter table (a method reads its own).
+/// speeds and its `[method]` table (a method reads its own sub-table).
 pub struct MethodArgs<'a> {
     /// Agents in the group.
     pub agents: usize,
@@ -386,19 +386,17 @@ pub struct MethodArgs<'a> {
     pub goals: &'a [Vec2],
     /// Goal circle radius, m.
     pub goal_radius: Real,
-    /// MDRRF constants.
-    pub mdrrf: &'a MdrrfParams,
-    /// Boids parameters.
-    pub boids: &'a boids::BoidsParams,
-    /// Olfati-Saber parameters.
-    pub olfati_saber: &'a olfati_saber::OlfatiSaberParams,
-    /// ORCA parameters.
-    pub orca: &'a OrcaParams,
+    /// The group's `[method]` table as written (speeds and drive above are
+    /// the resolved ones); each method reads its own table from it
+    /// (`spec.mdrrf`, `spec.orca`, …).
+    pub spec: &'a crate::scenario::MethodSpec,
 }
 
 /// One method of this build: how scenario files and the CLI name it, its
-/// default speeds, and its constructor. Adding a method is one entry in
-/// [`METHODS`] (plus its module and, if it has one, its parameter table).
+/// default speeds, and its constructor. Adding a method is its module, one
+/// entry in [`METHODS`] and, if it has constants of its own, one `@table`
+/// field in [`crate::scenario::MethodSpec`] (checks, `flockform params`,
+/// docs/PARAMETERS.md and the JSON Schema follow from its declaration).
 pub struct MethodInfo {
     /// Name as scenario files and the CLI spell it.
     pub name: &'static str,
@@ -420,7 +418,7 @@ fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
             a.speeds.0,
             a.speeds.1,
             a.drive.clone(),
-            a.mdrrf.clone(),
+            a.spec.mdrrf.clone(),
         )
         .with_goals(a.goals.to_vec()),
     )
@@ -462,7 +460,7 @@ pub const METHODS: &[MethodInfo] = &[
         default_speeds: (0.07, 0.075),
         build: |a| {
             Box::new(Boids::new(
-                a.boids.clone(),
+                a.spec.boids.clone(),
                 a.goals.to_vec(),
                 a.goal_radius,
                 a.speeds.1,
@@ -474,7 +472,7 @@ pub const METHODS: &[MethodInfo] = &[
         default_speeds: (0.07, 0.075),
         build: |a| {
             Box::new(OlfatiSaber::new(
-                a.olfati_saber.clone(),
+                a.spec.olfati_saber.clone(),
                 a.goals.to_vec(),
                 a.goal_radius,
                 a.speeds.1,
@@ -486,7 +484,7 @@ pub const METHODS: &[MethodInfo] = &[
         default_speeds: (0.11, 0.117),
         build: |a| {
             Box::new(Orca::new(
-                a.orca.clone(),
+                a.spec.orca.clone(),
                 a.goals.to_vec(),
                 a.goal_radius,
                 a.speeds.1,

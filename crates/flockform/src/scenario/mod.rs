@@ -964,17 +964,9 @@ fn validate_group(
     }
     c.params("planner.", &g.planner);
     let m = &g.method;
+    // The method table and every method's own table under it.
     c.params("method.", m);
-    c.params("method.drive.", &m.drive);
-    let md = &m.mdrrf;
-    c.params("method.mdrrf.", md);
-    c.params("method.mdrrf.morph.", &md.morph);
-    c.params("method.mdrrf.spline.", &md.spline);
-    c.params("method.mdrrf.bound.", &md.bound);
-    c.params("method.boids.", &m.boids);
     let o = &m.olfati_saber;
-    c.params("method.olfati_saber.", o);
-    c.params("method.orca.", &m.orca);
     c.params("guidance.", &g.guidance);
     // Rules between fields.
     if crate::methods::method(&m.name).is_none() {
@@ -1005,7 +997,7 @@ fn validate_group(
             ),
         );
     }
-    for (k, w) in md.waypoints.iter().enumerate() {
+    for (k, w) in m.mdrrf.waypoints.iter().enumerate() {
         let path = format!("method.mdrrf.waypoints[{k}]");
         if c.point(&path, *w) && world_ok && !bounds.contains(vec(*w)) {
             c.push(
@@ -1894,10 +1886,7 @@ impl ResolvedGroup {
             drive: &drive,
             goals,
             goal_radius: self.goal.radius,
-            mdrrf: &m.mdrrf,
-            boids: &m.boids,
-            olfati_saber: &m.olfati_saber,
-            orca: &m.orca,
+            spec: m,
         };
         // Validation admits only registered names; FRF stands in otherwise.
         let info = crate::methods::method(&m.name).unwrap_or(&crate::methods::METHODS[2]);
@@ -2015,13 +2004,8 @@ fn jittered_starts(
 /// (`[]` for entries of a list), in the order of a scenario file. The
 /// declarations ([`crate::declare_params!`]) are the one source of the
 /// checks, `flockform params`, docs/PARAMETERS.md and the JSON Schema.
-pub fn param_tables() -> Vec<(&'static str, &'static [ParamInfo])> {
-    use crate::formation::{BoundParams, MorphParams, SplineParams};
-    use crate::methods::MdrrfParams;
-    use crate::methods::boids::BoidsParams;
-    use crate::methods::olfati_saber::OlfatiSaberParams;
-    use crate::methods::orca::OrcaParams;
-    vec![
+pub fn param_tables() -> Vec<(String, &'static [ParamInfo])> {
+    let mut out: Vec<(String, &'static [ParamInfo])> = [
         ("", Scenario::PARAMS),
         ("world.obstacles[].", ObstacleFields::PARAMS),
         ("start.", PoseSpec::PARAMS),
@@ -2030,18 +2014,15 @@ pub fn param_tables() -> Vec<(&'static str, &'static [ParamInfo])> {
         ("jitter.", JitterSpec::PARAMS),
         ("robot.", crate::robot::RobotParams::PARAMS),
         ("planner.", crate::planner::PlannerParams::PARAMS),
-        ("method.", MethodSpec::PARAMS),
-        ("method.drive.", DriveParams::PARAMS),
-        ("method.mdrrf.", MdrrfParams::PARAMS),
-        ("method.mdrrf.morph.", MorphParams::PARAMS),
-        ("method.mdrrf.spline.", SplineParams::PARAMS),
-        ("method.mdrrf.bound.", BoundParams::PARAMS),
-        ("method.boids.", BoidsParams::PARAMS),
-        ("method.olfati_saber.", OlfatiSaberParams::PARAMS),
-        ("method.orca.", OrcaParams::PARAMS),
-        ("guidance.", crate::guidance::GuidanceParams::PARAMS),
-        ("groups[].", GroupSpec::PARAMS),
     ]
+    .into_iter()
+    .map(|(p, t)| (p.to_string(), t))
+    .collect();
+    // `[method]` and, from their declarations, every method's tables.
+    MethodSpec::tables("method.", &mut out);
+    out.push(("guidance.".into(), crate::guidance::GuidanceParams::PARAMS));
+    out.push(("groups[].".into(), GroupSpec::PARAMS));
+    out
 }
 
 /// The TOML table a prefix names (`method.mdrrf.` → `[method.mdrrf]`,
@@ -2062,7 +2043,7 @@ fn table_title(prefix: &str) -> String {
 pub fn parameters_text() -> String {
     let mut out = String::new();
     for (prefix, table) in param_tables() {
-        out.push_str(&format!("{}\n", table_title(prefix)));
+        out.push_str(&format!("{}\n", table_title(&prefix)));
         for p in table {
             let mut line = format!("  {:<22} {}", p.name, p.kind());
             if let Some(r) = &p.range {
@@ -2119,7 +2100,7 @@ pub fn parameters_markdown() -> String {
          are checked too; `flockform validate` reports them.\n\n",
     );
     for (prefix, table) in param_tables() {
-        section(&mut out, &table_title(prefix), table);
+        section(&mut out, &table_title(&prefix), table);
     }
     section(
         &mut out,

@@ -379,7 +379,12 @@ crate::declare_params! {
 }
 
 crate::declare_params! {
-    /// The group method and its parameters.
+    /// The group method and its parameters: `name` chooses the method;
+    /// each method's own constants live in its table (`[method.mdrrf]`,
+    /// `[method.orca]`, …), read only when that method runs.
+    // A new method's table is one `@table` field here (its checks,
+    // `flockform params`, docs/PARAMETERS.md and the JSON Schema follow
+    // from the declaration) next to its entry in `crate::methods::METHODS`.
     #[serde(deny_unknown_fields, default)]
     pub struct MethodSpec {
         /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
@@ -391,15 +396,15 @@ crate::declare_params! {
         agent_speed: Option<f64> = None => "per method: 0.117 for mdrrf-ls, 0.075 for mdrrf-cc and frf",
             unit "m/s", gt 0, le 10;
         /// The formation's own motion near the goal and its turn limits.
-        drive: DriveParams = DriveParams::default();
+        @table drive: DriveParams = DriveParams::default();
         /// MDRRF constants (used by `mdrrf-cc` and `mdrrf-ls`).
-        mdrrf: MdrrfParams = MdrrfParams::default();
+        @table mdrrf: MdrrfParams = MdrrfParams::default();
         /// Reynolds boids parameters (`[method.boids]`; used when `name = "boids"`).
-        boids: BoidsParams = BoidsParams::default();
+        @table boids: BoidsParams = BoidsParams::default();
         /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
-        olfati_saber: OlfatiSaberParams = OlfatiSaberParams::default();
+        @table olfati_saber: OlfatiSaberParams = OlfatiSaberParams::default();
         /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
-        orca: OrcaParams = OrcaParams::default();
+        @table orca: OrcaParams = OrcaParams::default();
     }
 }
 
