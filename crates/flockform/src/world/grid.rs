@@ -38,6 +38,10 @@ impl Grid {
         self.len() == 0
     }
     /// Columns and rows.
+    pub(crate) fn origin(&self) -> (Real, Real) {
+        (self.origin_x, self.origin_y)
+    }
+    /// Columns and rows.
     pub(crate) fn dims(&self) -> (usize, usize) {
         (self.nx, self.ny)
     }

@@ -69,10 +69,104 @@ pub struct World {
     /// holds an edge or a disc (the boundary's sides are binned, so there
     /// is always one): the distance search starts at that ring.
     empty_rings: Vec<u32>,
+    /// Coarser bins of the same edges and discs (level l + 1 has cells of
+    /// 2^(l+1) × 2^(l+1) base cells), for distance searches far from
+    /// everything: a search starts on the level where its first non-empty
+    /// ring is about two to four cells out, so it visits a bounded number of
+    /// cells whatever the distance.
+    levels: Vec<Level>,
     /// How many of the first polygons are an occupancy grid's merged cells
     /// (drawn without outlines, so a map looks like its grid).
     grid_polygons: usize,
 }
+
+/// One coarse level of the grid's edge and disc bins (no `Poly` entries:
+/// the distance search does not need them).
+#[derive(Clone, Debug)]
+struct Level {
+    nx: usize,
+    ny: usize,
+    /// Cell → primitives (each once per cell), as a CSR list.
+    start: Vec<u32>,
+    items: Vec<Prim>,
+    /// Per cell, the Chebyshev distance in cells to the nearest cell that
+    /// holds a primitive.
+    rings: Vec<u32>,
+}
+
+impl Level {
+    /// The level above a grid of `nx` × `ny` cells binned as `start` /
+    /// `items`: cells of 2 × 2 of its cells holding the union of their
+    /// edges and discs.
+    fn above(nx: usize, ny: usize, start: &[u32], items: &[Prim]) -> Self {
+        let (cnx, cny) = (nx.div_ceil(2), ny.div_ceil(2));
+        let key = |p: Prim| match p {
+            Prim::Edge(i) => (0u8, i),
+            Prim::Disc(i) => (1, i),
+            Prim::Poly(i) => (2, i),
+        };
+        let mut pairs: Vec<(u32, (u8, u32))> = Vec::new();
+        for y in 0..ny {
+            for x in 0..nx {
+                let c = y * nx + x;
+                let up = ((y / 2) * cnx + x / 2) as u32;
+                pairs.extend(
+                    items[start[c] as usize..start[c + 1] as usize]
+                        .iter()
+                        .filter(|p| !matches!(p, Prim::Poly(_)))
+                        .map(|&p| (up, key(p))),
+                );
+            }
+        }
+        pairs.sort_unstable();
+        pairs.dedup();
+        let mut cstart = vec![0u32; cnx * cny + 1];
+        for &(c, _) in &pairs {
+            cstart[c as usize + 1] += 1;
+        }
+        for i in 1..cstart.len() {
+            cstart[i] += cstart[i - 1];
+        }
+        let citems: Vec<Prim> = pairs
+            .iter()
+            .map(|&(_, (kind, i))| {
+                if kind == 0 {
+                    Prim::Edge(i)
+                } else {
+                    Prim::Disc(i)
+                }
+            })
+            .collect();
+        let rings = chebyshev_rings(cnx, cny, |c| cstart[c] < cstart[c + 1]);
+        Self {
+            nx: cnx,
+            ny: cny,
+            start: cstart,
+            items: citems,
+            rings,
+        }
+    }
+}
+
+/// The coarse levels over a base grid of `nx` × `ny` cells, up to the first
+/// with at most 4 cells a side.
+fn coarse_levels(nx: usize, ny: usize, start: &[u32], items: &[Prim]) -> Vec<Level> {
+    let mut levels: Vec<Level> = Vec::new();
+    let (mut w, mut h) = (nx, ny);
+    while w.max(h) > 4 {
+        let next = match levels.last() {
+            None => Level::above(w, h, start, items),
+            Some(l) => Level::above(l.nx, l.ny, &l.start, &l.items),
+        };
+        (w, h) = (next.nx, next.ny);
+        levels.push(next);
+    }
+    levels
+}
+
+/// A coarse cell holding at most this many primitives compares them all
+/// in a distance search; a fuller one is searched through its children.
+const DIRECT: usize = 8;
 
 /// Grid cell size, m: a little above the agents' sensing reach so a ray
 /// query touches few cells.
@@ -159,7 +253,13 @@ impl World {
             cell_items[fill[c] as usize] = prim;
             fill[c] += 1;
         }
-        let empty_rings = chebyshev_rings(&grid, &counts, &cell_items);
+        let (nx, ny) = grid.dims();
+        let empty_rings = chebyshev_rings(nx, ny, |c| {
+            cell_items[counts[c] as usize..counts[c + 1] as usize]
+                .iter()
+                .any(|p| !matches!(p, Prim::Poly(_)))
+        });
+        let levels = coarse_levels(nx, ny, &counts, &cell_items);
         Self {
             bounds,
             polygons,
@@ -171,6 +271,7 @@ impl World {
             cell_items,
             solid,
             empty_rings,
+            levels,
             grid_polygons: 0,
         }
     }
@@ -349,8 +450,9 @@ impl World {
     /// m; 0 when `p` is inside (or on) an obstacle or outside the boundary.
     /// Searches the grid ring by ring around `p`'s cell, starting at the
     /// first ring that holds a primitive and stopping once no farther ring
-    /// can hold a nearer one (exact; its cost follows the distance to the
-    /// nearest primitive in cells, not the world's size).
+    /// can hold a nearer one (exact). Far from everything it searches a
+    /// coarser copy of the grid, so the cells it visits are bounded
+    /// whatever the distance to the nearest primitive and the world's size.
     pub fn distance(&self, p: Vec2) -> Real {
         self.distance_capped(p, Real::INFINITY)
     }
@@ -376,34 +478,202 @@ impl World {
     /// distance is at least `cap` (m), and then returns `cap`: the exact
     /// distance when it is below `cap`, `cap` otherwise.
     pub fn distance_capped(&self, p: Vec2, cap: Real) -> Real {
+        self.distance_search(p, cap).0
+    }
+
+    /// [`World::distance_capped`] and the number of grid cells the search
+    /// visited (for tests: bounded whatever the distance and the world's
+    /// size). The search runs on the base grid when the first ring holding
+    /// a primitive is within 3 cells, otherwise on the coarse level where
+    /// it is about two to four cells out, entering coarse cells only where
+    /// they can hold something nearer than the best so far (and a crowded
+    /// one through its children, down to the base cells): the nearest
+    /// primitive is always compared, so the result is the same to the bit.
+    pub fn distance_search(&self, p: Vec2, cap: Real) -> (Real, usize) {
         if self.inside_obstacle(p) {
-            return 0.0;
+            return (0.0, 0);
         }
-        let (nx, ny) = self.grid.dims();
+        let (nx, _) = self.grid.dims();
         let (cx, cy) = (self.grid.ix(p.x), self.grid.iy(p.y));
-        let cell = self.grid.cell();
-        let nearest_in = |c: usize| {
-            self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize]
-                .iter()
-                .map(|prim| match *prim {
-                    Prim::Edge(i) => distance_segment(p, &self.edges[i as usize]),
-                    Prim::Disc(i) => distance_circle(p, &self.circles[i as usize]),
-                    Prim::Poly(_) => Real::INFINITY,
-                })
-                .fold(Real::INFINITY, Real::min)
+        let k0 = self.empty_rings[cy * nx + cx];
+        // k0 in [2^(l+1), 2^(l+2)) searches level l ≥ 1: its cells are 2^l
+        // base cells, so its first ring is about k0 / 2^l ∈ [2, 4) out.
+        let level = if k0 < 4 {
+            0
+        } else {
+            ((u32::BITS - 1 - k0.leading_zeros()) as usize - 1).min(self.levels.len())
         };
+        self.ring_search(p, cap, (cx >> level, cy >> level), level)
+    }
+
+    /// The ring search of [`World::distance_search`] around cell
+    /// `(cx, cy)` of the base grid (`level` 0) or of a coarse level. On a
+    /// coarse level a cell is entered only when its box is nearer than the
+    /// best so far; then its primitives are compared when they are few
+    /// ([`DIRECT`]), or it is searched depth first through its children
+    /// (nearest first, down to the base cells): a coarse cell crowded with
+    /// far walls costs a few cells per level, not all its primitives.
+    fn ring_search(
+        &self,
+        p: Vec2,
+        cap: Real,
+        (cx, cy): (usize, usize),
+        level: usize,
+    ) -> (Real, usize) {
         let mut best = Real::INFINITY;
-        let k0 = self.empty_rings[cy * nx + cx] as usize;
+        let mut visited = 0;
+        if level == 0 {
+            let (nx, ny) = self.grid.dims();
+            let cell = self.grid.cell();
+            let k0 = self.empty_rings[cy * nx + cx] as usize;
+            for k in k0..=nx.max(ny) {
+                // Every point of a cell on ring k ≥ 1 is at least k − 1
+                // whole cells from `p` along x or y.
+                let near = k.saturating_sub(1) as Real * cell;
+                if near >= best.min(cap) {
+                    break;
+                }
+                ring_cells(cx, cy, k, nx, ny, |c| {
+                    visited += 1;
+                    best = best.min(self.nearest_in_cell(p, c));
+                });
+            }
+            return (best.min(cap), visited);
+        }
+        let lv = &self.levels[level - 1];
+        let (nx, ny) = (lv.nx, lv.ny);
+        // A power of two times the cell: exact.
+        let cell = self.grid.cell() * (1u64 << level) as Real;
+        let k0 = lv.rings[cy * nx + cx] as usize;
         for k in k0..=nx.max(ny) {
-            // Every point of a cell on ring k ≥ 1 is at least k − 1 whole
-            // cells from `p` along x or y.
             let near = k.saturating_sub(1) as Real * cell;
             if near >= best.min(cap) {
                 break;
             }
-            ring_cells(cx, cy, k, nx, ny, |c| best = best.min(nearest_in(c)));
+            ring_cells(cx, cy, k, nx, ny, |c| {
+                visited += 1;
+                if lv.start[c] < lv.start[c + 1]
+                    && self.box_lower_bound(p, level, c % nx, c / nx) < best.min(cap)
+                {
+                    self.search_cell(p, cap, level, c, &mut best, &mut visited);
+                }
+            });
         }
-        best.min(cap)
+        (best.min(cap), visited)
+    }
+
+    /// The nearest edge or disc of base cell `c` to `p`, m (∞ for none).
+    #[inline]
+    fn nearest_in_cell(&self, p: Vec2, c: usize) -> Real {
+        self.nearest_of(
+            p,
+            &self.cell_items[self.cell_start[c] as usize..self.cell_start[c + 1] as usize],
+        )
+    }
+
+    /// The nearest of `items` to `p`, m (∞ for none; polygons' interiors
+    /// are not surfaces).
+    #[inline]
+    fn nearest_of(&self, p: Vec2, items: &[Prim]) -> Real {
+        items
+            .iter()
+            .map(|prim| match *prim {
+                Prim::Edge(i) => distance_segment(p, &self.edges[i as usize]),
+                Prim::Disc(i) => distance_circle(p, &self.circles[i as usize]),
+                Prim::Poly(_) => Real::INFINITY,
+            })
+            .fold(Real::INFINITY, Real::min)
+    }
+
+    /// Whether cell `c` of `level` (0: the base grid) holds nothing.
+    fn cell_empty(&self, level: usize, c: usize) -> bool {
+        let start = match level {
+            0 => &self.cell_start[..],
+            l => &self.levels[l - 1].start[..],
+        };
+        start[c] == start[c + 1]
+    }
+
+    /// A lower bound on the distance from `p` to anything binned into cell
+    /// `(x, y)` of `level`, m: the distance to the cell's box, less the
+    /// binning margin (primitives are binned into cells they pass within
+    /// it of) and a rounding allowance.
+    fn box_lower_bound(&self, p: Vec2, level: usize, x: usize, y: usize) -> Real {
+        let s = self.grid.cell() * (1u64 << level) as Real;
+        let (ox, oy) = self.grid.origin();
+        let (x0, y0) = (ox + x as Real * s, oy + y as Real * s);
+        let dx = (x0 - p.x).max(p.x - (x0 + s)).max(0.0);
+        let dy = (y0 - p.y).max(p.y - (y0 + s)).max(0.0);
+        (dx * dx + dy * dy).sqrt() - 2.0 * BIN_MARGIN
+    }
+
+    /// Searches cell `c` of coarse `level` (≥ 1): a cell holding at most
+    /// [`DIRECT`] primitives compares them; a fuller one is searched
+    /// through its children ([`World::descend`]).
+    fn search_cell(
+        &self,
+        p: Vec2,
+        cap: Real,
+        level: usize,
+        c: usize,
+        best: &mut Real,
+        visited: &mut usize,
+    ) {
+        let lv = &self.levels[level - 1];
+        let items = &lv.items[lv.start[c] as usize..lv.start[c + 1] as usize];
+        if items.len() <= DIRECT {
+            *best = best.min(self.nearest_of(p, items));
+        } else {
+            self.descend(p, cap, level, c, best, visited);
+        }
+    }
+
+    /// Searches cell `c` of coarse `level` (≥ 1) through its non-empty
+    /// children nearer than the best so far, nearest first, down to the
+    /// base cells (depth at most the number of levels).
+    fn descend(
+        &self,
+        p: Vec2,
+        cap: Real,
+        level: usize,
+        c: usize,
+        best: &mut Real,
+        visited: &mut usize,
+    ) {
+        let lv = &self.levels[level - 1];
+        let (x, y) = (c % lv.nx, c / lv.nx);
+        let below = level - 1;
+        let (bnx, bny) = match below {
+            0 => self.grid.dims(),
+            l => (self.levels[l - 1].nx, self.levels[l - 1].ny),
+        };
+        let mut kids = [(Real::INFINITY, 0usize); 4];
+        let mut n = 0;
+        for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+            let (kx, ky) = (2 * x + dx, 2 * y + dy);
+            if kx >= bnx || ky >= bny {
+                continue;
+            }
+            let kc = ky * bnx + kx;
+            if self.cell_empty(below, kc) {
+                continue;
+            }
+            kids[n] = (self.box_lower_bound(p, below, kx, ky), kc);
+            n += 1;
+        }
+        let kids = &mut kids[..n];
+        kids.sort_unstable_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        for &(lb, kc) in kids.iter() {
+            if lb >= best.min(cap) {
+                break;
+            }
+            *visited += 1;
+            if below == 0 {
+                *best = best.min(self.nearest_in_cell(p, kc));
+            } else {
+                self.search_cell(p, cap, below, kc, best, visited);
+            }
+        }
     }
 
     /// Whether a solid ellipse (a robot body) overlaps any obstacle or leaves
@@ -530,18 +800,12 @@ fn ring_cells(cx: usize, cy: usize, k: usize, nx: usize, ny: usize, mut f: impl 
     }
 }
 
-/// Per cell, the Chebyshev distance in cells to the nearest cell holding an
-/// edge or a disc (two chamfer passes with unit weights, exact for the
+/// Per cell of an `nx` × `ny` grid, the Chebyshev distance in cells to the
+/// nearest cell that `held` says holds an edge or a disc (two chamfer passes with unit weights, exact for the
 /// Chebyshev metric); `u32::MAX` where no cell holds one.
-fn chebyshev_rings(grid: &Grid, start: &[u32], items: &[Prim]) -> Vec<u32> {
-    let (nx, ny) = grid.dims();
+fn chebyshev_rings(nx: usize, ny: usize, held: impl Fn(usize) -> bool) -> Vec<u32> {
     let mut d: Vec<u32> = (0..nx * ny)
-        .map(|c| {
-            let held = items[start[c] as usize..start[c + 1] as usize]
-                .iter()
-                .any(|p| !matches!(p, Prim::Poly(_)));
-            if held { 0 } else { u32::MAX }
-        })
+        .map(|c| if held(c) { 0 } else { u32::MAX })
         .collect();
     let relax = |d: &mut Vec<u32>, c: usize, n: usize| {
         let v = d[n].saturating_add(1);

@@ -744,3 +744,83 @@ fn big_concave_polygons_bin_by_perimeter_and_contain_exactly() {
         assert_eq!(w.inside_obstacle(p), brute_inside(&w, p), "{p:?}");
     }
 }
+
+/// The distance search visits a bounded number of cells whatever the
+/// world's size: an empty square box from 10 m to 2.56 km a side, searched
+/// from its centre and from points between the centre and a wall (the
+/// boundary is the only thing to find: up to 1.28 km away). Exact against
+/// brute force over every edge.
+#[test]
+fn distance_search_visits_a_bounded_number_of_cells_at_any_world_size() {
+    let mut most = 0;
+    for half in [5.0, 20.0, 80.0, 320.0, 1280.0] {
+        let w = World::new(bounds(half), &[]);
+        for f in [0.0, 0.1, 0.37, 0.5, 0.71, 0.9, 0.99] {
+            for p in [
+                v2(f * half, 0.0),
+                v2(f * half, 0.6 * f * half),
+                v2(-0.3 * half, f * half),
+            ] {
+                let want = w
+                    .edges
+                    .iter()
+                    .map(|e| distance_segment(p, e))
+                    .fold(Real::INFINITY, Real::min);
+                let (d, visited) = w.distance_search(p, Real::INFINITY);
+                assert_eq!(d, want, "half {half}, p {p}");
+                most = most.max(visited);
+            }
+        }
+    }
+    // A search on the base grid alone visits about 8 k² cells k rings out
+    // (thousands here: the largest box's centre is 640 rings out).
+    assert!(most <= 64, "visited up to {most} cells");
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    /// Far from everything the search runs on a coarse level: in a 120 m
+    /// box with obstacles scattered or crowded into a cluster 5 m across
+    /// (coarse cells too full to compare directly, searched through their
+    /// children) it still finds exactly the nearest primitive, capped or
+    /// not.
+    #[test]
+    fn prop_coarse_distance_search_matches_brute_force(
+        obstacles in proptest::collection::vec(
+            (0usize..4, -55.0..55.0, -55.0..55.0, 0.05..3.0, 0.05..2.0, -PI..PI), 0..30),
+        points in proptest::collection::vec((-59.9..59.9, -59.9..59.9, 0.0..80.0), 24),
+    ) {
+        let obs: Vec<Obstacle> = obstacles
+            .iter()
+            .map(|&(kind, x, y, s, t, a)| {
+                // Kinds 2 and 3: the cluster near (30, -20), smaller.
+                let (c, s, t) = if kind >= 2 {
+                    (v2(30.0 + x / 22.0, -20.0 + y / 22.0), s / 4.0, t / 4.0)
+                } else {
+                    (v2(x, y), s, t)
+                };
+                if kind % 2 == 0 {
+                    Obstacle::Circle { center: c, radius: t }
+                } else {
+                    Obstacle::Rectangle { center: c, size: v2(s, t), angle: a }
+                }
+            })
+            .collect();
+        let w = World::new(bounds(60.0), &obs);
+        for (x, y, cap) in points {
+            let p = v2(x, y);
+            let want = if w.inside_obstacle(p) {
+                0.0
+            } else {
+                w.edges
+                    .iter()
+                    .map(|e| distance_segment(p, e))
+                    .chain(w.circles.iter().map(|c| distance_circle(p, c)))
+                    .fold(Real::INFINITY, Real::min)
+            };
+            prop_assert_eq!(w.distance(p), want, "p = {:?}", p);
+            prop_assert_eq!(w.distance_capped(p, cap), want.min(cap), "p = {:?}", p);
+        }
+    }
+}
