@@ -10,6 +10,9 @@ use flockform::scenario::Scenario;
 pub struct Args {
     /// A scenario to benchmark instead of the fixed workloads.
     pub scenario: Option<Scenario>,
+    /// What the scenario's check built (world and routes), reused by every
+    /// thread count's build.
+    pub plan: Option<flockform::scenario::Plan>,
     /// Fixed workloads to run (`None`: all).
     pub workloads: Option<Vec<String>>,
     /// Timed steps (`None`: each workload's own; 400 for a scenario).
@@ -48,7 +51,11 @@ pub fn run(a: Args) -> anyhow::Result<()> {
         }
         for &t in &a.threads {
             let m = pool(t)?.install(|| -> anyhow::Result<_> {
-                let mut sim = sc.build().map_err(|e| BadInput(e.to_string()))?;
+                let built = match &a.plan {
+                    Some(plan) => sc.build_planned(plan),
+                    None => sc.build(),
+                };
+                let mut sim = built.map_err(|e| BadInput(e.to_string()))?;
                 Ok(bench::measure(&sc.name, &mut sim, 0, steps, t))
             })?;
             rows.push(m);

@@ -432,18 +432,20 @@ fn load_checked(
     params: &[(String, String)],
     o: Overrides,
     perturb: Option<f64>,
-) -> anyhow::Result<scenario::Scenario> {
+) -> anyhow::Result<(scenario::Scenario, scenario::Plan)> {
     let (sc, label) = scenario::load_perturbed(arg, params, o.seed, perturb).map_err(bad)?;
     with_checked(sc, &label, o)
 }
 
 /// Applies command-line overrides and validates the result (the route
-/// check included): every problem is bad input.
+/// check included): every problem is bad input. Returns the scene that
+/// runs and what the check built for it (world and routes, for
+/// `Scenario::build_planned`).
 fn with_checked(
     sc: scenario::Scenario,
     label: &str,
     o: Overrides,
-) -> anyhow::Result<scenario::Scenario> {
+) -> anyhow::Result<(scenario::Scenario, scenario::Plan)> {
     o.check(&sc)
         .map_err(|m| BadInput(format!("{label}: {m}")))?;
     let mut sc = sc.with(&o);
@@ -453,15 +455,13 @@ fn with_checked(
             problems: vec![p],
         }));
     }
-    let problems = scenario::check(&sc);
-    if problems.is_empty() {
+    match scenario::check_plan(&sc) {
         // The files written hold the scene that ran, perturbation applied.
-        Ok(sc.perturbed())
-    } else {
-        Err(bad(ScenarioError::Invalid {
+        Ok(plan) => Ok((sc.perturbed(), plan)),
+        Err(problems) => Err(bad(ScenarioError::Invalid {
             file: format!("{label} (with command-line overrides)"),
             problems,
-        }))
+        })),
     }
 }
 
@@ -501,7 +501,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 start,
                 goal,
             };
-            let sc = match map {
+            let (sc, plan) = match map {
                 Some(map) => {
                     let (Some(s), Some(g)) = (start, goal) else {
                         return Err(BadInput(format!(
@@ -540,7 +540,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             // `out` only when the run and its pictures succeeded.
             let stage = output::begin_run(&out)?;
             let made = (|| -> anyhow::Result<()> {
-                let rec = output::run_and_write(&sc, &stage, every, &outputs)?;
+                let rec = output::run_and_write(&sc, Some(&plan), &stage, every, &outputs)?;
                 if outputs.pictures.any() {
                     output::draw(&stage, &draw, outputs.pictures, rec.as_deref(), &out)?;
                 }
@@ -610,8 +610,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             json,
             child,
         } => {
-            let sc = match scenario {
-                Some(arg) => Some(load_checked(
+            let (sc, plan) = match scenario {
+                Some(arg) => load_checked(
                     &arg,
                     &params,
                     Overrides {
@@ -622,8 +622,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                         ..Overrides::default()
                     },
                     None,
-                )?),
-                None => None,
+                )
+                .map(|(sc, plan)| (Some(sc), Some(plan)))?,
+                None => (None, None),
             };
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
             let threads =
@@ -643,6 +644,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             bench::run(bench::Args {
                 scenario: sc,
+                plan,
                 workloads: workload,
                 steps,
                 threads,

@@ -112,13 +112,19 @@ impl Outputs {
 /// [`draw`] removes. Returns the recording's path, if one was written.
 pub fn run_and_write(
     sc: &Scenario,
+    plan: Option<&flockform::scenario::Plan>,
     out: &Path,
     every: u64,
     outputs: &Outputs,
 ) -> anyhow::Result<Option<PathBuf>> {
     let every = every.max(1);
     let wall = std::time::Instant::now();
-    let mut sim = sc.build().map_err(|e| crate::BadInput(e.to_string()))?;
+    // The check's world and routes when it made them for this scene.
+    let built = match plan {
+        Some(plan) => sc.build_planned(plan),
+        None => sc.build(),
+    };
+    let mut sim = built.map_err(|e| crate::BadInput(e.to_string()))?;
     let mut collector = flockform::metrics::MetricsCollector::default();
     let total = (sc.time_limit / sc.dt).ceil() as u64;
     let bar = Progress::new(total, "steps");

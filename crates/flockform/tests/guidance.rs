@@ -90,3 +90,75 @@ fn a_gap_too_narrow_for_the_formation_is_refused_with_its_place_and_width() {
     });
     assert!(scenario::check(&off).is_empty());
 }
+
+/// The route check's plan is what the build uses: the world is the
+/// check's (built once, not twice), every group's route is the one the
+/// check planned, point for point (the same as a build from scratch
+/// plans), and the run is the same as one built from scratch, bit for bit:
+/// one- and two-group scenes, perturbed and not. A plan made for another
+/// scene is not used.
+#[test]
+fn the_routes_built_are_the_routes_checked() {
+    for (name, perturb) in [
+        ("tunnel", 0.0),
+        ("u-gap", 0.1),
+        ("hairpin", 0.0),
+        ("crossing", 0.0),
+        ("zigzag", 0.05),
+    ] {
+        let (mut sc, _) = scenario::load(name).expect("built-in loads");
+        sc.perturb = perturb;
+        let plan = scenario::check_plan(&sc).expect("valid");
+        let ran = sc.perturbed();
+        let mut fresh = ran.build().expect("valid");
+        let mut planned = ran.build_planned(&plan).expect("valid");
+        assert!(
+            std::sync::Arc::ptr_eq(planned.world(), plan.world()),
+            "{name}"
+        );
+        assert!(
+            !std::sync::Arc::ptr_eq(fresh.world(), plan.world()),
+            "{name}"
+        );
+        let mut routes = 0;
+        for (i, (a, b)) in fresh.groups().iter().zip(planned.groups()).enumerate() {
+            assert_eq!(
+                a.guide.is_some(),
+                plan.guide(i).is_some(),
+                "{name} group {i}"
+            );
+            if let (Some(a), Some(b), Some(want)) = (&a.guide, &b.guide, plan.guide(i)) {
+                assert_eq!(
+                    b.route().points(),
+                    want.route().points(),
+                    "{name} group {i}"
+                );
+                assert_eq!(
+                    a.route().points(),
+                    want.route().points(),
+                    "{name} group {i}"
+                );
+                routes += 1;
+            }
+        }
+        assert_eq!(
+            routes,
+            fresh.groups().len(),
+            "{name}: every group is route-guided"
+        );
+        for _ in 0..300 {
+            fresh.step();
+            planned.step();
+        }
+        assert_eq!(fresh.state_hash(), planned.state_hash(), "{name}");
+    }
+    let (tunnel, _) = scenario::load("tunnel").expect("built-in loads");
+    let (zigzag, _) = scenario::load("zigzag").expect("built-in loads");
+    let plan = scenario::check_plan(&tunnel).expect("valid");
+    let sim = zigzag.build_planned(&plan).expect("valid");
+    assert!(!std::sync::Arc::ptr_eq(sim.world(), plan.world()));
+    assert_eq!(
+        sim.state_hash(),
+        zigzag.build().expect("valid").state_hash()
+    );
+}

@@ -1214,25 +1214,75 @@ fn closest_pair(pts: &[Vec2]) -> Real {
 /// smallest admissible width ([`route_problems`]). What `run`, `validate`
 /// and `compare` check after command-line overrides.
 pub fn check(sc: &Scenario) -> Vec<Problem> {
-    let problems = validate(sc);
-    if problems.is_empty() {
-        route_problems(sc)
-    } else {
-        problems
+    match check_plan(sc) {
+        Ok(_) => Vec::new(),
+        Err(problems) => problems,
     }
+}
+
+/// What [`check_plan`] built for a scenario that passed: its world and
+/// every group's route (`None` without route guidance), which
+/// [`Scenario::build_planned`] reuses instead of building the world and
+/// planning the routes again.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The scene that runs ([`Scenario::perturbed`] of the one checked).
+    scenario: Scenario,
+    world: Arc<World>,
+    guides: Vec<Option<RouteGuide>>,
+}
+
+impl Plan {
+    /// The world the check built.
+    pub fn world(&self) -> &Arc<World> {
+        &self.world
+    }
+    /// Group `g`'s route as planned by the check (`None` without route
+    /// guidance).
+    pub fn guide(&self, g: usize) -> Option<&RouteGuide> {
+        self.guides.get(g).and_then(Option::as_ref)
+    }
+}
+
+/// [`check`], keeping what it built: `Ok` with the world and the routes
+/// when there is no problem, else every problem (the same verdicts and
+/// messages as [`check`], which calls this).
+pub fn check_plan(sc: &Scenario) -> Result<Plan, Vec<Problem>> {
+    let problems = validate(sc);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    let (world, guides, problems) = plan_routes(sc);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(Plan {
+        scenario: sc.perturbed(),
+        world,
+        guides,
+    })
 }
 
 /// Whether a valid scenario's formation has a route from its start to its
 /// goal (empty when it has, or when guidance is off): a problem naming
 /// where the way is blocked and how wide the narrowest gap is.
 pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
+    plan_routes(sc).2
+}
+
+/// The world of a valid scenario, each group's route (`Some` for the
+/// route-guided groups whose route was planned) and the problems of
+/// [`route_problems`].
+fn plan_routes(sc: &Scenario) -> (Arc<World>, Vec<Option<RouteGuide>>, Vec<Problem>) {
     let groups = sc.groups();
-    let world = build_world(sc);
+    let world = Arc::new(build_world(sc));
+    let mut guides: Vec<Option<RouteGuide>> = Vec::with_capacity(groups.len());
     let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
     // Components of each clearance raster, computed once it is needed.
     let mut labels: Vec<(Arc<ClearanceGrid>, Vec<u32>)> = Vec::new();
     let mut out = Vec::new();
     for g in &groups {
+        guides.push(None);
         let grid = g.clearance_grid(&world, &mut grids);
         let start = vec(g.start.position);
         let goal = vec(g.goal.position);
@@ -1278,11 +1328,12 @@ pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
             }
             continue;
         }
-        if let Err(e) = found {
-            out.push(route_problem(g, &e));
+        match found {
+            Ok(guide) => *guides.last_mut().expect("pushed above") = Some(guide),
+            Err(e) => out.push(route_problem(g, &e)),
         }
     }
-    out
+    (world, guides, out)
 }
 
 /// A group's route that cannot be planned, as a problem at its goal.
@@ -1695,6 +1746,24 @@ impl Scenario {
         Ok(Simulation::new(self.setup()?))
     }
 
+    /// [`Scenario::build`] reusing what [`check_plan`] built for this
+    /// scenario (or the one it is [`Scenario::perturbed`] from): the world
+    /// and the routes, not built or planned again, and no second
+    /// validation (the check did it). The same simulation as
+    /// [`Scenario::build`], bit for bit; a plan made for another scenario
+    /// is ignored (then this is [`Scenario::build`]).
+    pub fn build_planned(&self, plan: &Plan) -> Result<Simulation, ScenarioError> {
+        let same = if self.perturb > 0.0 {
+            self.perturbed() == plan.scenario
+        } else {
+            *self == plan.scenario
+        };
+        if !same {
+            return self.build();
+        }
+        Ok(Simulation::new(self.setup_from(Some(plan))?))
+    }
+
     /// The engine's input for this scenario: world, groups with their
     /// methods and routes, start poses and goal points. *Not validated*
     /// ([`Scenario::build`] validates first, then calls this): tests of the
@@ -1702,7 +1771,16 @@ impl Scenario {
     /// [`Simulation::new`]. Fails only when a route-guided group's route
     /// cannot be planned.
     pub fn setup(&self) -> Result<SimSetup, ScenarioError> {
-        let world = Arc::new(build_world(self));
+        self.setup_from(None)
+    }
+
+    /// [`Scenario::setup`], with the world and routes taken from `plan`
+    /// (made for this scenario) when there is one.
+    fn setup_from(&self, plan: Option<&Plan>) -> Result<SimSetup, ScenarioError> {
+        let world = match plan {
+            Some(p) => p.world.clone(),
+            None => Arc::new(build_world(self)),
+        };
         let specs = self.groups();
         let mut poses: Vec<Pose> = Vec::new();
         let mut goals: Vec<Vec2> = Vec::new();
@@ -1742,7 +1820,10 @@ impl Scenario {
             let group_goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
             let method = g.make_method(start, goal, &group_goals);
             goals.extend_from_slice(&group_goals);
-            let guide = if g.guidance.mode == GuidanceMode::Route {
+            let planned = plan.and_then(|p| p.guides.get(groups.len()).cloned().flatten());
+            let guide = if let Some(r) = planned {
+                Some(r)
+            } else if g.guidance.mode == GuidanceMode::Route {
                 let grid = g.clearance_grid(&world, &mut grids);
                 match g.route_guide(grid, start.p, goal.p) {
                     Ok(r) => Some(r),
