@@ -31,6 +31,11 @@ use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+/// `compare`'s default methods: every method of this build, comma-separated
+/// in registry order (`flockform::methods::METHODS`).
+static DEFAULT_METHODS: std::sync::LazyLock<String> =
+    std::sync::LazyLock::new(|| flockform::methods::method_names().join(","));
+
 #[derive(Parser)]
 #[command(
     name = "flockform",
@@ -142,11 +147,12 @@ enum Command {
     Compare {
         /// A scenario file or built-in name.
         scenario: String,
-        /// Methods, comma-separated.
+        /// Methods, comma-separated (default: every method of this build,
+        /// in registry order; paired tests are against the first).
         #[arg(
             long,
             value_delimiter = ',',
-            default_value = "frf,mdrrf-cc,mdrrf-ls,boids,olfati-saber,orca"
+            default_value = DEFAULT_METHODS.as_str()
         )]
         methods: Vec<String>,
         /// Number of seeds (seeds first-seed, first-seed+1, …).

@@ -1594,3 +1594,14 @@ fn a_map_runs_from_a_start_and_a_goal_alone() {
     let o = run(&["render", out.to_str().unwrap(), "--outputs", "snapshot"]);
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// `compare` without `--methods` runs every registered method (the default
+/// comes from the registry, so a new method needs no CLI change).
+#[test]
+fn compare_defaults_to_every_registered_method() {
+    let o = run(&["compare", "--help"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let help = String::from_utf8_lossy(&o.stdout);
+    let all = flockform::methods::method_names().join(",");
+    assert!(help.contains(&format!("[default: {all}]")), "{help}");
+}
