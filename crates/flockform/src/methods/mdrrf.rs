@@ -22,7 +22,7 @@ use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_a
 use crate::planner::{Guidance, Shaping};
 use crate::rng::{gaussian_at, unit_at};
 use crate::sim::record::{BoundaryKind, GroupSample};
-use crate::world::Candidates;
+use crate::world::{Candidates, World};
 
 /// Which boundary the formation fits through its control nodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +59,19 @@ crate::declare_params! {
         /// (RESULTS §18).
         k_f_route: Option<Real> = None => "0.25 for mdrrf-ls; k_f (1.0) for mdrrf-cc",
             unit "1", ge 0, le 10;
+        /// Trail following (route guidance; our addition, docs/RESULTS.md
+        /// §19): the frame records its centre every `trail_spacing` m over
+        /// the last `trail_length` m of its path, and an agent whose straight
+        /// line to its reference point crosses a wall heads instead for the
+        /// newest point of that trail it can see (the frame's centre first):
+        /// a point the frame itself reached without crossing a wall. Without
+        /// it such an agent goes round the wall on its own and can enter a
+        /// concave pocket (the U-gap's cup) and stay there while the frame
+        /// moves on. 0 switches it off. Without a route (the paper's mode)
+        /// it is not used.
+        trail_length: Real = 6.0, unit "m", ge 0.5, le 100, or 0;
+        /// Spacing of the frame's trail points (`trail_length`), m.
+        trail_spacing: Real = 0.1, unit "m", gt 0, le 2;
         /// Slowest fraction of v_f when the front sensor is blocked.
         front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
         /// Speed fraction of v_f while the formation is pinched.
@@ -173,6 +186,9 @@ pub struct Mdrrf {
     goals: Vec<Vec2>,
     /// Hand-over weight w ∈ [0, 1] of this step (0: the frame's points).
     handover: Real,
+    /// The frame's recent centres, oldest first, m (trail following, route
+    /// guidance only).
+    trail: std::collections::VecDeque<Vec2>,
     /// Scratch of the sensor ray casts.
     cand: crate::sim::Scratch<Candidates>,
     /// Scratch of the other-robot query.
@@ -226,6 +242,7 @@ impl Mdrrf {
             settled: false,
             goals: Vec::new(),
             handover: 0.0,
+            trail: std::collections::VecDeque::new(),
             cand: crate::sim::Scratch::default(),
             near: crate::sim::Scratch::default(),
             p,
@@ -564,6 +581,91 @@ impl Mdrrf {
         self.frame.theta = wrap_angle(self.frame.theta + psi_rate * dt);
     }
 
+    /// Adds the frame's centre to its trail once it is `trail_spacing` m
+    /// from the last trail point, keeping the last `trail_length` m.
+    fn record_trail(&mut self) {
+        let spacing = self.p.trail_spacing;
+        let far = self
+            .trail
+            .back()
+            .is_none_or(|q| (self.frame.p - *q).length() >= spacing);
+        if far {
+            self.trail.push_back(self.frame.p);
+            let keep = (self.p.trail_length / spacing).ceil() as usize + 1;
+            while self.trail.len() > keep {
+                self.trail.pop_front();
+            }
+        }
+    }
+
+    /// Whether a ray from `a` meets a wall within `len` along unit `u`.
+    fn hits(&mut self, world: &World, a: Vec2, u: Vec2, len: Real) -> bool {
+        world
+            .ray_cast_with(&mut self.cand, a, u, len)
+            .is_some_and(|h| h < len - 1e-9)
+    }
+
+    /// Whether a body of radius `half` at `a` can drive straight to `b`
+    /// without meeting a wall: the centre line and a line along each side
+    /// of the swept band are clear (`half` = 0: the centre line only).
+    fn band_clear(&mut self, world: &World, a: Vec2, b: Vec2, half: Real) -> bool {
+        let d = b - a;
+        let len = d.length();
+        if len <= 1e-9 {
+            return true;
+        }
+        let u = d / len;
+        let side = perp(u) * half;
+        let lines: &[Vec2] = if half > 0.0 {
+            &[Vec2::ZERO, side, -side]
+        } else {
+            &[Vec2::ZERO]
+        };
+        lines.iter().all(|&o| !self.hits(world, a + o, u, len))
+    }
+
+    /// The newest point of the frame's path that a body of radius `half`
+    /// at `a` can drive straight to ([`Self::band_clear`]): the frame's
+    /// centre, else the trail from its newest point back; failing that,
+    /// the newest one its centre line reaches (a body in a dead end whose
+    /// way out turns a corner); `None`: none.
+    fn trail_point(&mut self, world: &World, a: Vec2, half: Real) -> Option<Vec2> {
+        for h in [half, 0.0] {
+            if self.band_clear(world, a, self.frame.p, h) {
+                return Some(self.frame.p);
+            }
+            for k in (0..self.trail.len()).rev() {
+                let q = self.trail[k];
+                if self.band_clear(world, a, q, h) {
+                    return Some(q);
+                }
+            }
+        }
+        None
+    }
+
+    /// Trail following ([`MdrrfParams::trail_length`]): each agent whose
+    /// line to its guidance point crosses a wall is sent to the newest
+    /// trail point it sees instead, at rest (v = 0). "Sees": its body can
+    /// drive straight there without meeting a wall ([`Self::band_clear`]).
+    fn follow_trail(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
+        self.record_trail();
+        let half = ctx.robot.body_reach();
+        for (g, pose) in guidance.iter_mut().zip(ctx.poses) {
+            let Guidance::Reference { p: r, .. } = *g else {
+                continue;
+            };
+            if !self.band_clear(ctx.world, pose.p, r, half)
+                && let Some(q) = self.trail_point(ctx.world, pose.p, half)
+            {
+                *g = Guidance::Reference {
+                    p: q,
+                    v: Vec2::ZERO,
+                };
+            }
+        }
+    }
+
     /// Current crossing offsets of the LS quartics at the front and rear
     /// nodes, m (`None` in spline mode).
     pub fn crossing_offsets(&self) -> Option<(Real, Real)> {
@@ -646,6 +748,9 @@ impl GroupMethod for Mdrrf {
                 p: r,
                 v: (r - prev) / ctx.dt,
             };
+        }
+        if ctx.aim.is_some() && self.p.trail_length > 0.0 {
+            self.follow_trail(ctx, guidance);
         }
     }
     fn shaping(&self) -> Option<&dyn Shaping> {
@@ -1026,6 +1131,103 @@ mod tests {
             ..MdrrfParams::default()
         };
         assert!((cc(set) - expect).abs() < 1e-9);
+    }
+
+    /// Trail following: the newest point of the frame's path (centre
+    /// first, then the trail back) that the agent's body can drive straight
+    /// to; a point only the centre line reaches when nothing else is.
+    #[test]
+    fn trail_point_is_the_newest_the_body_can_drive_straight_to() {
+        // A short wall across the way from the agent at a to the centre.
+        let world = World::new(
+            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
+            &[crate::world::Obstacle::Rectangle {
+                center: v2(-0.05, 0.5),
+                size: v2(0.3, 0.05),
+                angle: 0.0,
+            }],
+        );
+        let half = RobotParams::default().body_reach();
+        let a = v2(-0.25, 1.0);
+        // q1's line passes 6–10 mm left of the wall (the body would touch
+        // it); q2's well clear.
+        let (q1, q2) = (v2(-0.1658, 0.0), v2(-0.5, 0.0));
+        let mut m = formation(
+            15,
+            Pose::new(v2(0.0, 0.0), 0.0),
+            Pose::new(v2(8.0, 0.0), 0.0),
+            MdrrfParams::default(),
+        );
+        assert!(
+            !m.band_clear(&world, a, m.frame.p, 0.0),
+            "the centre is behind the wall"
+        );
+        assert!(m.band_clear(&world, a, q1, 0.0) && !m.band_clear(&world, a, q1, half));
+        assert!(m.band_clear(&world, a, q2, half));
+        m.trail = [v2(-2.0, 0.0), q2, q1].into();
+        assert_eq!(m.trail_point(&world, a, half), Some(q2));
+        m.trail = [q1].into();
+        assert_eq!(m.trail_point(&world, a, half), Some(q1));
+        m.trail.clear();
+        assert_eq!(m.trail_point(&world, a, half), None);
+        // In the open the centre itself.
+        assert_eq!(m.trail_point(&open_world(), a, half), Some(m.frame.p));
+    }
+
+    /// With a route, an agent whose straight way to its reference point is
+    /// blocked by a wall is sent to the frame's centre (at rest); the
+    /// others keep their points. Without a route, or with `trail_length`
+    /// 0, every agent keeps its point.
+    #[test]
+    fn agents_cut_off_by_a_wall_follow_the_frame_trail_on_a_route() {
+        let robot = RobotParams::default();
+        let start = Pose::new(v2(0.0, 0.0), 0.0);
+        let goal = Pose::new(v2(8.0, 0.0), 0.0);
+        let n = 15;
+        // The agents on their points; agent 0 (0.5 m or more from the
+        // centre) moved 0.2 m further out and 0.3 m to the side, with a
+        // short wall across its way back to its point but not across its
+        // way to the centre.
+        let m0 = formation(n, start, goal, MdrrfParams::default());
+        let refs = m0.refs.clone();
+        let out = normalize_or(refs[0] - start.p, Vec2::Y);
+        assert!((refs[0] - start.p).length() > 0.5, "{:?}", refs[0]);
+        let mut poses: Vec<Pose> = refs.iter().map(|&r| Pose::new(r, 0.0)).collect();
+        poses[0].p = refs[0] + out * 0.2 + perp(out) * 0.3;
+        let world = World::new(
+            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
+            &[crate::world::Obstacle::Rectangle {
+                center: refs[0] + out * 0.1 + perp(out) * 0.15,
+                size: v2(0.1, 0.04),
+                angle: angle_of(perp(out)),
+            }],
+        );
+        let run = |p: MdrrfParams, route: bool| {
+            let mut m = formation(n, start, goal, p);
+            let mut g = vec![Guidance::default(); n];
+            let mut c = ctx(&world, &robot, None, [0; 3]);
+            c.poses = &poses;
+            c.aim = route.then_some(goal.p);
+            m.update(&c, &mut g);
+            (m, g)
+        };
+        let (m, g) = run(MdrrfParams::default(), true);
+        assert_eq!(
+            g[0],
+            Guidance::Reference {
+                p: m.frame.p,
+                v: Vec2::ZERO
+            }
+        );
+        assert!(points(&g)[1..] == m.refs[1..], "only agent 0 is cut off");
+        let off = MdrrfParams {
+            trail_length: 0.0,
+            ..MdrrfParams::default()
+        };
+        for (p, route) in [(MdrrfParams::default(), false), (off, true)] {
+            let (m, g) = run(p, route);
+            assert_eq!(points(&g), m.refs, "route {route}");
+        }
     }
 
     /// With range noise the formation sensors read noisily, as a pure
