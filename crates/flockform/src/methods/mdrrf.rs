@@ -61,10 +61,12 @@ crate::declare_params! {
             unit "1", ge 0, le 10;
         /// Trail following (route guidance; our addition, docs/RESULTS.md
         /// §19): the frame records its centre every `trail_spacing` m over
-        /// the last `trail_length` m of its path, and an agent whose straight
-        /// line to its reference point crosses a wall heads instead for the
-        /// newest point of that trail it can see (the frame's centre first):
-        /// a point the frame itself reached without crossing a wall. Without
+        /// the last `trail_length` m of its path, and an agent whose body
+        /// cannot drive straight to its reference point without meeting a
+        /// wall heads instead for the newest point of that path it can drive
+        /// straight to (the frame's centre first; failing every point, the
+        /// newest its centre line reaches): a point the frame itself reached
+        /// without crossing a wall. Other robots do not count. Without
         /// it such an agent goes round the wall on its own and can enter a
         /// concave pocket (the U-gap's cup) and stay there while the frame
         /// moves on. 0 switches it off. Without a route (the paper's mode)
