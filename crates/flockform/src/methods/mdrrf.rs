@@ -74,6 +74,17 @@ crate::declare_params! {
         trail_length: Real = 6.0, unit "m", ge 0.5, le 100, or 0;
         /// Spacing of the frame's trail points (`trail_length`), m.
         trail_spacing: Real = 0.1, unit "m", gt 0, le 2;
+        /// Trail following only out of pockets (docs/RESULTS.md §19.6): a
+        /// cut-off agent follows the trail only if two rays turned by
+        /// ± this angle from the direction to its reference point both meet
+        /// a wall within max(distance to the point, `trail_pocket_reach`),
+        /// as in the U-gap's cup; beside a post or a convex corner one ray
+        /// passes, and the agent keeps its point (the planner goes round).
+        /// 0 switches the test off (every cut-off agent follows the trail).
+        trail_pocket_angle: Real = 60.0, unit "deg", gt 0, lt 180, or 0;
+        /// Shortest length of the pocket test's rays
+        /// (`trail_pocket_angle`), m.
+        trail_pocket_reach: Real = 1.0, unit "m", ge 0, le 10;
         /// Slowest fraction of v_f when the front sensor is blocked.
         front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
         /// Speed fraction of v_f while the formation is pinched.
@@ -646,10 +657,32 @@ impl Mdrrf {
         None
     }
 
+    /// Whether the wall cutting an agent at `a` off from its point `r` is a
+    /// pocket ([`MdrrfParams::trail_pocket_angle`]): a ray turned by
+    /// +angle and one turned by -angle from the direction to `r` both meet
+    /// a wall within max(|r - a|, `trail_pocket_reach`). Beside a post or
+    /// a convex corner one of them passes; in a cup both hit its walls.
+    /// Angle 0: every cut-off agent counts (the test is off).
+    fn walled_in(&mut self, world: &World, a: Vec2, r: Vec2) -> bool {
+        let phi = self.p.trail_pocket_angle.to_radians();
+        if phi <= 0.0 {
+            return true;
+        }
+        let d = r - a;
+        let dist = d.length();
+        if dist <= 1e-9 {
+            return false;
+        }
+        let u = d / dist;
+        let len = dist.max(self.p.trail_pocket_reach);
+        self.hits(world, a, rotate(u, phi), len) && self.hits(world, a, rotate(u, -phi), len)
+    }
+
     /// Trail following ([`MdrrfParams::trail_length`]): each agent whose
     /// line to its guidance point crosses a wall is sent to the newest
-    /// trail point it sees instead, at rest (v = 0). "Sees": its body can
-    /// drive straight there without meeting a wall ([`Self::band_clear`]).
+    /// trail point it sees instead, at rest (v = 0), if that wall is a
+    /// pocket ([`Self::walled_in`]). "Sees": its body can drive straight
+    /// there without meeting a wall ([`Self::band_clear`]).
     fn follow_trail(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
         self.record_trail();
         let half = ctx.robot.body_reach();
@@ -658,6 +691,7 @@ impl Mdrrf {
                 continue;
             };
             if !self.band_clear(ctx.world, pose.p, r, half)
+                && self.walled_in(ctx.world, pose.p, r)
                 && let Some(q) = self.trail_point(ctx.world, pose.p, half)
             {
                 *g = Guidance::Reference {
@@ -1177,59 +1211,88 @@ mod tests {
     }
 
     /// With a route, an agent whose straight way to its reference point is
-    /// blocked by a wall is sent to the frame's centre (at rest); the
-    /// others keep their points. Without a route, or with `trail_length`
-    /// 0, every agent keeps its point.
+    /// blocked by the back wall of a cup it is in is sent to the frame's
+    /// centre (at rest), out through the cup's mouth; the others keep their
+    /// points. An agent cut off by a short free-standing wall (a post)
+    /// keeps its point (the planner goes round), unless the pocket test is
+    /// off (`trail_pocket_angle` 0). Without a route, or with
+    /// `trail_length` 0, every agent keeps its point.
     #[test]
-    fn agents_cut_off_by_a_wall_follow_the_frame_trail_on_a_route() {
+    fn agents_in_a_pocket_follow_the_frame_trail_on_a_route() {
         let robot = RobotParams::default();
         let start = Pose::new(v2(0.0, 0.0), 0.0);
         let goal = Pose::new(v2(8.0, 0.0), 0.0);
         let n = 15;
-        // The agents on their points; agent 0 (0.5 m or more from the
-        // centre) moved 0.2 m further out and 0.3 m to the side, with a
-        // short wall across its way back to its point but not across its
-        // way to the centre.
         let m0 = formation(n, start, goal, MdrrfParams::default());
         let refs = m0.refs.clone();
         let out = normalize_or(refs[0] - start.p, Vec2::Y);
         assert!((refs[0] - start.p).length() > 0.5, "{:?}", refs[0]);
-        let mut poses: Vec<Pose> = refs.iter().map(|&r| Pose::new(r, 0.0)).collect();
-        poses[0].p = refs[0] + out * 0.2 + perp(out) * 0.3;
-        let world = World::new(
-            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
-            &[crate::world::Obstacle::Rectangle {
-                center: refs[0] + out * 0.1 + perp(out) * 0.15,
-                size: v2(0.1, 0.04),
-                angle: angle_of(perp(out)),
-            }],
-        );
-        let run = |p: MdrrfParams, route: bool| {
+        let side = perp(out);
+        let bounds = Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0));
+        let wall = |center: Vec2, len: Real, along: Vec2| crate::world::Obstacle::Rectangle {
+            center,
+            size: v2(len, 0.04),
+            angle: angle_of(along),
+        };
+        let run = |world: &World, poses: &[Pose], p: MdrrfParams, route: bool| {
             let mut m = formation(n, start, goal, p);
             let mut g = vec![Guidance::default(); n];
-            let mut c = ctx(&world, &robot, None, [0; 3]);
-            c.poses = &poses;
+            let mut c = ctx(world, &robot, None, [0; 3]);
+            c.poses = poses;
             c.aim = route.then_some(goal.p);
             m.update(&c, &mut g);
             (m, g)
         };
-        let (m, g) = run(MdrrfParams::default(), true);
-        assert_eq!(
-            g[0],
-            Guidance::Reference {
-                p: m.frame.p,
-                v: Vec2::ZERO
-            }
-        );
-        assert!(points(&g)[1..] == m.refs[1..], "only agent 0 is cut off");
+        let at_rest = |q: Vec2| Guidance::Reference {
+            p: q,
+            v: Vec2::ZERO,
+        };
         let off = MdrrfParams {
             trail_length: 0.0,
             ..MdrrfParams::default()
         };
-        for (p, route) in [(MdrrfParams::default(), false), (off, true)] {
-            let (m, g) = run(p, route);
-            assert_eq!(points(&g), m.refs, "route {route}");
+        let no_pocket_test = MdrrfParams {
+            trail_pocket_angle: 0.0,
+            ..MdrrfParams::default()
+        };
+        let mut poses: Vec<Pose> = refs.iter().map(|&r| Pose::new(r, 0.0)).collect();
+
+        // A cup: agent 0 0.3 m inside its point, the cup's back wall 0.1 m
+        // beyond the agent (across its way to its point), its mouth 0.2 m
+        // behind it, towards the centre.
+        let a = refs[0] - out * 0.3;
+        poses[0].p = a;
+        let cup = World::new(
+            bounds,
+            &[
+                wall(a + out * 0.1, 0.56, side),
+                wall(a + side * 0.26 - out * 0.05, 0.3, out),
+                wall(a - side * 0.26 - out * 0.05, 0.3, out),
+            ],
+        );
+        let (m, g) = run(&cup, &poses, MdrrfParams::default(), true);
+        assert_eq!(g[0], at_rest(m.frame.p));
+        assert!(points(&g)[1..] == m.refs[1..], "only agent 0 is cut off");
+        for (p, route) in [(MdrrfParams::default(), false), (off.clone(), true)] {
+            let (m, g) = run(&cup, &poses, p, route);
+            assert_eq!(points(&g), m.refs, "cup, route {route}");
         }
+
+        // A post: agent 0 moved 0.2 m further out and 0.3 m to the side, a
+        // 0.1 m wall across its way back to its point but not across its
+        // way to the centre.
+        poses[0].p = refs[0] + out * 0.2 + side * 0.3;
+        let post = World::new(
+            bounds,
+            &[wall(refs[0] + out * 0.1 + side * 0.15, 0.1, side)],
+        );
+        let (m, g) = run(&post, &poses, MdrrfParams::default(), true);
+        assert_eq!(points(&g), m.refs, "agent 0 keeps its point by the post");
+        let (m, g) = run(&post, &poses, no_pocket_test, true);
+        assert_eq!(g[0], at_rest(m.frame.p), "without the pocket test");
+        assert!(points(&g)[1..] == m.refs[1..]);
+        let (m, g) = run(&post, &poses, off, true);
+        assert_eq!(points(&g), m.refs);
     }
 
     /// With range noise the formation sensors read noisily, as a pure
