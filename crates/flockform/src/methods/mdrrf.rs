@@ -63,7 +63,9 @@ crate::declare_params! {
         /// §19): the frame records its centre every `trail_spacing` m over
         /// the last `trail_length` m of its path, and an agent whose body
         /// cannot drive straight to its reference point without meeting a
-        /// wall heads instead for the newest point of that path it can drive
+        /// wall, if that wall is a pocket (`trail_pocket_angle`; beside a
+        /// post it keeps its point), heads instead for the newest point of
+        /// that path it can drive
         /// straight to (the frame's centre first; failing every point, the
         /// newest its centre line reaches): a point the frame itself reached
         /// without crossing a wall. Other robots do not count. Without
