@@ -22,7 +22,7 @@ use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_a
 use crate::planner::{Guidance, Shaping};
 use crate::rng::{gaussian_at, unit_at};
 use crate::sim::record::{BoundaryKind, GroupSample};
-use crate::world::Candidates;
+use crate::world::{Candidates, World};
 
 /// Which boundary the formation fits through its control nodes.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -59,6 +59,34 @@ crate::declare_params! {
         /// (RESULTS §18).
         k_f_route: Option<Real> = None => "0.25 for mdrrf-ls; k_f (1.0) for mdrrf-cc",
             unit "1", ge 0, le 10;
+        /// Trail following (route guidance; our addition, docs/RESULTS.md
+        /// §19): the frame records its centre every `trail_spacing` m over
+        /// the last `trail_length` m of its path, and an agent whose body
+        /// cannot drive straight to its reference point without meeting a
+        /// wall, if that wall is a pocket (`trail_pocket_angle`; beside a
+        /// post it keeps its point), heads instead for the newest point of
+        /// that path it can drive
+        /// straight to (the frame's centre first; failing every point, the
+        /// newest its centre line reaches): a point the frame itself reached
+        /// without crossing a wall. Other robots do not count. Without
+        /// it such an agent goes round the wall on its own and can enter a
+        /// concave pocket (the U-gap's cup) and stay there while the frame
+        /// moves on. 0 switches it off. Without a route (the paper's mode)
+        /// it is not used.
+        trail_length: Real = 6.0, unit "m", ge 0.5, le 100, or 0;
+        /// Spacing of the frame's trail points (`trail_length`), m.
+        trail_spacing: Real = 0.1, unit "m", gt 0, le 2;
+        /// Trail following only out of pockets (docs/RESULTS.md §19.6): a
+        /// cut-off agent follows the trail only if two rays turned by
+        /// ± this angle from the direction to its reference point both meet
+        /// a wall within max(distance to the point, `trail_pocket_reach`),
+        /// as in the U-gap's cup; beside a post or a convex corner one ray
+        /// passes, and the agent keeps its point (the planner goes round).
+        /// 0 switches the test off (every cut-off agent follows the trail).
+        trail_pocket_angle: Real = 60.0, unit "deg", gt 0, lt 180, or 0;
+        /// Shortest length of the pocket test's rays
+        /// (`trail_pocket_angle`), m.
+        trail_pocket_reach: Real = 1.0, unit "m", ge 0, le 10;
         /// Slowest fraction of v_f when the front sensor is blocked.
         front_slow_min: Real = 0.3, unit "1", gt 0, le 1;
         /// Speed fraction of v_f while the formation is pinched.
@@ -173,6 +201,9 @@ pub struct Mdrrf {
     goals: Vec<Vec2>,
     /// Hand-over weight w ∈ [0, 1] of this step (0: the frame's points).
     handover: Real,
+    /// The frame's recent centres, oldest first, m (trail following, route
+    /// guidance only).
+    trail: std::collections::VecDeque<Vec2>,
     /// Scratch of the sensor ray casts.
     cand: crate::sim::Scratch<Candidates>,
     /// Scratch of the other-robot query.
@@ -226,6 +257,7 @@ impl Mdrrf {
             settled: false,
             goals: Vec::new(),
             handover: 0.0,
+            trail: std::collections::VecDeque::new(),
             cand: crate::sim::Scratch::default(),
             near: crate::sim::Scratch::default(),
             p,
@@ -564,6 +596,114 @@ impl Mdrrf {
         self.frame.theta = wrap_angle(self.frame.theta + psi_rate * dt);
     }
 
+    /// Adds the frame's centre to its trail once it is `trail_spacing` m
+    /// from the last trail point, keeping the last `trail_length` m.
+    fn record_trail(&mut self) {
+        let spacing = self.p.trail_spacing;
+        let far = self
+            .trail
+            .back()
+            .is_none_or(|q| (self.frame.p - *q).length() >= spacing);
+        if far {
+            self.trail.push_back(self.frame.p);
+            let keep = (self.p.trail_length / spacing).ceil() as usize + 1;
+            while self.trail.len() > keep {
+                self.trail.pop_front();
+            }
+        }
+    }
+
+    /// Whether a ray from `a` meets a wall within `len` along unit `u`.
+    fn hits(&mut self, world: &World, a: Vec2, u: Vec2, len: Real) -> bool {
+        world
+            .ray_cast_with(&mut self.cand, a, u, len)
+            .is_some_and(|h| h < len - 1e-9)
+    }
+
+    /// Whether a body of radius `half` at `a` can drive straight to `b`
+    /// without meeting a wall: the centre line and a line along each side
+    /// of the swept band are clear (`half` = 0: the centre line only).
+    fn band_clear(&mut self, world: &World, a: Vec2, b: Vec2, half: Real) -> bool {
+        let d = b - a;
+        let len = d.length();
+        if len <= 1e-9 {
+            return true;
+        }
+        let u = d / len;
+        let side = perp(u) * half;
+        let lines: &[Vec2] = if half > 0.0 {
+            &[Vec2::ZERO, side, -side]
+        } else {
+            &[Vec2::ZERO]
+        };
+        lines.iter().all(|&o| !self.hits(world, a + o, u, len))
+    }
+
+    /// The newest point of the frame's path that a body of radius `half`
+    /// at `a` can drive straight to ([`Self::band_clear`]): the frame's
+    /// centre, else the trail from its newest point back; failing that,
+    /// the newest one its centre line reaches (a body in a dead end whose
+    /// way out turns a corner); `None`: none.
+    fn trail_point(&mut self, world: &World, a: Vec2, half: Real) -> Option<Vec2> {
+        for h in [half, 0.0] {
+            if self.band_clear(world, a, self.frame.p, h) {
+                return Some(self.frame.p);
+            }
+            for k in (0..self.trail.len()).rev() {
+                let q = self.trail[k];
+                if self.band_clear(world, a, q, h) {
+                    return Some(q);
+                }
+            }
+        }
+        None
+    }
+
+    /// Whether the wall cutting an agent at `a` off from its point `r` is a
+    /// pocket ([`MdrrfParams::trail_pocket_angle`]): a ray turned by
+    /// +angle and one turned by -angle from the direction to `r` both meet
+    /// a wall within max(|r - a|, `trail_pocket_reach`). Beside a post or
+    /// a convex corner one of them passes; in a cup both hit its walls.
+    /// Angle 0: every cut-off agent counts (the test is off).
+    fn walled_in(&mut self, world: &World, a: Vec2, r: Vec2) -> bool {
+        let phi = self.p.trail_pocket_angle.to_radians();
+        if phi <= 0.0 {
+            return true;
+        }
+        let d = r - a;
+        let dist = d.length();
+        if dist <= 1e-9 {
+            return false;
+        }
+        let u = d / dist;
+        let len = dist.max(self.p.trail_pocket_reach);
+        self.hits(world, a, rotate(u, phi), len) && self.hits(world, a, rotate(u, -phi), len)
+    }
+
+    /// Trail following ([`MdrrfParams::trail_length`]): each agent whose
+    /// line to its guidance point crosses a wall is sent to the newest
+    /// trail point it sees instead, at rest (v = 0), if that wall is a
+    /// pocket ([`Self::walled_in`]). "Sees": its body can drive straight
+    /// there without meeting a wall ([`Self::band_clear`]).
+    fn follow_trail(&mut self, ctx: &GroupContext<'_>, guidance: &mut [Guidance]) {
+        self.record_trail();
+        let half = ctx.robot.body_reach();
+        for (g, pose) in guidance.iter_mut().zip(ctx.poses) {
+            let Guidance::Reference { p: r, .. } = *g else {
+                continue;
+            };
+            if !self.band_clear(ctx.world, pose.p, r, half)
+                && self.walled_in(ctx.world, pose.p, r)
+                && let Some(q) = self.trail_point(ctx.world, pose.p, half)
+            {
+                *g = Guidance::Reference {
+                    p: q,
+                    v: Vec2::ZERO,
+                };
+            }
+        }
+    }
+
     /// Current crossing offsets of the LS quartics at the front and rear
     /// nodes, m (`None` in spline mode).
     pub fn crossing_offsets(&self) -> Option<(Real, Real)> {
@@ -646,6 +786,9 @@ impl GroupMethod for Mdrrf {
                 p: r,
                 v: (r - prev) / ctx.dt,
             };
+        }
+        if ctx.aim.is_some() && self.p.trail_length > 0.0 {
+            self.follow_trail(ctx, guidance);
         }
     }
     fn shaping(&self) -> Option<&dyn Shaping> {
@@ -1026,6 +1169,132 @@ mod tests {
             ..MdrrfParams::default()
         };
         assert!((cc(set) - expect).abs() < 1e-9);
+    }
+
+    /// Trail following: the newest point of the frame's path (centre
+    /// first, then the trail back) that the agent's body can drive straight
+    /// to; a point only the centre line reaches when nothing else is.
+    #[test]
+    fn trail_point_is_the_newest_the_body_can_drive_straight_to() {
+        // A short wall across the way from the agent at a to the centre.
+        let world = World::new(
+            Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0)),
+            &[crate::world::Obstacle::Rectangle {
+                center: v2(-0.05, 0.5),
+                size: v2(0.3, 0.05),
+                angle: 0.0,
+            }],
+        );
+        let half = RobotParams::default().body_reach();
+        let a = v2(-0.25, 1.0);
+        // q1's line passes 6–10 mm left of the wall (the body would touch
+        // it); q2's well clear.
+        let (q1, q2) = (v2(-0.1658, 0.0), v2(-0.5, 0.0));
+        let mut m = formation(
+            15,
+            Pose::new(v2(0.0, 0.0), 0.0),
+            Pose::new(v2(8.0, 0.0), 0.0),
+            MdrrfParams::default(),
+        );
+        assert!(
+            !m.band_clear(&world, a, m.frame.p, 0.0),
+            "the centre is behind the wall"
+        );
+        assert!(m.band_clear(&world, a, q1, 0.0) && !m.band_clear(&world, a, q1, half));
+        assert!(m.band_clear(&world, a, q2, half));
+        m.trail = [v2(-2.0, 0.0), q2, q1].into();
+        assert_eq!(m.trail_point(&world, a, half), Some(q2));
+        m.trail = [q1].into();
+        assert_eq!(m.trail_point(&world, a, half), Some(q1));
+        m.trail.clear();
+        assert_eq!(m.trail_point(&world, a, half), None);
+        // In the open the centre itself.
+        assert_eq!(m.trail_point(&open_world(), a, half), Some(m.frame.p));
+    }
+
+    /// With a route, an agent whose straight way to its reference point is
+    /// blocked by the back wall of a cup it is in is sent to the frame's
+    /// centre (at rest), out through the cup's mouth; the others keep their
+    /// points. An agent cut off by a short free-standing wall (a post)
+    /// keeps its point (the planner goes round), unless the pocket test is
+    /// off (`trail_pocket_angle` 0). Without a route, or with
+    /// `trail_length` 0, every agent keeps its point.
+    #[test]
+    fn agents_in_a_pocket_follow_the_frame_trail_on_a_route() {
+        let robot = RobotParams::default();
+        let start = Pose::new(v2(0.0, 0.0), 0.0);
+        let goal = Pose::new(v2(8.0, 0.0), 0.0);
+        let n = 15;
+        let m0 = formation(n, start, goal, MdrrfParams::default());
+        let refs = m0.refs.clone();
+        let out = normalize_or(refs[0] - start.p, Vec2::Y);
+        assert!((refs[0] - start.p).length() > 0.5, "{:?}", refs[0]);
+        let side = perp(out);
+        let bounds = Aabb::from_corners(v2(-10.0, -10.0), v2(10.0, 10.0));
+        let wall = |center: Vec2, len: Real, along: Vec2| crate::world::Obstacle::Rectangle {
+            center,
+            size: v2(len, 0.04),
+            angle: angle_of(along),
+        };
+        let run = |world: &World, poses: &[Pose], p: MdrrfParams, route: bool| {
+            let mut m = formation(n, start, goal, p);
+            let mut g = vec![Guidance::default(); n];
+            let mut c = ctx(world, &robot, None, [0; 3]);
+            c.poses = poses;
+            c.aim = route.then_some(goal.p);
+            m.update(&c, &mut g);
+            (m, g)
+        };
+        let at_rest = |q: Vec2| Guidance::Reference {
+            p: q,
+            v: Vec2::ZERO,
+        };
+        let off = MdrrfParams {
+            trail_length: 0.0,
+            ..MdrrfParams::default()
+        };
+        let no_pocket_test = MdrrfParams {
+            trail_pocket_angle: 0.0,
+            ..MdrrfParams::default()
+        };
+        let mut poses: Vec<Pose> = refs.iter().map(|&r| Pose::new(r, 0.0)).collect();
+
+        // A cup: agent 0 0.3 m inside its point, the cup's back wall 0.1 m
+        // beyond the agent (across its way to its point), its mouth 0.2 m
+        // behind it, towards the centre.
+        let a = refs[0] - out * 0.3;
+        poses[0].p = a;
+        let cup = World::new(
+            bounds,
+            &[
+                wall(a + out * 0.1, 0.56, side),
+                wall(a + side * 0.26 - out * 0.05, 0.3, out),
+                wall(a - side * 0.26 - out * 0.05, 0.3, out),
+            ],
+        );
+        let (m, g) = run(&cup, &poses, MdrrfParams::default(), true);
+        assert_eq!(g[0], at_rest(m.frame.p));
+        assert!(points(&g)[1..] == m.refs[1..], "only agent 0 is cut off");
+        for (p, route) in [(MdrrfParams::default(), false), (off.clone(), true)] {
+            let (m, g) = run(&cup, &poses, p, route);
+            assert_eq!(points(&g), m.refs, "cup, route {route}");
+        }
+
+        // A post: agent 0 moved 0.2 m further out and 0.3 m to the side, a
+        // 0.1 m wall across its way back to its point but not across its
+        // way to the centre.
+        poses[0].p = refs[0] + out * 0.2 + side * 0.3;
+        let post = World::new(
+            bounds,
+            &[wall(refs[0] + out * 0.1 + side * 0.15, 0.1, side)],
+        );
+        let (m, g) = run(&post, &poses, MdrrfParams::default(), true);
+        assert_eq!(points(&g), m.refs, "agent 0 keeps its point by the post");
+        let (m, g) = run(&post, &poses, no_pocket_test, true);
+        assert_eq!(g[0], at_rest(m.frame.p), "without the pocket test");
+        assert!(points(&g)[1..] == m.refs[1..]);
+        let (m, g) = run(&post, &poses, off, true);
+        assert_eq!(points(&g), m.refs);
     }
 
     /// With range noise the formation sensors read noisily, as a pure
