@@ -636,7 +636,16 @@ impl Mdrrf {
         } else {
             &[Vec2::ZERO]
         };
-        lines.iter().all(|&o| !self.hits(world, a + o, u, len))
+        // One grid query for the whole band (its box holds every line, so
+        // the candidates hold every primitive a line can hit: the same
+        // answers as a query per line, from one walk of the grid).
+        let area = crate::math::Aabb::around(a, half).union(crate::math::Aabb::around(b, half));
+        world.query(&area, &mut self.cand);
+        lines.iter().all(|&o| {
+            !world
+                .ray_cast_in(&self.cand, a + o, u, len)
+                .is_some_and(|h| h < len - 1e-9)
+        })
     }
 
     /// The newest point of the frame's path that a body of radius `half`
