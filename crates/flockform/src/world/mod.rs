@@ -524,20 +524,19 @@ impl World {
         let mut visited = 0;
         if level == 0 {
             let (nx, ny) = self.grid.dims();
-            let cell = self.grid.cell();
             let k0 = self.empty_rings[cy * nx + cx] as usize;
-            for k in k0..=nx.max(ny) {
-                // Every point of a cell on ring k ≥ 1 is at least k − 1
-                // whole cells from `p` along x or y.
-                let near = k.saturating_sub(1) as Real * cell;
-                if near >= best.min(cap) {
-                    break;
-                }
-                ring_cells(cx, cy, k, nx, ny, |c| {
+            ring_loop(
+                (cx, cy),
+                k0,
+                (nx, ny),
+                self.grid.cell(),
+                cap,
+                &mut best,
+                |c, best| {
                     visited += 1;
-                    best = best.min(self.nearest_in_cell(p, c));
-                });
-            }
+                    *best = best.min(self.nearest_in_cell(p, c));
+                },
+            );
             return (best.min(cap), visited);
         }
         let lv = &self.levels[level - 1];
@@ -545,20 +544,14 @@ impl World {
         // A power of two times the cell: exact.
         let cell = self.grid.cell() * (1u64 << level) as Real;
         let k0 = lv.rings[cy * nx + cx] as usize;
-        for k in k0..=nx.max(ny) {
-            let near = k.saturating_sub(1) as Real * cell;
-            if near >= best.min(cap) {
-                break;
+        ring_loop((cx, cy), k0, (nx, ny), cell, cap, &mut best, |c, best| {
+            visited += 1;
+            if lv.start[c] < lv.start[c + 1]
+                && self.box_lower_bound(p, level, c % nx, c / nx) < best.min(cap)
+            {
+                self.search_cell(p, cap, level, c, best, &mut visited);
             }
-            ring_cells(cx, cy, k, nx, ny, |c| {
-                visited += 1;
-                if lv.start[c] < lv.start[c + 1]
-                    && self.box_lower_bound(p, level, c % nx, c / nx) < best.min(cap)
-                {
-                    self.search_cell(p, cap, level, c, &mut best, &mut visited);
-                }
-            });
-        }
+        });
         (best.min(cap), visited)
     }
 
@@ -772,6 +765,30 @@ fn lower(o: &Obstacle, polygons: &mut Vec<Polygon>, circles: &mut Vec<Circle>) {
                 circles.push(Circle { c: points[0], r: h });
             }
         }
+    }
+}
+
+/// Visits the cells of rings k0, k0 + 1, … around `(cx, cy)` of an
+/// `nx × ny` grid of `cell` m squares, ring by ring, until a ring can hold
+/// nothing nearer than `best.min(cap)` (every point of a cell on ring
+/// k ≥ 1 is at least k − 1 whole cells from the centre cell's points along
+/// x or y). `visit(c, best)` may lower `best`.
+#[inline]
+fn ring_loop(
+    (cx, cy): (usize, usize),
+    k0: usize,
+    (nx, ny): (usize, usize),
+    cell: Real,
+    cap: Real,
+    best: &mut Real,
+    mut visit: impl FnMut(usize, &mut Real),
+) {
+    for k in k0..=nx.max(ny) {
+        let near = k.saturating_sub(1) as Real * cell;
+        if near >= best.min(cap) {
+            break;
+        }
+        ring_cells(cx, cy, k, nx, ny, |c| visit(c, best));
     }
 }
 

@@ -627,6 +627,20 @@ proptest! {
     }
 }
 
+/// The distance from `p` to the nearest edge or disc of `w` by brute
+/// force (0 inside an obstacle): what the ring search must find.
+fn brute_distance(w: &World, p: Vec2) -> Real {
+    if w.inside_obstacle(p) {
+        0.0
+    } else {
+        w.edges
+            .iter()
+            .map(|e| distance_segment(p, e))
+            .chain(w.circles.iter().map(|c| distance_circle(p, c)))
+            .fold(Real::INFINITY, Real::min)
+    }
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(64))]
 
@@ -639,15 +653,7 @@ proptest! {
     ) {
         for (x, y, cap) in points {
             let p = v2(x, y);
-            let want = if w.inside_obstacle(p) {
-                0.0
-            } else {
-                w.edges
-                    .iter()
-                    .map(|e| distance_segment(p, e))
-                    .chain(w.circles.iter().map(|c| distance_circle(p, c)))
-                    .fold(Real::INFINITY, Real::min)
-            };
+            let want = brute_distance(&w, p);
             prop_assert_eq!(w.distance(p), want, "p = {:?}", p);
             prop_assert_eq!(w.distance_capped(p, cap), want.min(cap), "p = {:?}", p);
         }
@@ -810,15 +816,7 @@ proptest! {
         let w = World::new(bounds(60.0), &obs);
         for (x, y, cap) in points {
             let p = v2(x, y);
-            let want = if w.inside_obstacle(p) {
-                0.0
-            } else {
-                w.edges
-                    .iter()
-                    .map(|e| distance_segment(p, e))
-                    .chain(w.circles.iter().map(|c| distance_circle(p, c)))
-                    .fold(Real::INFINITY, Real::min)
-            };
+            let want = brute_distance(&w, p);
             prop_assert_eq!(w.distance(p), want, "p = {:?}", p);
             prop_assert_eq!(w.distance_capped(p, cap), want.min(cap), "p = {:?}", p);
         }
