@@ -27,6 +27,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use flockform::guidance::GuidanceMode;
 use flockform::robot::RobotPreset;
+use flockform::run::RunOptions;
 use flockform::scenario::{self, Overrides, ScenarioError};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -523,14 +524,17 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     load_checked(&arg, &params, o, perturb)?
                 }
             };
-            let mut outputs = output::Outputs::parse(&outputs, output::OUTPUT_NAMES, "--outputs")?;
+            let mut outputs = output::run_outputs(&outputs)?;
             if no_render && !render {
-                outputs.pictures = flockform::render::Pictures::NONE;
+                outputs.remove_pictures();
             }
-            outputs.pictures.gif &= !draw.no_gif;
-            if outputs.pictures.any() {
-                draw.check()?;
+            if draw.no_gif {
+                outputs.remove("gif");
             }
+            let draw = match outputs.any_picture() {
+                true => draw.options()?,
+                false => Default::default(),
+            };
             set_threads(threads)?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!(
@@ -540,37 +544,23 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     sc.seed
                 ))
             });
-            let every = record_every
-                .unwrap_or_else(|| ((output::RECORD_INTERVAL_S / sc.dt).round() as u64).max(1));
-            // Everything is written into a staging folder and moved into
-            // `out` only when the run and its pictures succeeded.
-            let stage = output::begin_run(&out)?;
-            let made = (|| -> anyhow::Result<()> {
-                let rec = output::run_and_write(&sc, Some(&plan), &stage, every, &outputs)?;
-                if outputs.pictures.any() {
-                    output::draw(&stage, &draw, outputs.pictures, rec.as_deref(), &out)?;
-                }
-                Ok(())
-            })();
-            match made {
-                Ok(()) => {
-                    output::commit_run(&out, &stage)?;
-                    say!("  wrote {}", out.display());
-                    Ok(())
-                }
-                Err(e) => {
-                    output::abandon_run(&stage);
-                    Err(e)
-                }
+            let every = RunOptions {
+                record_every,
+                ..RunOptions::default()
             }
+            .record_every_for(&sc);
+            output::run(&sc, &plan, &out, every, &outputs, &draw)
         }
         Command::Render {
             run_dir,
             outputs,
             draw,
         } => {
-            let o = output::Outputs::parse(&outputs, output::PICTURE_NAMES, "--outputs")?;
-            output::draw(&run_dir, &draw, o.pictures, None, &run_dir)
+            let mut pictures = output::picture_outputs(&outputs)?;
+            if draw.no_gif {
+                pictures.remove("gif");
+            }
+            output::render(&run_dir, &pictures, &draw.options()?)
         }
         Command::Compare {
             scenario,
@@ -591,19 +581,19 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 .file_stem()
                 .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
             let out = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{stem}")));
-            let scenes = compare::Scenes {
-                params: &params,
+            let spec = flockform::experiment::CompareSpec {
+                scenario,
+                params,
                 randomize,
                 perturb,
-            };
-            let settings = compare::Settings {
+                methods,
+                seeds,
+                first_seed,
                 guidance,
                 speeds,
                 robot,
             };
-            compare::compare(
-                &scenario, &scenes, &methods, seeds, first_seed, &settings, &out,
-            )
+            compare::compare(spec, &out)
         }
         Command::Bench {
             scenario,

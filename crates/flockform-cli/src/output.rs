@@ -1,295 +1,96 @@
-//! Runs a scenario and writes its files, streaming: trajectory rows,
-//! time-series rows and recording frames go to disk as the run produces
-//! them, and the pictures are drawn afterwards in one pass over the
-//! recording file, so memory stays flat however long the run.
+//! `run` and `render`: argument types, the progress bar, printing and
+//! error mapping around the library's run pipeline
+//! ([`flockform::run`]): a [`Runner`] streaming to the sinks the
+//! `--outputs` registry makes, inside a [`RunFolder`].
 
-use anyhow::Context;
-use flockform::output::recording::{FrameSource, RecordingFile, RecordingWriter};
-use flockform::output::trajectory::TrajectoryWriter;
-use flockform::render::Pictures;
-use flockform::scenario::{self, Scenario};
-use flockform::sim::Simulation;
-use serde_json::json;
-use std::io::Write;
-use std::path::{Path, PathBuf};
+use crate::BadInput;
+use flockform::run::draw::DrawOptions;
+use flockform::run::{
+    FolderError, Outputs, RunError, RunFolder, RunOptions, RunOutcome, Runner, SinkError,
+    outputs::{output_names, picture_names},
+};
+use flockform::scenario::{Plan, Scenario};
+use flockform::sim::StopReason;
+use std::path::Path;
 
-/// Simulated time between recorded frames when `--record-every` is not
-/// given, s.
-pub const RECORD_INTERVAL_S: f64 = 1.0;
-
-/// What `run` writes (`summary.json` and `scenario.toml` always).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct Outputs {
-    /// `trajectory.csv`.
-    pub trajectory: bool,
-    /// `timeseries.csv`.
-    pub timeseries: bool,
-    /// `events.json`.
-    pub events: bool,
-    /// `recording.jsonl`.
-    pub recording: bool,
-    /// The pictures.
-    pub pictures: Pictures,
-}
-
-/// Every name `--outputs` takes, in the order the help lists them.
-pub const OUTPUT_NAMES: &[&str] = &[
-    "trajectory",
-    "timeseries",
-    "events",
-    "recording",
-    "sheet",
-    "snapshot",
-    "plots",
-    "gif",
-    "replay",
-    "summary",
-];
-
-/// The names `render --outputs` takes.
-pub const PICTURE_NAMES: &[&str] = &["sheet", "snapshot", "plots", "gif", "replay"];
-
-impl Default for Outputs {
-    fn default() -> Self {
-        Self {
-            trajectory: true,
-            timeseries: true,
-            events: true,
-            recording: true,
-            pictures: Pictures::default(),
-        }
+/// Maps a library run error to the CLI's: bad input (exit 2) or an I/O
+/// failure whose chain `main` inspects.
+pub fn run_error(e: RunError) -> anyhow::Error {
+    match e {
+        RunError::Scenario(e) => BadInput(e.to_string()).into(),
+        RunError::Sink(e) => sink_error(e),
     }
 }
 
-impl Outputs {
-    /// Nothing but the summary.
-    pub const NONE: Outputs = Outputs {
-        trajectory: false,
-        timeseries: false,
-        events: false,
-        recording: false,
-        pictures: Pictures::NONE,
-    };
-
-    /// Parses `--outputs` names (`all` for every one); `allowed` lists the
-    /// names this command takes.
-    pub fn parse(names: &[String], allowed: &[&str], flag: &str) -> anyhow::Result<Outputs> {
-        let mut o = Outputs::NONE;
-        for raw in names {
-            let name = raw.trim();
-            if name == "all" {
-                o = Outputs::default();
-                continue;
-            }
-            if !allowed.contains(&name) {
-                return Err(anyhow::Error::new(crate::BadInput(format!(
-                    "{flag}: `{name}` is not an output\n  hint: give a comma-separated list of {} (or all)",
-                    allowed.join(", ")
-                ))));
-            }
-            match name {
-                "trajectory" => o.trajectory = true,
-                "timeseries" => o.timeseries = true,
-                "events" => o.events = true,
-                "recording" => o.recording = true,
-                "sheet" => o.pictures.sheet = true,
-                "snapshot" => o.pictures.snapshot = true,
-                "plots" => o.pictures.plots = true,
-                "gif" => o.pictures.gif = true,
-                "replay" => o.pictures.replay = true,
-                _ => {} // summary: always written
-            }
-        }
-        Ok(o)
+/// Maps a sink error (see [`run_error`]).
+pub fn sink_error(e: SinkError) -> anyhow::Error {
+    match e {
+        SinkError::Bad(m) => BadInput(m).into(),
+        other => anyhow::Error::new(other),
     }
 }
 
-/// Runs `sc` and writes into `out`, as `outputs` asks: trajectory.csv
-/// (every step), timeseries.csv, recording.jsonl (every `every` steps and
-/// the last), events.json, and always summary.json and scenario.toml; then
-/// prints a short summary. When pictures are asked for but the recording
-/// is not, the recording is written to a temporary file in `out` that
-/// [`draw`] removes. Returns the recording's path, if one was written.
-pub fn run_and_write(
+/// Maps a run-folder error (see [`run_error`]).
+pub fn folder_error(e: FolderError) -> anyhow::Error {
+    match e {
+        FolderError::Bad(m) => BadInput(m).into(),
+        other => anyhow::Error::new(other),
+    }
+}
+
+/// Parses `run --outputs`.
+pub fn run_outputs(names: &[String]) -> anyhow::Result<Outputs> {
+    Outputs::parse(names, &output_names(), "--outputs").map_err(|m| BadInput(m).into())
+}
+
+/// Runs `sc` into the folder `out` with `outputs`, frames every `every`
+/// steps, pictures drawn as `draw` says; prints what happened. Nothing of
+/// a failed run is left in `out` (its earlier run's files are gone).
+pub fn run(
     sc: &Scenario,
-    plan: Option<&flockform::scenario::Plan>,
+    plan: &Plan,
     out: &Path,
     every: u64,
     outputs: &Outputs,
-) -> anyhow::Result<Option<PathBuf>> {
-    let every = every.max(1);
-    let wall = std::time::Instant::now();
-    // The check's world and routes when it made them for this scene.
-    let built = match plan {
-        Some(plan) => sc.build_planned(plan),
-        None => sc.build(),
-    };
-    let mut sim = built.map_err(|e| crate::BadInput(e.to_string()))?;
-    let mut collector = flockform::metrics::MetricsCollector::default();
-    let total = (sc.time_limit / sc.dt).ceil() as u64;
-    let bar = Progress::new(total, "steps");
-    let create = |name: &str| -> anyhow::Result<(PathBuf, std::io::BufWriter<std::fs::File>)> {
-        let path = out.join(name);
-        let f =
-            std::fs::File::create(&path).with_context(|| format!("creating {}", path.display()))?;
-        Ok((path, std::io::BufWriter::with_capacity(1 << 16, f)))
-    };
-    let mut traj = match outputs.trajectory {
-        true => {
-            let (path, w) = create("trajectory.csv")?;
-            let t = TrajectoryWriter::new(w, &sim)
-                .with_context(|| format!("writing {}", path.display()))?;
-            Some((t, path))
+    draw: &DrawOptions,
+) -> anyhow::Result<()> {
+    let folder = RunFolder::begin(out).map_err(folder_error)?;
+    let made = (|| -> anyhow::Result<RunOutcome> {
+        folder
+            .write("scenario.toml", &sc.to_toml())
+            .map_err(folder_error)?;
+        let mut sinks = outputs.sinks(folder.stage(), every, draw);
+        let runner = Runner::new(sc).plan(plan).options(RunOptions {
+            record_every: Some(every),
+            ..RunOptions::default()
+        });
+        let bar = Progress::new(runner.max_steps(), "steps");
+        let outcome = runner
+            .on_progress(50, |done, _| bar.set_position(done))
+            .run(&mut sinks);
+        bar.finish();
+        outcome.map_err(run_error)
+    })();
+    let outcome = match made {
+        Ok(o) => o,
+        Err(e) => {
+            folder.abandon();
+            return Err(e);
         }
-        false => None,
     };
-    let groups = sim.groups().len();
-    let mut series = match outputs.timeseries {
-        true => {
-            let (path, mut w) = create("timeseries.csv")?;
-            writeln!(w, "{}", flockform::metrics::TimeSeries::csv_header(groups))
-                .with_context(|| format!("writing {}", path.display()))?;
-            Some((w, path, String::new()))
-        }
-        false => None,
-    };
-    let rec_name = if outputs.recording {
-        "recording.jsonl"
-    } else {
-        TEMP_RECORDING
-    };
-    let mut rec = match outputs.recording || outputs.pictures.any() {
-        true => {
-            let (path, w) = create(rec_name)?;
-            let r = RecordingWriter::new(w, &sim.new_recording(every))
-                .with_context(|| format!("writing {}", path.display()))?;
-            Some((r, path))
-        }
-        false => None,
-    };
-    let mut write_err: Option<anyhow::Error> = None;
-    let reason = sim.run(|s: &Simulation| {
-        collector.observe(s);
-        if write_err.is_some() {
-            return;
-        }
-        let r = (|| -> anyhow::Result<()> {
-            if let Some((w, path, line)) = series.as_mut() {
-                line.clear();
-                for row in collector.drain_series() {
-                    flockform::metrics::TimeSeries::push_csv_row(line, &row, groups);
-                }
-                w.write_all(line.as_bytes())
-                    .with_context(|| format!("writing {}", path.display()))?;
-            } else {
-                collector.drain_series().for_each(drop);
-            }
-            if let Some((t, path)) = traj.as_mut() {
-                t.write_step(s)
-                    .with_context(|| format!("writing {}", path.display()))?;
-            }
-            if let Some((r, path)) = rec.as_mut()
-                && s.steps() % every == 0
-            {
-                r.new_routes(s)
-                    .and_then(|()| r.frame(&s.frame()))
-                    .with_context(|| format!("writing {}", path.display()))?;
-            }
-            Ok(())
-        })();
-        if let Err(e) = r {
-            write_err = Some(e);
-        }
-        if s.steps() % 50 == 0 {
-            bar.set_position(s.steps());
-        }
-    });
-    bar.finish();
-    if let Some(e) = write_err {
-        return Err(e);
-    }
-    if let Some((t, path)) = traj {
-        t.finish()
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    let rec_path = match rec {
-        Some((mut r, path)) => {
-            let more = || -> std::io::Result<()> {
-                // The last state is always a frame; routes planned since the last one first.
-                r.new_routes(&sim)?;
-                if r.last_step() != Some(sim.steps()) {
-                    r.frame(&sim.frame())?;
-                }
-                r.finish().map(drop)
-            };
-            more().with_context(|| format!("writing {}", path.display()))?;
-            Some(path)
-        }
-        None => None,
-    };
-    let wall_s = wall.elapsed().as_secs_f64();
+    print_summary(sc, &outcome)?;
+    print_pictures(&outcome, out)?;
+    folder.commit(&outcome.summary).map_err(folder_error)?;
+    say!("  wrote {}", out.display());
+    Ok(())
+}
 
-    let c = sim.counters();
-    let arrived = sim.arrived().iter().filter(|&&a| a).count();
-    let steps = sim.steps();
-    let mean_step_ms = sim.step_times().mean_ms().unwrap_or(0.0);
-    let (vf, va) = scenario::speeds(sc);
-    let mut summary = json!({
-        "scenario": sc.name,
-        "method": sc.method_label(),
-        "seed": sc.seed,
-        "agents": sc.total_agents(),
-        "arrived": arrived,
-        "agent_agent_collisions": c.agent_agent_collisions,
-        "agent_obstacle_collisions": c.agent_obstacle_collisions,
-        "agent_agent_overlap_steps": c.agent_agent_overlap_steps,
-        "agent_obstacle_overlap_steps": c.agent_obstacle_overlap_steps,
-        "time_to_goal_s": sim.all_arrived_at(),
-        "sim_time_s": sim.time(),
-        "steps": steps,
-        "stop_reason": reason,
-        "wall_time_s": wall_s,
-        "mean_step_ms": mean_step_ms,
-        "formation_speed": vf,
-        "agent_speed": va,
-        "state_hash": format!("{:016x}", sim.state_hash()),
-    });
-    if sim
-        .groups()
-        .iter()
-        .any(|g| g.method.outside(Default::default()).is_some())
-    {
-        summary["agent_steps_outside_boundary"] = json!(c.agent_steps_outside_boundary);
-        summary["max_outside_at_once"] = json!(c.max_outside_at_once);
-    }
-    // Route guidance: the mode, and per group the first route's length and
-    // the re-plans (stalled progress, or the group left the corridor).
-    summary["guidance"] = json!({
-        "mode": sc.guidance.mode,
-        "groups": sim.route_stats().iter().map(|r| r.map(|r| json!({
-            "route_length_m": r.route_length,
-            "replans": r.replans_stalled + r.replans_strayed,
-            "replans_stalled": r.replans_stalled,
-            "replans_strayed": r.replans_strayed,
-        }))).collect::<Vec<_>>(),
-    });
-    // Every metric of docs/METRICS.md, and its time series.
-    let metrics = collector.finish(&sim);
-    // Per group (formation): its name and core figures.
-    let specs = sc.groups();
-    summary["groups"] = json!(
-        specs
-            .iter()
-            .zip(&metrics.groups)
-            .map(|(g, m)| {
-                let mut v = serde_json::to_value(m).unwrap_or_default();
-                v["name"] = json!(g.name);
-                v
-            })
-            .collect::<Vec<_>>()
-    );
-    if specs.len() > 1 {
-        for (g, m) in specs.iter().zip(&metrics.groups) {
+/// The lines `run` prints about a finished run.
+fn print_summary(sc: &Scenario, outcome: &RunOutcome) -> anyhow::Result<()> {
+    let s = &outcome.summary;
+    if s.groups.len() > 1 {
+        for g in &s.groups {
+            let m = &g.metrics;
             say!(
                 "  group {} ({}): {} of {} arrived, {} agent-agent collisions ({} with other groups), {} agent-obstacle",
                 g.name,
@@ -302,204 +103,91 @@ pub fn run_and_write(
             );
         }
     }
-    summary["metrics"] = serde_json::to_value(metrics)?;
-    // Per agent: arrival times (null: not arrived) and the lost agents.
-    summary["arrival_times_s"] = serde_json::to_value(collector.arrival_times())?;
-    summary["lost_agents"] = serde_json::to_value(collector.lost_agents())?;
-    if let Some((mut w, path, mut line)) = series {
-        // `finish` may add the last observation's row.
-        line.clear();
-        for row in collector.drain_series() {
-            flockform::metrics::TimeSeries::push_csv_row(&mut line, &row, groups);
-        }
-        w.write_all(line.as_bytes())
-            .and_then(|()| w.flush())
-            .with_context(|| format!("writing {}", path.display()))?;
-    }
-    write_file(
-        &out.join("summary.json"),
-        &serde_json::to_string_pretty(&summary)?,
-    )?;
-    write_file(&out.join("scenario.toml"), &sc.to_toml())?;
-    if outputs.events {
-        write_file(
-            &out.join("events.json"),
-            &serde_json::to_string_pretty(sim.events())?,
-        )?;
-    }
-
     say!(
         "{} with {} on seed {}: {} of {} agents arrived",
-        sc.name,
-        sc.method_label(),
-        sc.seed,
-        arrived,
-        sc.total_agents()
+        s.scenario,
+        s.method,
+        s.seed,
+        s.arrived,
+        s.agents
     );
     say!(
         "  collisions: {} agent-agent, {} agent-obstacle; simulated {:.1} s in {} steps ({:.2} s wall, {:.3} ms/step)",
-        c.agent_agent_collisions,
-        c.agent_obstacle_collisions,
-        sim.time(),
-        steps,
-        wall_s,
-        mean_step_ms
+        s.agent_agent_collisions,
+        s.agent_obstacle_collisions,
+        s.sim_time_s,
+        s.steps,
+        s.timings.wall_time_s,
+        s.timings.mean_step_ms
     );
-    match sim.all_arrived_at() {
+    match s.time_to_goal_s {
         Some(t) => say!("  all agents on their goal circles at t = {t:.1} s"),
         None => say!(
             "  not every agent reached its goal ({})",
-            match reason {
-                flockform::sim::StopReason::TimeLimit => "stopped at the time limit".to_string(),
-                flockform::sim::StopReason::Settled => "settled".to_string(),
-                flockform::sim::StopReason::Trapped => format!(
+            match s.stop_reason {
+                StopReason::TimeLimit => "stopped at the time limit".to_string(),
+                StopReason::Settled => "settled".to_string(),
+                StopReason::StepBudget => "stopped at the step budget".to_string(),
+                StopReason::Trapped => format!(
                     "trapped: no agent came nearer its goal for {} s",
                     sc.stall_time
                 ),
             }
         ),
     }
-    Ok(rec_path)
+    Ok(())
 }
 
-/// Where the recording goes when pictures are drawn but the recording is
-/// not kept (removed after drawing).
-pub const TEMP_RECORDING: &str = ".recording.jsonl.tmp";
-
-/// Files an earlier flockform (before `summary.json` listed its files) may
-/// have left in a run folder; removed only where that run's `summary.json`
-/// shows the folder is a flockform run folder.
-const LEGACY_RUN_FILES: &[&str] = &[
-    "trajectory.csv",
-    "timeseries.csv",
-    "events.json",
-    "recording.json",
-    "recording.jsonl",
-    TEMP_RECORDING,
-    "scenario.toml",
-    "snapshot.svg",
-    "snapshot.png",
-    "sheet.svg",
-    "sheet.png",
-    "run.gif",
-    "replay.html",
-];
-
-/// The folder inside `--out` a run writes into before its files are moved
-/// into `--out` (on the same file system, so each move is a rename).
-pub const STAGE_DIR: &str = ".partial";
-
-/// Begins a run in `out`: creates it, removes the earlier run's files (the
-/// ones its `summary.json` lists, `summary.json` first: the folder never
-/// mixes two runs, and never looks complete while a run is under way), and
-/// returns an empty staging folder to write into. Files this tool did not
-/// write are never touched.
-pub fn begin_run(out: &Path) -> anyhow::Result<PathBuf> {
-    create_out_dir(out)?;
-    let summary = out.join("summary.json");
-    let earlier: Option<Vec<String>> = if summary.is_file() {
-        let listed = std::fs::read_to_string(&summary)
-            .ok()
-            .and_then(|t| serde_json::from_str::<serde_json::Value>(&t).ok())
-            .and_then(|v| {
-                v.get("files").and_then(|f| f.as_array()).map(|a| {
-                    a.iter()
-                        .filter_map(|x| x.as_str().map(String::from))
-                        .collect::<Vec<_>>()
-                })
-            });
-        Some(listed.unwrap_or_else(|| {
-            // An older run folder: its fixed names, and its plots.
-            let mut names: Vec<String> = LEGACY_RUN_FILES.iter().map(|s| s.to_string()).collect();
-            if let Ok(dir) = std::fs::read_dir(out) {
-                names.extend(dir.filter_map(|e| {
-                    let n = e.ok()?.file_name().into_string().ok()?;
-                    (n.starts_with("plot_") && (n.ends_with(".png") || n.ends_with(".svg")))
-                        .then_some(n)
-                }));
-            }
-            names
-        }))
-    } else {
-        None
-    };
-    let remove = |path: &Path| -> anyhow::Result<()> {
-        match std::fs::remove_file(path) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(anyhow::Error::new(e)
-                .context(format!("removing the earlier run's {}", path.display()))),
-            _ => Ok(()),
-        }
-    };
-    if let Some(names) = earlier {
-        remove(&summary)?;
-        for n in names {
-            // Names from the file are plain file names, never paths.
-            if !n.contains(['/', '\\']) && n != ".." && n != "." {
-                remove(&out.join(n))?;
-            }
+/// Names the pictures a run drew, as they are in `shown` (the run folder).
+fn print_pictures(outcome: &RunOutcome, shown: &Path) -> anyhow::Result<()> {
+    for (name, report) in &outcome.reports {
+        if name == "pictures" {
+            print_drawn(&report.files, report.finish_s, shown)?;
         }
     }
-    let stage = out.join(STAGE_DIR);
-    clear_stage(&stage)?;
-    std::fs::create_dir(&stage).map_err(|e| {
-        anyhow::Error::new(crate::BadInput(format!(
-            "{}: cannot create the staging folder: {e}\n  hint: give --out a folder you can write",
-            stage.display()
-        )))
-    })?;
-    Ok(stage)
+    Ok(())
 }
 
-/// Removes a staging folder a failed or killed run left (its files, then
-/// the folder: it only ever holds this tool's files).
-fn clear_stage(stage: &Path) -> anyhow::Result<()> {
-    if !stage.exists() {
-        return Ok(());
+/// Prints the labelled files of a drawing (`picture:`, `replay:`,
+/// `animation:`) named as they are in `shown`, and the count.
+fn print_drawn(
+    files: &[(Option<&'static str>, std::path::PathBuf)],
+    seconds: f64,
+    shown: &Path,
+) -> anyhow::Result<()> {
+    let show = |p: &Path| {
+        shown
+            .join(p.file_name().unwrap_or_default())
+            .display()
+            .to_string()
+    };
+    for (label, p) in files {
+        match label {
+            Some("picture") => say!("  picture: {}", show(p)),
+            Some("replay") => say!("  replay:  {}", show(p)),
+            Some(l) => say!("  {l}: {}", show(p)),
+            None => {}
+        }
     }
-    for entry in std::fs::read_dir(stage).with_context(|| format!("reading {}", stage.display()))? {
-        let path = entry?.path();
-        std::fs::remove_file(&path).with_context(|| format!("removing {}", path.display()))?;
-    }
-    std::fs::remove_dir(stage).with_context(|| format!("removing {}", stage.display()))
+    say!("  ({} files drawn in {seconds:.2} s)", files.len());
+    Ok(())
 }
 
-/// Ends a run that succeeded: moves every staged file into `out`, with
-/// `summary.json` last and listing them (`files`), so a folder holding
-/// `summary.json` holds one whole run; then removes the staging folder.
-pub fn commit_run(out: &Path, stage: &Path) -> anyhow::Result<()> {
-    let _ = std::fs::remove_file(stage.join(TEMP_RECORDING));
-    let mut names: Vec<String> = std::fs::read_dir(stage)
-        .with_context(|| format!("reading {}", stage.display()))?
-        .filter_map(|e| e.ok()?.file_name().into_string().ok())
-        .filter(|n| n != "summary.json")
-        .collect();
-    names.sort();
-    for n in &names {
-        let (from, to) = (stage.join(n), out.join(n));
-        std::fs::rename(&from, &to)
-            .with_context(|| format!("moving {} to {}", from.display(), to.display()))?;
-    }
-    let staged = stage.join("summary.json");
-    let text = std::fs::read_to_string(&staged)
-        .with_context(|| format!("reading {}", staged.display()))?;
-    let mut summary: serde_json::Value = serde_json::from_str(&text)?;
-    names.push("summary.json".into());
-    summary["files"] = json!(names);
-    write_file(&staged, &serde_json::to_string_pretty(&summary)?)?;
-    let to = out.join("summary.json");
-    std::fs::rename(&staged, &to)
-        .with_context(|| format!("moving {} to {}", staged.display(), to.display()))?;
-    std::fs::remove_dir(stage).with_context(|| format!("removing {}", stage.display()))
+/// Parses `render --outputs` (pictures only).
+pub fn picture_outputs(names: &[String]) -> anyhow::Result<Outputs> {
+    Outputs::parse(names, &picture_names(), "--outputs").map_err(|m| BadInput(m).into())
 }
 
-/// Ends a run that failed: removes what it staged (best effort; the error
-/// that ended the run is the one to report).
-pub fn abandon_run(stage: &Path) {
-    let _ = clear_stage(stage);
-}
-
-fn write_file(path: &Path, text: &str) -> anyhow::Result<()> {
-    std::fs::write(path, text).with_context(|| format!("writing {}", path.display()))
+/// `render DIR`: draws the pictures `outputs` names from a run folder.
+pub fn render(dir: &Path, outputs: &Outputs, draw: &DrawOptions) -> anyhow::Result<()> {
+    let clock = std::time::Instant::now();
+    let files = flockform::run::draw::draw_folder(dir, draw, outputs.pictures(), None)
+        .map_err(sink_error)?;
+    print_drawn(
+        &flockform::run::draw::labelled(&files),
+        clock.elapsed().as_secs_f64(),
+        dir,
+    )
 }
 
 /// Progress on stderr: a bar on a terminal; otherwise (a log, a batch
@@ -591,198 +279,14 @@ pub struct DrawArgs {
 }
 
 impl DrawArgs {
-    /// Checks the flags alone (before any simulation runs).
-    pub fn check(&self) -> anyhow::Result<()> {
-        let args = self;
-        let bad = |m: String| anyhow::Error::new(crate::BadInput(m));
-        if let Some(t) = args
-            .times
-            .as_ref()
-            .and_then(|ts| ts.iter().find(|t| !t.is_finite() || **t < 0.0))
-        {
-            return Err(bad(format!(
-                "--times: {t} is not a time\n  hint: give times in seconds ≥ 0, e.g. --times 0,30,60"
-            )));
-        }
-        if !(args.fps.is_finite() && args.fps > 0.0 && args.fps <= 100.0) {
-            return Err(bad(format!(
-                "--fps {} is out of range\n  hint: give a frame rate in (0, 100]; the default is 12",
-                args.fps
-            )));
-        }
-        let (lo, hi) = flockform::render::gif::GIF_SIDE;
-        if !(lo..=hi).contains(&args.gif_width) {
-            return Err(bad(format!(
-                "--gif-width {} is out of range\n  hint: give a width of {lo}–{hi} px; the default is 640",
-                args.gif_width
-            )));
-        }
-        if let Some(ts) = &args.times
-            && ts.len() > MAX_TIMES
-        {
-            return Err(bad(format!(
-                "--times gives {} times\n  hint: give at most {MAX_TIMES} (one sheet panel each)",
-                ts.len()
-            )));
-        }
-        Ok(())
-    }
-}
-
-/// Most `--times` one sheet draws.
-const MAX_TIMES: usize = 48;
-
-/// Largest older-format `recording.json` `render` reads, bytes (2 GiB; it
-/// is read whole).
-const MAX_RECORDING_BYTES: u64 = 2 << 30;
-
-/// Loads a run folder and draws the pictures `pictures` into it; names the
-/// files. `recording` is the recording to draw from (default: the folder's
-/// `recording.jsonl`, or an older `recording.json`). Messages name the
-/// files as they will be in `shown` (the run folder, when `dir` stages it).
-pub fn draw(
-    dir: &Path,
-    args: &DrawArgs,
-    pictures: Pictures,
-    recording: Option<&Path>,
-    shown: &Path,
-) -> anyhow::Result<()> {
-    let bad = |m: String| anyhow::Error::new(crate::BadInput(m));
-    args.check()?;
-    let sc_path = dir.join("scenario.toml");
-    let hint =
-        "hint: give a folder written by `flockform run` (with the recording among its --outputs)";
-    let text = scenario::read_text(&sc_path, scenario::MAX_SCENARIO_BYTES)
-        .map_err(|e| bad(format!("{}: cannot read: {e}\n  {hint}", sc_path.display())))?;
-    let label = sc_path.display().to_string();
-    let sc = scenario::parse(&text, &label).map_err(|e| bad(e.to_string()))?;
-    let jsonl = dir.join("recording.jsonl");
-    let old = dir.join("recording.json");
-    let rec_path = match recording {
-        Some(p) => p.to_path_buf(),
-        None if !jsonl.exists() && old.exists() => old.clone(),
-        None => jsonl,
-    };
-    let mut older: Option<flockform::sim::record::Recording> = None;
-    let mut file: Option<RecordingFile> = None;
-    if rec_path == old {
-        // The format before recordings streamed: one JSON object, read whole.
-        let rec_text = scenario::read_text(&rec_path, MAX_RECORDING_BYTES).map_err(|e| {
-            bad(format!(
-                "{}: cannot read: {e}\n  {hint}",
-                rec_path.display()
-            ))
-        })?;
-        older = Some(serde_json::from_str(&rec_text).map_err(|e| {
-            bad(format!(
-                "{}:{}:{}: not a flockform recording: {e}\n  {hint}",
-                rec_path.display(),
-                e.line(),
-                e.column()
-            ))
-        })?);
-    } else {
-        if !rec_path.is_file() {
-            return Err(bad(format!(
-                "{}: cannot read: no such file\n  {hint}",
-                rec_path.display()
-            )));
-        }
-        file = Some(RecordingFile::open(&rec_path).map_err(|e| bad(format!("{e}\n  {hint}")))?);
-    }
-    let mut mem;
-    let src: &mut dyn FrameSource = match (&mut file, &older) {
-        (Some(f), _) => f,
-        (None, Some(r)) => {
-            mem = flockform::output::recording::MemorySource::new(r);
-            &mut mem
-        }
-        (None, None) => unreachable!("one recording was read"),
-    };
-    let header = src.header();
-    let agents_ok = match &older {
-        Some(r) => r.frames.iter().all(|f| f.agents.len() == sc.total_agents()),
-        None => true, // every frame was checked against the header
-    };
-    if src.frame_count() == 0 || header.goals.len() != sc.total_agents() || !agents_ok {
-        return Err(bad(format!(
-            "{}: the recording does not match {} ({} agents)\n  {hint}",
-            rec_path.display(),
-            sc_path.display(),
-            sc.total_agents()
-        )));
-    }
-    let end = src.span().map_or(0.0, |s| s.1);
-    if let Some(t) = args
-        .times
-        .as_ref()
-        .and_then(|ts| ts.iter().find(|t| **t > end + 1e-9))
-    {
-        return Err(bad(format!(
-            "--times: {t} s is after the end of the run ({end:.2} s)\n  hint: give times between 0 and {end:.2}"
-        )));
-    }
-    let world = scenario::build_world(&sc);
-    let mut opts = flockform::render::RenderOptions::default();
-    opts.sheet.times = args.times.clone();
-    if let Some(n) = args.times.as_ref().map(Vec::len) {
-        // Panels in a near-square grid: 4 → 2×2, 6 → 3×2, 9 → 3×3.
-        opts.sheet.cols = if n <= 3 {
-            n.max(1)
-        } else {
-            (n as f64).sqrt().ceil() as usize
+    /// The library's drawing options, checked (bad flags are bad input).
+    pub fn options(&self) -> anyhow::Result<DrawOptions> {
+        let o = DrawOptions {
+            times: self.times.clone(),
+            fps: self.fps,
+            gif_width: self.gif_width,
         };
+        o.check().map_err(BadInput)?;
+        Ok(o)
     }
-    opts.gif.fps = args.fps;
-    opts.gif.width = args.gif_width;
-    opts.pictures = pictures;
-    opts.pictures.gif &= !args.no_gif;
-    opts.html.title = format!("{} — {} — seed {}", sc.name, sc.method_label(), sc.seed);
-    opts.sheet.title = Some(format!(
-        "{} - {} - seed {} - {} agents",
-        sc.name,
-        sc.method_label(),
-        sc.seed,
-        sc.total_agents()
-    ));
-    let clock = std::time::Instant::now();
-    let files = flockform::render::render_source(&world, src, dir, &opts)?;
-    let show = |p: &Path| {
-        shown
-            .join(p.file_name().unwrap_or_default())
-            .display()
-            .to_string()
-    };
-    if let Some(p) = &files.sheet_png {
-        say!("  picture: {}", show(p));
-    }
-    if let Some(p) = &files.html {
-        say!("  replay:  {}", show(p));
-    }
-    if let Some(g) = &files.gif {
-        say!("  animation: {}", show(g));
-    }
-    say!(
-        "  ({} files drawn in {:.2} s)",
-        files.all().len(),
-        clock.elapsed().as_secs_f64()
-    );
-    Ok(())
-}
-
-/// Creates the output folder `out`. What the user can fix (a file where a
-/// folder should be, a folder they cannot write) is bad input, exit 2.
-pub fn create_out_dir(out: &Path) -> anyhow::Result<()> {
-    if out.exists() && !out.is_dir() {
-        return Err(anyhow::Error::new(crate::BadInput(format!(
-            "{}: --out names a file, not a folder\n  hint: give a folder (it is created if missing)",
-            out.display()
-        ))));
-    }
-    std::fs::create_dir_all(out).map_err(|e| {
-        anyhow::Error::new(crate::BadInput(format!(
-            "{}: cannot create the output folder: {e}\n  hint: give --out a folder you can write, whose parents are folders, not files",
-            out.display()
-        )))
-    })
 }

@@ -244,13 +244,14 @@ fn open_field_run_arrives_and_is_reproducible() {
         "time_to_goal_s",
         "sim_time_s",
         "steps",
-        "wall_time_s",
+        "timings",
     ] {
         assert!(
             summary.get(key).is_some(),
             "summary.json lacks {key}: {summary}"
         );
     }
+    assert!(summary["timings"]["wall_time_s"].as_f64().unwrap() > 0.0);
     assert_eq!(summary["agents"], 15);
     // Per agent: arrival times (null: lost) and the lost agents' causes.
     let times = summary["arrival_times_s"].as_array().unwrap();
@@ -1604,4 +1605,37 @@ fn compare_defaults_to_every_registered_method() {
     let help = String::from_utf8_lossy(&o.stdout);
     let all = flockform::methods::method_names().join(",");
     assert!(help.contains(&format!("[default: {all}]")), "{help}");
+}
+
+/// `summary.json` is the library's typed `RunSummary`, serialised as
+/// `serde_json::to_string_pretty` writes it, and the same run through the
+/// library's `Runner` (no CLI code) gives the same summary but for the
+/// machine-dependent timings and the folder listing.
+#[test]
+fn summary_json_is_the_typed_run_summary_of_the_library_run() {
+    use flockform::run::{RunSummary, Runner};
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("s");
+    let o = run(&[
+        "run",
+        "corridor",
+        "--seed",
+        "3",
+        "--outputs",
+        "summary",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(out.join("summary.json")).unwrap();
+    let typed: RunSummary = serde_json::from_str(&text).expect("summary.json is a RunSummary");
+    assert_eq!(text, serde_json::to_string_pretty(&typed).unwrap());
+    assert_eq!(typed.files, ["scenario.toml", "summary.json"]);
+    let (sc, _) = flockform::scenario::load("corridor").unwrap();
+    let sc = sc.with(&flockform::scenario::Overrides {
+        seed: Some(3),
+        ..Default::default()
+    });
+    let lib = Runner::new(&sc).run(&mut []).unwrap().summary;
+    assert_eq!(typed.reproducible(), lib.reproducible());
 }

@@ -17,9 +17,11 @@ pub mod orca;
 pub mod output;
 pub mod params;
 pub mod planner;
+#[cfg(feature = "render")]
 pub mod render;
 pub mod rng;
 pub mod robot;
+pub mod run;
 pub mod scenario;
 pub mod sim;
 pub mod world;

@@ -8,13 +8,20 @@
 //! [`compare`] runs a grid of them in parallel with results in a fixed order
 //! (method-major, then seed), whatever the thread count.
 
+mod comparison;
 pub mod journal;
 pub mod stats;
 
+pub use comparison::{
+    CompareError, CompareProgress, CompareSpec, Comparison, ComparisonResult, JOURNAL, MAX_SEEDS,
+    Refused, Speeds,
+};
+
 use crate::math::{Fnv1a, Real};
-use crate::metrics::{MetricsCollector, RunMetrics};
+use crate::metrics::RunMetrics;
 use crate::rng::Rng;
-use crate::scenario::{Scenario, ScenarioError};
+use crate::run::{RunError, RunOptions, RunSummary, Runner};
+use crate::scenario::{Plan, Scenario, ScenarioError};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -33,23 +40,42 @@ pub struct RunRecord {
 }
 
 /// Runs one scenario to its end and measures it (an invalid scenario is
-/// refused with its problems, [`Scenario::build`]). Steps run serially:
-/// parallelism comes from running many scenarios at once.
+/// refused with its problems, [`Scenario::build`]) through the one run
+/// pipeline ([`Runner`], no sinks). Steps run serially: parallelism comes
+/// from running many scenarios at once.
 pub fn run_one(sc: &Scenario) -> Result<RunRecord, ScenarioError> {
-    let mut sim = sc.build()?;
-    sim.set_parallel_threshold(usize::MAX);
-    let mut collector = MetricsCollector::default();
-    sim.run(|s| {
-        collector.observe(s);
-        // The time series is not part of a record: keep memory flat.
-        collector.drain_series().for_each(drop);
-    });
-    Ok(RunRecord {
-        method: sc.method_label(),
-        seed: sc.seed,
-        state_hash: format!("{:016x}", sim.state_hash()),
-        metrics: collector.finish(&sim),
-    })
+    run_one_planned(sc, None)
+}
+
+/// [`run_one`] from the check's plan (its world and routes, not made
+/// again) when the plan is this scenario's.
+pub fn run_one_planned(sc: &Scenario, plan: Option<&Plan>) -> Result<RunRecord, ScenarioError> {
+    let options = RunOptions {
+        serial: true,
+        ..RunOptions::default()
+    };
+    let runner = Runner::new(sc).options(options);
+    let runner = match plan {
+        Some(p) => runner.plan(p),
+        None => runner,
+    };
+    match runner.run(&mut []) {
+        Ok(outcome) => Ok(RunRecord::from(&outcome.summary)),
+        Err(RunError::Scenario(e)) => Err(e),
+        Err(RunError::Sink(e)) => unreachable!("a run without sinks failed in a sink: {e}"),
+    }
+}
+
+impl From<&RunSummary> for RunRecord {
+    /// A comparison's row: the summary's method, seed, state hash and metrics.
+    fn from(s: &RunSummary) -> Self {
+        RunRecord {
+            method: s.method.clone(),
+            seed: s.seed,
+            state_hash: s.state_hash.clone(),
+            metrics: s.metrics.clone(),
+        }
+    }
 }
 
 /// One run of a comparison: a method on a seed.
@@ -90,6 +116,21 @@ where
     F: Fn(&Job) -> Scenario + Sync,
     D: Fn(&Job, &RunRecord) + Sync,
 {
+    run_jobs_with(jobs, |job| run_one(&make(job)), stop, done)
+}
+
+/// [`run_jobs`] with each job run by `run` (`None`: not run, e.g. a job
+/// that is not the caller's).
+pub fn run_jobs_with<R, D>(
+    jobs: &[Job],
+    run: R,
+    stop: &AtomicBool,
+    done: D,
+) -> Result<Vec<Option<RunRecord>>, ScenarioError>
+where
+    R: Fn(&Job) -> Result<RunRecord, ScenarioError> + Sync,
+    D: Fn(&Job, &RunRecord) + Sync,
+{
     // A scenario that does not validate stops the others from starting.
     let failed = AtomicBool::new(false);
     let out: Vec<Option<Result<RunRecord, ScenarioError>>> = jobs
@@ -98,7 +139,7 @@ where
             if stop.load(Ordering::Relaxed) || failed.load(Ordering::Relaxed) {
                 return None;
             }
-            let r = run_one(&make(job));
+            let r = run(job);
             match &r {
                 Ok(rec) => done(job, rec),
                 Err(_) => failed.store(true, Ordering::Relaxed),

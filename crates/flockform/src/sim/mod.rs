@@ -488,7 +488,7 @@ fn update_groups(
 }
 
 /// Why a run stopped.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, serde::Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum StopReason {
     /// Every formation settled and every agent is on its goal circle and still.
@@ -498,6 +498,9 @@ pub enum StopReason {
     /// For [`SimConfig::stall_time`] no agent off its goal came nearer it:
     /// the run can make no more progress.
     Trapped,
+    /// A runner's step budget (`run::RunOptions::max_steps`) was spent
+    /// first; never returned by [`Simulation::stop_reason`].
+    StepBudget,
 }
 
 /// Progress that counts for [`StopReason::Trapped`]: an agent's distance to

@@ -1,0 +1,911 @@
+//! [`Comparison`]: every method on every seed of one scenario — the
+//! library side of `flockform compare`, and what sweep drivers call.
+//!
+//! The pipeline: [`Comparison::prepare`] makes each seed's scene (a
+//! generator's parameters drawn from the seed under `randomize`, the scene
+//! perturbed under `perturb`), checks and plans it once per method (draws
+//! the check refuses are recorded, not fatal, when scenes vary by seed),
+//! and keys the comparison ([`Comparison::key`]); [`Comparison::run_in`]
+//! runs what the folder's journal lacks in parallel (resuming bit-exact),
+//! aggregates, tests pairwise against the first method, and writes the
+//! folder (`table.md` last: it marks a finished comparison).
+
+use super::journal::{Journal, JournalError};
+use super::{
+    Job, Paired, RunRecord, Table, aggregate, jobs, paired, paired_csv, paired_markdown,
+    run_jobs_with, run_one_planned,
+};
+use crate::guidance::GuidanceMode;
+use crate::methods::method_names;
+use crate::robot::RobotPreset;
+use crate::scenario::{self, Overrides, Plan, Scenario, ScenarioError};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+/// Most seeds one comparison runs.
+pub const MAX_SEEDS: u64 = 10_000;
+
+/// The journal's file name in the comparison's folder.
+pub const JOURNAL: &str = "journal.jsonl";
+
+/// The speeds every method runs at.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub enum Speeds {
+    /// Each method at its own speeds (the scenario's, else the method's
+    /// defaults: MDRRF-LS 0.11/0.117 m/s, the others 0.07/0.075 m/s).
+    #[default]
+    PerMethod,
+    /// Every method at the speed pair in force for the first method listed.
+    Matched,
+    /// Every method at this (v_f, v_a), m/s, both > 0.
+    Pair(f64, f64),
+}
+
+impl std::str::FromStr for Speeds {
+    type Err = String;
+    /// `method`, `matched`, or `VF,VA` in m/s.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.trim() {
+            "method" => Ok(Speeds::PerMethod),
+            "matched" => Ok(Speeds::Matched),
+            t => {
+                let parts: Vec<&str> = t.split(',').map(str::trim).collect();
+                let num = |x: &str| x.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0);
+                match parts.as_slice() {
+                    [a, b] => match (num(a), num(b)) {
+                        (Some(vf), Some(va)) => Ok(Speeds::Pair(vf, va)),
+                        _ => Err(format!(
+                            "`{t}` is not two positive speeds\n  hint: write VF,VA in m/s, e.g. 0.07,0.075"
+                        )),
+                    },
+                    _ => Err(format!(
+                        "`{t}` is not a speed setting\n  hint: use `method` (each method's own speeds), `matched` (the first method's pair for all) or VF,VA in m/s"
+                    )),
+                }
+            }
+        }
+    }
+}
+
+/// What a comparison runs.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CompareSpec {
+    /// A scenario file, or a built-in or generator name.
+    pub scenario: String,
+    /// Generator parameters NAME=VALUE (fixed under `randomize`).
+    pub params: Vec<(String, String)>,
+    /// Draw every other generator parameter uniformly in its range from
+    /// each seed (a generator only).
+    pub randomize: bool,
+    /// Perturb each seed's scene by up to this many metres, in [0, 0.5].
+    pub perturb: Option<f64>,
+    /// Methods, each once (paired tests are against the first).
+    pub methods: Vec<String>,
+    /// Number of seeds, 1 to [`MAX_SEEDS`].
+    pub seeds: u64,
+    /// First seed (seeds `first_seed`, `first_seed + 1`, …).
+    pub first_seed: u64,
+    /// Route guidance for every run (`None`: the scenario's).
+    pub guidance: Option<GuidanceMode>,
+    /// Speeds of every method.
+    pub speeds: Speeds,
+    /// Robot preset for every run (`None`: the scenario's robots).
+    pub robot: Option<RobotPreset>,
+}
+
+impl CompareSpec {
+    /// Every registered method on `seeds` seeds from 1 of `scenario`, as
+    /// the scenario says.
+    pub fn new(scenario: &str, seeds: u64) -> Self {
+        CompareSpec {
+            scenario: scenario.to_string(),
+            params: Vec::new(),
+            randomize: false,
+            perturb: None,
+            methods: method_names().iter().map(|m| m.to_string()).collect(),
+            seeds,
+            first_seed: 1,
+            guidance: None,
+            speeds: Speeds::PerMethod,
+            robot: None,
+        }
+    }
+}
+
+/// Why a comparison failed.
+#[derive(Debug, thiserror::Error)]
+pub enum CompareError {
+    /// Bad input: the message names it and the fix.
+    #[error("{0}")]
+    Bad(String),
+    /// The folder's journal is another comparison's or unreadable.
+    #[error("{source}\n  hint: give another --out, or delete {} to start this comparison over", path.display())]
+    Journal {
+        /// The journal.
+        path: PathBuf,
+        /// What is wrong with it.
+        #[source]
+        source: JournalError,
+    },
+    /// Reading or writing the journal failed.
+    #[error(transparent)]
+    JournalIo(JournalError),
+    /// Drawing a bar chart failed.
+    #[cfg(feature = "render")]
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
+    /// A file operation failed.
+    #[error("{what}")]
+    Io {
+        /// What was being done, with the path.
+        what: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// Stopped before every run finished; what finished is in the journal.
+    #[error(
+        "interrupted: {done} of {total} runs done ({this_session} in this session), kept in {}\n  hint: run the same command again to resume",
+        journal.display()
+    )]
+    Interrupted {
+        /// Runs done in all.
+        done: usize,
+        /// Runs in the comparison.
+        total: usize,
+        /// Runs finished by this call.
+        this_session: usize,
+        /// The journal keeping them.
+        journal: PathBuf,
+    },
+}
+
+fn io(what: String) -> impl FnOnce(std::io::Error) -> CompareError {
+    move |source| CompareError::Io { what, source }
+}
+
+/// A seed whose scene was refused: the parameters used and why.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Refused {
+    /// The seed.
+    pub seed: u64,
+    /// The generator parameters the scene was made with.
+    pub params: Vec<(String, String)>,
+    /// Why it was refused (every problem).
+    pub reason: String,
+}
+
+/// One seed's scene, checked and planned for every method.
+struct Scene {
+    seed: u64,
+    /// The scene that runs, perturbation applied (what the key hashes).
+    base: Scenario,
+    /// The generator parameters it was made with.
+    params: Vec<(String, String)>,
+    /// Per method (in the comparison's order): the scene that runs and the
+    /// check's plan, taken when the run starts (so memory falls as runs
+    /// finish).
+    runs: Vec<(Scenario, Mutex<Option<Plan>>)>,
+}
+
+/// Calls a comparison makes as it goes (all from any thread; every
+/// method does nothing by default).
+pub trait CompareProgress: Sync {
+    /// Checking `total` scenes begins.
+    fn checking(&self, total: u64) {
+        let _ = total;
+    }
+    /// One scene was checked.
+    fn checked(&self) {}
+    /// Running begins: `todo` runs, `kept` of `total` already in `journal`.
+    fn running(&self, todo: u64, kept: usize, total: usize, journal: &Path) {
+        let _ = (todo, kept, total, journal);
+    }
+    /// One run finished.
+    fn finished(&self, job: &Job, record: &RunRecord) {
+        let _ = (job, record);
+    }
+    /// Every run finished (or the comparison stopped).
+    fn done(&self) {}
+}
+
+/// No progress reports.
+impl CompareProgress for () {}
+
+/// A prepared comparison: every seed's scene made, checked and planned.
+pub struct Comparison {
+    spec: CompareSpec,
+    all_seeds: Vec<u64>,
+    scenes: Vec<Scene>,
+    refused: Vec<Refused>,
+    speeds: Option<(f64, f64)>,
+    generator: Option<&'static scenario::generators::Generator>,
+}
+
+impl Comparison {
+    /// Checks the spec and makes, checks and plans every seed's scene for
+    /// every method, so bad input fails before any run. When scenes vary by
+    /// seed (`randomize`, `perturb` > 0), refused draws are recorded
+    /// ([`Comparison::refused`]); otherwise, and when every draw is
+    /// refused, a refusal is [`CompareError::Bad`].
+    pub fn prepare(
+        spec: CompareSpec,
+        progress: &dyn CompareProgress,
+    ) -> Result<Comparison, CompareError> {
+        check_spec(&spec)?;
+        let bad = CompareError::Bad;
+        let arg = spec.scenario.as_str();
+        let all_seeds: Vec<u64> = (0..spec.seeds)
+            .map(|k| spec.first_seed.wrapping_add(k))
+            .collect();
+        let generator = scenario::generators::generator(arg).filter(|_| !Path::new(arg).exists());
+        if spec.randomize && generator.is_none() {
+            return Err(bad(format!(
+                "--randomize draws a generator's parameters, and `{arg}` is not a generator\n  hint: use one of: {}; to vary a scenario file, use --perturb",
+                scenario::generators::GENERATORS
+                    .iter()
+                    .map(|g| g.name)
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )));
+        }
+        if let Some(g) = generator {
+            // The parameters given are checked alone, so a typo is bad
+            // input rather than a refused draw.
+            g.check_params(&spec.params)
+                .map_err(|e| bad(e.to_string()))?;
+        }
+        let tolerant = spec.randomize || spec.perturb.is_some_and(|s| s > 0.0);
+        let mut scenes = Vec::with_capacity(all_seeds.len());
+        let mut refused = Vec::new();
+        progress.checking(all_seeds.len() as u64);
+        for &seed in &all_seeds {
+            progress.checked();
+            let drawn = match generator {
+                Some(g) if spec.randomize => g.random_params_fixing(seed, &spec.params),
+                _ => spec.params.clone(),
+            };
+            // The parameters the scene is made with (widths moved when perturbing).
+            let used = match (generator, spec.perturb) {
+                (Some(g), Some(s)) if s > 0.0 => g.perturbed_params(&drawn, s, seed),
+                _ => drawn.clone(),
+            };
+            match scene(&spec, &drawn, seed) {
+                Ok((base, runs)) => scenes.push(Scene {
+                    seed,
+                    base,
+                    params: used,
+                    runs,
+                }),
+                Err(e) if tolerant => refused.push(Refused {
+                    seed,
+                    params: used,
+                    reason: e.to_string(),
+                }),
+                Err(e) => return Err(bad(e.to_string())),
+            }
+        }
+        let Some(first) = scenes.first() else {
+            return Err(bad(format!(
+                "every one of the {} scenes was refused; the first: {}\n  hint: see `flockform scenarios` for the ranges and rules",
+                all_seeds.len(),
+                refused.first().map_or("", |r| r.reason.as_str())
+            )));
+        };
+        let speeds = pair_of(spec.speeds, &first.base, &spec.methods[0]);
+        Ok(Comparison {
+            spec,
+            all_seeds,
+            scenes,
+            refused,
+            speeds,
+            generator,
+        })
+    }
+
+    /// The spec.
+    pub fn spec(&self) -> &CompareSpec {
+        &self.spec
+    }
+
+    /// The seeds whose scenes run, in order.
+    pub fn seeds(&self) -> Vec<u64> {
+        self.scenes.iter().map(|s| s.seed).collect()
+    }
+
+    /// The draws refused.
+    pub fn refused(&self) -> &[Refused] {
+        &self.refused
+    }
+
+    /// The speed pair every method runs at, if one is imposed.
+    pub fn speeds(&self) -> Option<(f64, f64)> {
+        self.speeds
+    }
+
+    /// Every (method, seed) run, method-major.
+    pub fn jobs(&self) -> Vec<Job> {
+        jobs(&self.spec.methods, &self.seeds())
+    }
+
+    /// A hash of everything the runs depend on: the program's version,
+    /// each seed's scene (as TOML), the methods, seeds, speeds and
+    /// guidance. A journal with another key is another comparison's.
+    pub fn key(&self) -> String {
+        let mut h = crate::math::Fnv1a::default();
+        h.write(env!("CARGO_PKG_VERSION").as_bytes());
+        for s in &self.scenes {
+            h.write(s.base.to_toml().as_bytes());
+        }
+        for m in &self.spec.methods {
+            h.write(m.as_bytes());
+            h.write(b"\0");
+        }
+        for s in &self.scenes {
+            h.write(&s.seed.to_le_bytes());
+        }
+        h.write(format!("{:?}/{:?}", self.speeds, self.spec.guidance).as_bytes());
+        format!("{:016x}", h.0)
+    }
+
+    /// The scene `job` runs and its plan (once: a second call has no plan
+    /// and builds the scene afresh).
+    fn job_scene(&self, job: &Job) -> Option<(&Scenario, Option<Plan>)> {
+        let scene = self.scenes.iter().find(|s| s.seed == job.seed)?;
+        let m = self.spec.methods.iter().position(|m| *m == job.method)?;
+        let (sc, plan) = &scene.runs[m];
+        let plan = plan.lock().unwrap_or_else(|p| p.into_inner()).take();
+        Some((sc, plan))
+    }
+
+    /// Runs `todo` in parallel from the checked scenes and their plans
+    /// (results in its order whatever the thread count); `done` sees each
+    /// record as it finishes, from worker threads. Once `stop` is set, runs
+    /// not yet started are skipped (`None` in their place); runs under way
+    /// finish.
+    pub fn run_jobs(
+        &self,
+        todo: &[Job],
+        stop: &AtomicBool,
+        done: &(dyn Fn(&Job, &RunRecord) + Sync),
+    ) -> Result<Vec<Option<RunRecord>>, CompareError> {
+        let run = |job: &Job| match self.job_scene(job) {
+            Some((sc, plan)) => run_one_planned(sc, plan.as_ref()),
+            None => Err(ScenarioError::Invalid {
+                file: self.spec.scenario.clone(),
+                problems: Vec::new(),
+            }),
+        };
+        run_jobs_with(todo, run, stop, done).map_err(|e| CompareError::Bad(e.to_string()))
+    }
+
+    /// Runs the comparison in the folder `out`: opens (or resumes) its
+    /// journal, runs what it lacks, and writes the tables and files
+    /// ([`ComparisonResult::write`]). A set `stop` ends it with
+    /// [`CompareError::Interrupted`] once the runs under way finish.
+    pub fn run_in(
+        &self,
+        out: &Path,
+        stop: &AtomicBool,
+        progress: &dyn CompareProgress,
+    ) -> Result<ComparisonResult, CompareError> {
+        crate::run::create_out_dir(out).map_err(|e| match e {
+            crate::run::FolderError::Bad(m) => CompareError::Bad(m),
+            crate::run::FolderError::Io { what, source } => CompareError::Io { what, source },
+        })?;
+        let journal_path = out.join(JOURNAL);
+        let (journal, kept) = Journal::open(&journal_path, &self.key()).map_err(|e| match e {
+            JournalError::Io { .. } => CompareError::JournalIo(e),
+            source => CompareError::Journal {
+                path: journal_path.clone(),
+                source,
+            },
+        })?;
+        // table.md, written last, marks a finished comparison.
+        remove_if_present(&out.join("table.md"))?;
+        let jobs = self.jobs();
+        let mut have: std::collections::HashMap<Job, RunRecord> = kept
+            .into_iter()
+            .map(|r| {
+                let job = Job {
+                    method: r.method.clone(),
+                    seed: r.seed,
+                };
+                (job, r)
+            })
+            .collect();
+        let todo: Vec<Job> = jobs
+            .iter()
+            .filter(|j| !have.contains_key(*j))
+            .cloned()
+            .collect();
+        progress.running(
+            todo.len() as u64,
+            jobs.len() - todo.len(),
+            jobs.len(),
+            &journal_path,
+        );
+        let append_err: Mutex<Option<JournalError>> = Mutex::new(None);
+        let clock = std::time::Instant::now();
+        let fresh = self.run_jobs(&todo, stop, &|job, r| {
+            if let Err(e) = journal.append(r) {
+                *append_err.lock().unwrap_or_else(|p| p.into_inner()) = Some(e);
+                stop.store(true, Ordering::Relaxed);
+            }
+            progress.finished(job, r);
+        });
+        progress.done();
+        let fresh = fresh?;
+        let wall_s = clock.elapsed().as_secs_f64();
+        if let Some(e) = append_err.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(CompareError::JournalIo(e));
+        }
+        let this_session = fresh.iter().flatten().count();
+        for (job, r) in todo.iter().zip(fresh) {
+            if let Some(r) = r {
+                have.insert(job.clone(), r);
+            }
+        }
+        if have.len() < jobs.len() {
+            return Err(CompareError::Interrupted {
+                done: have.len(),
+                total: jobs.len(),
+                this_session,
+                journal: journal_path,
+            });
+        }
+        let runs: Vec<RunRecord> = jobs.iter().filter_map(|j| have.remove(j)).collect();
+        let result = self.result(runs, wall_s);
+        result.write(out)?;
+        Ok(result)
+    }
+
+    /// The tables of finished `runs` (every job's record, in job order).
+    pub fn result(&self, runs: Vec<RunRecord>, wall_s: f64) -> ComparisonResult {
+        let methods = &self.spec.methods;
+        let table = aggregate(methods, &runs);
+        let paired = paired(methods, &runs);
+        let markdown = self.markdown(&runs, &table, &paired, wall_s);
+        let tolerant = self.spec.randomize || self.perturbing();
+        let param_names: Vec<String> = self.generator.map_or_else(Vec::new, |g| {
+            g.params.iter().map(|d| d.name.to_string()).collect()
+        });
+        let scene_params = tolerant.then(|| {
+            self.scenes
+                .iter()
+                .map(|s| (s.seed, s.params.clone()))
+                .collect()
+        });
+        ComparisonResult {
+            name: self.scenes[0].base.name.clone(),
+            methods: methods.clone(),
+            runs,
+            table,
+            paired,
+            markdown,
+            refused: self.refused.clone(),
+            param_names,
+            scene_params,
+        }
+    }
+
+    fn perturbing(&self) -> bool {
+        self.spec.perturb.is_some_and(|s| s > 0.0)
+    }
+
+    /// table.md's text.
+    fn markdown(&self, runs: &[RunRecord], table: &Table, paired: &[Paired], wall: f64) -> String {
+        let spec = &self.spec;
+        let base = &self.scenes[0].base;
+        let mut note = String::new();
+        if spec.randomize {
+            note.push_str(&format!(
+                "Scenes: every {} parameter drawn uniformly within its range from each seed (--randomize{}). ",
+                base.name,
+                if spec.params.is_empty() {
+                    String::new()
+                } else {
+                    format!(
+                        "; fixed: {}",
+                        spec.params
+                            .iter()
+                            .map(|(k, v)| format!("{k}={v}"))
+                            .collect::<Vec<_>>()
+                            .join(" ")
+                    )
+                }
+            ));
+        }
+        if let Some((vf, va)) = self.speeds {
+            note.push_str(&format!(
+                "Speeds: every method at v_f = {vf} m/s, v_a = {va} m/s (--speeds). "
+            ));
+        }
+        if self.perturbing() {
+            note.push_str(&format!(
+                "Scenes perturbed by up to {} m from each seed (--perturb). ",
+                spec.perturb.unwrap_or(0.0)
+            ));
+        }
+        if spec.randomize || self.perturbing() {
+            note.push_str(&format!(
+                "{} of {} draws refused{}.\n\n",
+                self.refused.len(),
+                self.all_seeds.len(),
+                if self.refused.is_empty() {
+                    ""
+                } else {
+                    " (runs.csv lists them with the reason); the table is over the others"
+                }
+            ));
+        }
+        if !note.is_empty() && !note.ends_with('\n') {
+            note.push_str("\n\n");
+        }
+        let mut md = format!(
+            "{} — {} seeds ({}–{}), {} runs in {:.1} s\n\n{note}{}",
+            base.name,
+            spec.seeds,
+            self.all_seeds[0],
+            self.all_seeds[self.all_seeds.len() - 1],
+            runs.len(),
+            wall,
+            table.to_markdown()
+        );
+        md.push_str("\nCells: mean [95 % bootstrap CI of the mean] (runs where defined).\n");
+        if spec.methods.len() > 1 {
+            md.push_str(&format!(
+                "\nPaired over seeds against {} (difference = method − {0}; two-sided p):\n\n{}",
+                spec.methods[0],
+                paired_markdown(paired)
+            ));
+        }
+        md
+    }
+}
+
+/// Checks the spec's own values.
+fn check_spec(spec: &CompareSpec) -> Result<(), CompareError> {
+    let bad = CompareError::Bad;
+    let methods = &spec.methods;
+    if methods.is_empty() {
+        return Err(bad(format!(
+            "--methods is empty\n  hint: use some of: {}",
+            method_names().join(",")
+        )));
+    }
+    for m in methods {
+        if crate::methods::method(m).is_none() {
+            return Err(bad(format!(
+                "unknown method `{m}` in --methods\n  hint: use some of: {}",
+                method_names().join(",")
+            )));
+        }
+    }
+    if let Some(d) = methods
+        .iter()
+        .enumerate()
+        .find_map(|(i, m)| methods[..i].contains(m).then_some(m))
+    {
+        return Err(bad(format!(
+            "--methods names `{d}` twice\n  hint: list each method once"
+        )));
+    }
+    if spec.seeds == 0 || spec.seeds > MAX_SEEDS {
+        return Err(bad(format!(
+            "--seeds {} is out of range\n  hint: give 1 to {MAX_SEEDS} seeds (split larger sweeps over several --first-seed)",
+            spec.seeds
+        )));
+    }
+    if let Some(s) = spec.perturb
+        && !(s.is_finite() && (0.0..=scenario::MAX_PERTURB).contains(&s))
+    {
+        return Err(bad(format!(
+            "--perturb {s} is out of range\n  hint: valid range is [0, {}] m",
+            scenario::MAX_PERTURB
+        )));
+    }
+    Ok(())
+}
+
+/// One seed's scene from generator parameters `drawn`: the scene that runs
+/// (perturbation applied) and, per method, its checked scene and plan.
+#[allow(clippy::type_complexity)]
+fn scene(
+    spec: &CompareSpec,
+    drawn: &[(String, String)],
+    seed: u64,
+) -> Result<(Scenario, Vec<(Scenario, Mutex<Option<Plan>>)>), ScenarioError> {
+    let (sc, label) = scenario::load_perturbed(&spec.scenario, drawn, Some(seed), spec.perturb)?;
+    let sc = sc.with(&Overrides {
+        seed: Some(seed),
+        guidance: spec.guidance,
+        robot: spec.robot,
+        ..Overrides::default()
+    });
+    let speeds = pair_of(spec.speeds, &sc, &spec.methods[0]);
+    let mut runs = Vec::with_capacity(spec.methods.len());
+    for m in &spec.methods {
+        let s = sc.clone().with(&Overrides {
+            method: Some(m.clone()),
+            seed: Some(seed),
+            speeds,
+            ..Overrides::default()
+        });
+        let plan = scenario::check_plan(&s).map_err(|problems| ScenarioError::Invalid {
+            file: format!("{label} (method {m}, seed {seed})"),
+            problems,
+        })?;
+        runs.push((s.perturbed(), Mutex::new(Some(plan))));
+    }
+    Ok((sc.perturbed(), runs))
+}
+
+/// The speed pair every method runs at, if one is imposed: `Matched` takes
+/// the pair in force for `first` on `sc` (the scenario's, else its defaults).
+fn pair_of(speeds: Speeds, sc: &Scenario, first: &str) -> Option<(f64, f64)> {
+    match speeds {
+        Speeds::PerMethod => None,
+        Speeds::Pair(vf, va) => Some((vf, va)),
+        Speeds::Matched => Some(scenario::speeds(&sc.clone().with(&Overrides {
+            method: Some(first.into()),
+            ..Overrides::default()
+        }))),
+    }
+}
+
+/// A seed and the generator parameters of its scene.
+type SceneParams = (u64, Vec<(String, String)>);
+
+/// A finished comparison's tables.
+#[derive(Clone, Debug)]
+pub struct ComparisonResult {
+    /// The scenario's name.
+    pub name: String,
+    /// The methods, in order.
+    pub methods: Vec<String>,
+    /// Every run, method-major then seed.
+    pub runs: Vec<RunRecord>,
+    /// Per metric and method: mean, sd, 95 % bootstrap CI, n.
+    pub table: Table,
+    /// Paired tests over seeds against the first method.
+    pub paired: Vec<Paired>,
+    /// table.md's text.
+    pub markdown: String,
+    /// The draws refused.
+    pub refused: Vec<Refused>,
+    /// The generator's parameter names (the `param.NAME` columns).
+    param_names: Vec<String>,
+    /// Per seed, the parameters of its scene, when scenes vary by seed.
+    scene_params: Option<Vec<SceneParams>>,
+}
+
+impl ComparisonResult {
+    fn params_of(&self, seed: u64) -> Vec<(String, String)> {
+        self.scene_params
+            .iter()
+            .flatten()
+            .find(|(s, _)| *s == seed)
+            .map(|(_, p)| p.clone())
+            .unwrap_or_default()
+    }
+
+    /// runs.csv: one row per run (method, seed, hash, every numeric
+    /// metric, per group as `g<i>.<key>`); when scenes vary by seed, also
+    /// a status, the scene's parameters and the refused draws.
+    pub fn runs_csv(&self) -> String {
+        match &self.scene_params {
+            None => runs_csv(&self.runs),
+            Some(_) => runs_csv_scenes(&self.runs, &self.refused, &self.param_names, |s| {
+                self.params_of(s)
+            }),
+        }
+    }
+
+    /// runs.json (see [`runs_csv`](Self::runs_csv)).
+    pub fn runs_json(&self) -> serde_json::Value {
+        match &self.scene_params {
+            None => serde_json::to_value(&self.runs).unwrap_or_default(),
+            Some(_) => runs_json(&self.runs, &self.refused, |s| self.params_of(s)),
+        }
+    }
+
+    /// Writes the folder's files, each whole or not at all: summary.csv
+    /// and .json (the table), runs.csv and .json, paired.csv and .json,
+    /// bar charts per metric (`bar_<key>.svg/png`, with the `render`
+    /// feature), and table.md last. Returns their names.
+    pub fn write(&self, out: &Path) -> Result<Vec<String>, CompareError> {
+        let mut files: Vec<(String, String)> = vec![
+            ("summary.csv".into(), self.table.to_csv()),
+            ("summary.json".into(), pretty(&self.table)),
+            ("runs.json".into(), pretty(&self.runs_json())),
+            ("runs.csv".into(), self.runs_csv()),
+            ("paired.csv".into(), paired_csv(&self.paired)),
+            ("paired.json".into(), pretty(&self.paired)),
+        ];
+        for (name, text) in &files {
+            write_whole(&out.join(name), text)?;
+        }
+        #[cfg(feature = "render")]
+        files.extend(self.write_charts(out)?);
+        write_whole(&out.join("table.md"), &self.markdown)?;
+        files.push(("table.md".into(), String::new()));
+        Ok(files.into_iter().map(|(n, _)| n).collect())
+    }
+
+    /// The bar charts, one per metric with values.
+    #[cfg(feature = "render")]
+    fn write_charts(&self, out: &Path) -> Result<Vec<(String, String)>, CompareError> {
+        let mut names = Vec::new();
+        for (key, label, stats) in &self.table.rows {
+            if stats.iter().all(|s| s.n == 0) {
+                continue;
+            }
+            let values: Vec<f64> = stats.iter().map(|s| s.mean.unwrap_or(0.0)).collect();
+            let errors: Vec<f64> = stats.iter().map(|s| s.std.unwrap_or(0.0)).collect();
+            let chart = crate::render::bar_chart(
+                &format!("{label} — {}", self.name),
+                &self.methods,
+                &values,
+                Some(&errors),
+            );
+            for ext in ["svg", "png"] {
+                let name = format!("bar_{key}.{ext}");
+                let path = out.join(&name);
+                let saved = match ext {
+                    "svg" => crate::render::save_svg(&chart, &path),
+                    _ => crate::render::save_png(&chart, &path),
+                };
+                saved?;
+                names.push((name, String::new()));
+            }
+        }
+        Ok(names)
+    }
+}
+
+/// Pretty JSON of `v`.
+fn pretty<T: serde::Serialize + ?Sized>(v: &T) -> String {
+    serde_json::to_string_pretty(v).unwrap_or_default()
+}
+
+/// One row per run: method, seed, hash, then every numeric metric.
+fn runs_csv(runs: &[RunRecord]) -> String {
+    let mut keys: Vec<String> = Vec::new();
+    let mut rows = Vec::new();
+    for r in runs {
+        let v = serde_json::to_value(&r.metrics).unwrap_or_default();
+        let mut obj = v.as_object().cloned().unwrap_or_default();
+        // Per-group figures as columns `g<i>.<key>`.
+        if let Some(serde_json::Value::Array(groups)) = obj.remove("groups") {
+            for (i, g) in groups.iter().enumerate() {
+                for (k, x) in g.as_object().into_iter().flatten() {
+                    obj.insert(format!("g{i}.{k}"), x.clone());
+                }
+            }
+        }
+        if keys.is_empty() {
+            keys = obj.keys().cloned().collect();
+        }
+        rows.push((r, obj));
+    }
+    let mut s = format!("method,seed,state_hash,{}\n", keys.join(","));
+    for (r, obj) in rows {
+        s.push_str(&format!("{},{},{}", r.method, r.seed, r.state_hash));
+        for k in &keys {
+            let cell = match obj.get(k) {
+                Some(serde_json::Value::Null) | None => String::new(),
+                Some(v) if v.is_number() || v.is_boolean() => v.to_string(),
+                Some(v) => format!("\"{}\"", v.to_string().replace('"', "'")),
+            };
+            s.push(',');
+            s.push_str(&cell);
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// The value of `name` in (NAME, VALUE) pairs (the last wins).
+fn value_of<'a>(params: &'a [(String, String)], name: &str) -> &'a str {
+    params
+        .iter()
+        .rev()
+        .find(|(k, _)| k.trim().replace('-', "_") == name)
+        .map_or("", |(_, v)| v.as_str())
+}
+
+/// Runs and refused draws as JSON: each run with `status = "ok"` and the
+/// parameters of its scene, each refused draw with its reason.
+fn runs_json<P: Fn(u64) -> Vec<(String, String)>>(
+    runs: &[RunRecord],
+    refused: &[Refused],
+    params_of: P,
+) -> serde_json::Value {
+    let obj = |params: &[(String, String)]| {
+        serde_json::Value::Object(
+            params
+                .iter()
+                .map(|(k, v)| (k.clone(), serde_json::Value::String(v.clone())))
+                .collect(),
+        )
+    };
+    let mut v = Vec::new();
+    for r in runs {
+        let mut j = serde_json::to_value(r).unwrap_or_default();
+        j["status"] = "ok".into();
+        j["params"] = obj(&params_of(r.seed));
+        v.push(j);
+    }
+    for r in refused {
+        v.push(serde_json::json!({
+            "seed": r.seed,
+            "status": "refused",
+            "reason": r.reason,
+            "params": obj(&r.params),
+        }));
+    }
+    serde_json::Value::Array(v)
+}
+
+/// [`runs_csv`] with a `status` column, one `param.NAME` column per
+/// generator parameter and a `reason` column; refused draws are rows with
+/// status `refused`, no method and no metrics.
+fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
+    runs: &[RunRecord],
+    refused: &[Refused],
+    names: &[String],
+    params_of: P,
+) -> String {
+    let plain = runs_csv(runs);
+    let mut lines = plain.lines();
+    let header = lines.next().unwrap_or_default();
+    let metric_keys: Vec<&str> = header.split(',').skip(3).collect();
+    let param_cols: String = names.iter().map(|n| format!(",param.{n}")).collect();
+    let mut s = format!(
+        "method,seed,status,state_hash{param_cols},{},reason\n",
+        metric_keys.join(",")
+    );
+    for (r, line) in runs.iter().zip(lines) {
+        let rest = line.splitn(4, ',').nth(3).unwrap_or_default();
+        let p = params_of(r.seed);
+        let vals: String = names
+            .iter()
+            .map(|n| format!(",{}", value_of(&p, n)))
+            .collect();
+        s.push_str(&format!(
+            "{},{},ok,{}{vals},{rest},\n",
+            r.method, r.seed, r.state_hash
+        ));
+    }
+    let empty = ",".repeat(metric_keys.len());
+    for r in refused {
+        let vals: String = names
+            .iter()
+            .map(|n| format!(",{}", value_of(&r.params, n)))
+            .collect();
+        let reason = r.reason.replace('"', "'").replace('\n', " | ");
+        s.push_str(&format!(",{},refused,{vals}{empty},\"{reason}\"\n", r.seed));
+    }
+    s
+}
+
+/// Writes a file whole or not at all: into `NAME.tmp`, then renamed.
+fn write_whole(path: &Path, text: &str) -> Result<(), CompareError> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    std::fs::write(&tmp, text).map_err(io(format!("writing {}", tmp.display())))?;
+    std::fs::rename(&tmp, path).map_err(io(format!("writing {}", path.display())))
+}
+
+fn remove_if_present(path: &Path) -> Result<(), CompareError> {
+    match std::fs::remove_file(path) {
+        Err(e) if e.kind() != std::io::ErrorKind::NotFound => Err(CompareError::Io {
+            what: format!("removing {}", path.display()),
+            source: e,
+        }),
+        _ => Ok(()),
+    }
+}

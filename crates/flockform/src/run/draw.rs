@@ -1,0 +1,236 @@
+//! Drawing a run folder's pictures (sheet, snapshot, plots, GIF, replay
+//! page) from its `scenario.toml` and recording: what `flockform render`
+//! does, and what the pictures sink does at the end of a run.
+
+#[cfg(feature = "render")]
+use crate::output::recording::{FrameSource, MemorySource, RecordingFile};
+#[cfg(feature = "render")]
+use crate::render::{Pictures, RenderOptions, RenderedFiles};
+#[cfg(feature = "render")]
+use crate::run::SinkError;
+#[cfg(feature = "render")]
+use crate::scenario;
+#[cfg(feature = "render")]
+use std::path::Path;
+
+/// Most panels one sheet draws ([`DrawOptions::times`]).
+pub const MAX_TIMES: usize = 48;
+
+#[cfg(feature = "render")]
+/// Largest older-format `recording.json` read, bytes (2 GiB; it is read
+/// whole).
+const MAX_RECORDING_BYTES: u64 = 2 << 30;
+
+/// How the pictures are drawn (which ones: the [`Outputs`](super::Outputs)
+/// chosen).
+#[derive(Clone, Debug, PartialEq)]
+pub struct DrawOptions {
+    /// Times of the time-lapse panels, s, each ≥ 0 and within the run, at
+    /// most [`MAX_TIMES`] (`None`: six evenly spaced).
+    pub times: Option<Vec<f64>>,
+    /// GIF frame rate, frames per second, in (0, 100]. Default 12.
+    pub fps: f32,
+    /// GIF width, px, within [`GIF_SIDE`](crate::render::gif::GIF_SIDE).
+    /// Default 640.
+    pub gif_width: u32,
+}
+
+impl Default for DrawOptions {
+    fn default() -> Self {
+        DrawOptions {
+            times: None,
+            fps: 12.0,
+            gif_width: 640,
+        }
+    }
+}
+
+impl DrawOptions {
+    /// Checks the options alone (before any simulation runs); the message
+    /// names the flag and the fix.
+    pub fn check(&self) -> Result<(), String> {
+        if let Some(t) = self
+            .times
+            .as_ref()
+            .and_then(|ts| ts.iter().find(|t| !t.is_finite() || **t < 0.0))
+        {
+            return Err(format!(
+                "--times: {t} is not a time\n  hint: give times in seconds ≥ 0, e.g. --times 0,30,60"
+            ));
+        }
+        if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= 100.0) {
+            return Err(format!(
+                "--fps {} is out of range\n  hint: give a frame rate in (0, 100]; the default is 12",
+                self.fps
+            ));
+        }
+        #[cfg(feature = "render")]
+        let (lo, hi) = crate::render::gif::GIF_SIDE;
+        #[cfg(not(feature = "render"))]
+        let (lo, hi) = (u32::MIN, u32::MAX);
+        if !(lo..=hi).contains(&self.gif_width) {
+            return Err(format!(
+                "--gif-width {} is out of range\n  hint: give a width of {lo}–{hi} px; the default is 640",
+                self.gif_width
+            ));
+        }
+        if let Some(ts) = &self.times
+            && ts.len() > MAX_TIMES
+        {
+            return Err(format!(
+                "--times gives {} times\n  hint: give at most {MAX_TIMES} (one sheet panel each)",
+                ts.len()
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// Draws `pictures` as `opts` says into `dir`, a run folder (or its
+/// staging folder) holding `scenario.toml` and `recording.jsonl` (or an
+/// older `recording.json`); `recording` names another recording to draw
+/// from. Bad input (options, a missing or mismatched recording) is
+/// [`SinkError::Bad`] with the fix.
+#[cfg(feature = "render")]
+pub fn draw_folder(
+    dir: &Path,
+    opts: &DrawOptions,
+    pictures: Pictures,
+    recording: Option<&Path>,
+) -> Result<RenderedFiles, SinkError> {
+    opts.check().map_err(SinkError::Bad)?;
+    let bad = |m: String| SinkError::Bad(m);
+    let sc_path = dir.join("scenario.toml");
+    let hint =
+        "hint: give a folder written by `flockform run` (with the recording among its --outputs)";
+    let text = scenario::read_text(&sc_path, scenario::MAX_SCENARIO_BYTES)
+        .map_err(|e| bad(format!("{}: cannot read: {e}\n  {hint}", sc_path.display())))?;
+    let label = sc_path.display().to_string();
+    let sc = scenario::parse(&text, &label).map_err(|e| bad(e.to_string()))?;
+    let jsonl = dir.join("recording.jsonl");
+    let old = dir.join("recording.json");
+    let rec_path = match recording {
+        Some(p) => p.to_path_buf(),
+        None if !jsonl.exists() && old.exists() => old.clone(),
+        None => jsonl,
+    };
+    let mut older: Option<crate::sim::record::Recording> = None;
+    let mut file: Option<RecordingFile> = None;
+    if rec_path == old {
+        // The format before recordings streamed: one JSON object, read whole.
+        let rec_text = scenario::read_text(&rec_path, MAX_RECORDING_BYTES).map_err(|e| {
+            bad(format!(
+                "{}: cannot read: {e}\n  {hint}",
+                rec_path.display()
+            ))
+        })?;
+        older = Some(serde_json::from_str(&rec_text).map_err(|e| {
+            bad(format!(
+                "{}:{}:{}: not a flockform recording: {e}\n  {hint}",
+                rec_path.display(),
+                e.line(),
+                e.column()
+            ))
+        })?);
+    } else {
+        if !rec_path.is_file() {
+            return Err(bad(format!(
+                "{}: cannot read: no such file\n  {hint}",
+                rec_path.display()
+            )));
+        }
+        file = Some(RecordingFile::open(&rec_path).map_err(|e| bad(format!("{e}\n  {hint}")))?);
+    }
+    let mut mem;
+    let src: &mut dyn FrameSource = match (&mut file, &older) {
+        (Some(f), _) => f,
+        (None, Some(r)) => {
+            mem = MemorySource::new(r);
+            &mut mem
+        }
+        (None, None) => unreachable!("one recording was read"),
+    };
+    let header = src.header();
+    let agents_ok = match &older {
+        Some(r) => r.frames.iter().all(|f| f.agents.len() == sc.total_agents()),
+        None => true, // every frame was checked against the header
+    };
+    if src.frame_count() == 0 || header.goals.len() != sc.total_agents() || !agents_ok {
+        return Err(bad(format!(
+            "{}: the recording does not match {} ({} agents)\n  {hint}",
+            rec_path.display(),
+            sc_path.display(),
+            sc.total_agents()
+        )));
+    }
+    let end = src.span().map_or(0.0, |s| s.1);
+    if let Some(t) = opts
+        .times
+        .as_ref()
+        .and_then(|ts| ts.iter().find(|t| **t > end + 1e-9))
+    {
+        return Err(bad(format!(
+            "--times: {t} s is after the end of the run ({end:.2} s)\n  hint: give times between 0 and {end:.2}"
+        )));
+    }
+    let world = scenario::build_world(&sc);
+    Ok(crate::render::render_source(
+        &world,
+        src,
+        dir,
+        &render_options(&sc, opts, pictures),
+    )?)
+}
+
+/// The renderer's options for `pictures` of a run of `sc` drawn as `opts` asks.
+#[cfg(feature = "render")]
+fn render_options(
+    sc: &scenario::Scenario,
+    opts: &DrawOptions,
+    pictures: Pictures,
+) -> RenderOptions {
+    let mut r = RenderOptions::default();
+    r.sheet.times = opts.times.clone();
+    if let Some(n) = opts.times.as_ref().map(Vec::len) {
+        // Panels in a near-square grid: 4 → 2×2, 6 → 3×2, 9 → 3×3.
+        r.sheet.cols = if n <= 3 {
+            n.max(1)
+        } else {
+            (n as f64).sqrt().ceil() as usize
+        };
+    }
+    r.gif.fps = opts.fps;
+    r.gif.width = opts.gif_width;
+    r.pictures = pictures;
+    r.html.title = format!("{} — {} — seed {}", sc.name, sc.method_label(), sc.seed);
+    r.sheet.title = Some(format!(
+        "{} - {} - seed {} - {} agents",
+        sc.name,
+        sc.method_label(),
+        sc.seed,
+        sc.total_agents()
+    ));
+    r
+}
+
+/// The files drawn, labelled as the CLI names them: the sheet `picture`,
+/// the `replay` page, the `animation`; the others unlabelled.
+#[cfg(feature = "render")]
+pub fn labelled(files: &RenderedFiles) -> Vec<(Option<&'static str>, std::path::PathBuf)> {
+    let mut v = Vec::new();
+    let mut push = |label: Option<&'static str>, p: &Option<std::path::PathBuf>| {
+        if let Some(p) = p {
+            v.push((label, p.clone()));
+        }
+    };
+    push(None, &files.snapshot_svg);
+    push(None, &files.snapshot_png);
+    push(None, &files.sheet_svg);
+    push(Some("picture"), &files.sheet_png);
+    push(Some("replay"), &files.html);
+    push(Some("animation"), &files.gif);
+    for p in &files.plots {
+        v.push((None, p.clone()));
+    }
+    v
+}
