@@ -1869,7 +1869,7 @@ impl ResolvedGroup {
     /// a formation sized by the density rule (neither `a_f` nor `b_f`
     /// written) larger than the paper's turns at most
     /// `psi_rate_max · 1.10 / a_f`, so that its rim moves no faster
-    /// than the paper's formation's rim (ALGORITHM §5's turn limit).
+    /// than the paper's formation's rim (ALGORITHM §3's turning cap).
     pub fn drive(&self) -> DriveParams {
         let mut d = self.method.drive.clone();
         if self.formation.a_f.is_none() && self.formation.b_f.is_none() {

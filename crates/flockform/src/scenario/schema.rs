@@ -358,7 +358,7 @@ impl FormationSpec {
     /// file wins; an axis left out follows the agent-density rule: the
     /// paper's 1.10 × 1.00 m up to its 15 agents, beyond that both axes
     /// scaled by √(N/15), so the nominal ellipse keeps the paper's density
-    /// of 15 / (π · 1.10 · 1.00) ≈ 4.3 agents per m² (ALGORITHM §1's
+    /// of 15 / (π · 1.10 · 1.00) ≈ 4.3 agents per m² (ALGORITHM §5's
     /// layout spacing, ≈ 0.43 m between reference points, stays the same).
     pub fn size(&self, agents: usize) -> (f64, f64) {
         let (n0, a0, b0) = PAPER_FORMATION;
