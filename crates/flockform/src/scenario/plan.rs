@@ -1,0 +1,220 @@
+//! The route check and the plan it keeps (world and routes) for the build.
+
+use super::*;
+use crate::guidance::{ClearanceGrid, GuidanceMode, NoRoute, RouteGuide, SearchSpec};
+use crate::math::Vec2;
+use crate::world::World;
+use std::sync::Arc;
+
+/// [`validate`], then — when that finds nothing and the scenario's
+/// guidance plans routes — whether a route exists at the formation's
+/// smallest admissible width ([`route_problems`]). What `run`, `validate`
+/// and `compare` check after command-line overrides.
+pub fn check(sc: &Scenario) -> Vec<Problem> {
+    match check_plan(sc) {
+        Ok(_) => Vec::new(),
+        Err(problems) => problems,
+    }
+}
+
+/// What [`check_plan`] built for a scenario that passed: its world and
+/// every group's route (`None` without route guidance), which
+/// [`Scenario::build_planned`] reuses instead of building the world and
+/// planning the routes again.
+#[derive(Clone, Debug)]
+pub struct Plan {
+    /// The scene that runs ([`Scenario::perturbed`] of the one checked).
+    pub(super) scenario: Scenario,
+    pub(super) world: Arc<World>,
+    pub(super) guides: Vec<Option<RouteGuide>>,
+}
+
+impl Plan {
+    /// The world the check built.
+    pub fn world(&self) -> &Arc<World> {
+        &self.world
+    }
+    /// Group `g`'s route as planned by the check (`None` without route
+    /// guidance).
+    pub fn guide(&self, g: usize) -> Option<&RouteGuide> {
+        self.guides.get(g).and_then(Option::as_ref)
+    }
+}
+
+/// [`check`], keeping what it built: `Ok` with the world and the routes
+/// when there is no problem, else every problem (the same verdicts and
+/// messages as [`check`], which calls this).
+pub fn check_plan(sc: &Scenario) -> Result<Plan, Vec<Problem>> {
+    let problems = validate(sc);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    let (world, guides, problems) = plan_routes(sc);
+    if !problems.is_empty() {
+        return Err(problems);
+    }
+    Ok(Plan {
+        scenario: sc.perturbed(),
+        world,
+        guides,
+    })
+}
+
+/// Whether a valid scenario's formation has a route from its start to its
+/// goal (empty when it has, or when guidance is off): a problem naming
+/// where the way is blocked and how wide the narrowest gap is.
+pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
+    plan_routes(sc).2
+}
+
+/// The world of a valid scenario, each group's route (`Some` for the
+/// route-guided groups whose route was planned) and the problems of
+/// [`route_problems`].
+fn plan_routes(sc: &Scenario) -> (Arc<World>, Vec<Option<RouteGuide>>, Vec<Problem>) {
+    let groups = sc.groups();
+    let world = Arc::new(build_world(sc));
+    let mut guides: Vec<Option<RouteGuide>> = Vec::with_capacity(groups.len());
+    let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
+    // Components of each clearance raster, computed once it is needed.
+    let mut labels: Vec<(Arc<ClearanceGrid>, Vec<u32>)> = Vec::new();
+    let mut out = Vec::new();
+    for g in &groups {
+        guides.push(None);
+        let grid = g.clearance_grid(&world, &mut grids);
+        let start = vec(g.start.position);
+        let goal = vec(g.goal.position);
+        if g.guidance.mode != GuidanceMode::Route {
+            // Every leg (start, waypoints, goal) connected at a width above
+            // zero: widest() would find a bottleneck, so no problem, without
+            // planning a route per group (a 100,000-agent swarm has 2,000).
+            let k = match labels.iter().position(|(gr, _)| Arc::ptr_eq(gr, &grid)) {
+                Some(k) => k,
+                None => {
+                    labels.push((grid.clone(), crate::guidance::search::components(&grid)));
+                    labels.len() - 1
+                }
+            };
+            let stops: Vec<Vec2> = std::iter::once(start)
+                .chain(g.method.mdrrf.waypoints.iter().map(|&w| vec(w)))
+                .chain(std::iter::once(goal))
+                .collect();
+            let lab = &labels[k].1;
+            if stops
+                .windows(2)
+                .all(|w| crate::guidance::search::same_component(&grid, lab, w[0], w[1]))
+            {
+                continue;
+            }
+        }
+        let found = g.route_guide(grid, start, goal);
+        // Without route guidance a narrow way is the reactive method's to
+        // find (or not), but a start or goal walled in is never reachable.
+        if g.guidance.mode != GuidanceMode::Route {
+            if let Err(e) = found
+                && e.bottleneck.is_none()
+            {
+                out.push(Problem {
+                    path: format!("{}goal.position", g.path),
+                    line: None,
+                    message: format!(
+                        "the start [{:.2}, {:.2}] and the goal [{:.2}, {:.2}] are not connected at all: one of them is walled in",
+                        start.x, start.y, goal.x, goal.y
+                    ),
+                    hint: "open a way between them, or move the start or the goal".into(),
+                });
+            }
+            continue;
+        }
+        match found {
+            Ok(guide) => *guides.last_mut().expect("pushed above") = Some(guide),
+            Err(e) => out.push(route_problem(g, &e)),
+        }
+    }
+    (world, guides, out)
+}
+
+/// A group's route that cannot be planned, as a problem at its goal.
+pub(super) fn route_problem(g: &ResolvedGroup, e: &NoRoute) -> Problem {
+    Problem {
+        path: format!("{}goal.position", g.path),
+        line: None,
+        message: e.to_string(),
+        hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
+    }
+}
+
+impl ResolvedGroup {
+    /// The clearance grid this group's route search needs, shared with
+    /// groups that need the same one (`cache`).
+    pub(super) fn clearance_grid(
+        &self,
+        world: &World,
+        cache: &mut Vec<((u64, u64), Arc<ClearanceGrid>)>,
+    ) -> Arc<ClearanceGrid> {
+        let need = self.route_search().need;
+        let key = (self.guidance.resolution.to_bits(), need.to_bits());
+        if let Some((_, g)) = cache.iter().find(|(k, _)| *k == key) {
+            return g.clone();
+        }
+        let g = Arc::new(ClearanceGrid::build(world, self.guidance.resolution, need));
+        cache.push((key, g.clone()));
+        g
+    }
+
+    /// The route search this group's formation needs: clearance at least
+    /// its smallest admissible half-width (the side nodes' floor plus the
+    /// morphing margin m_c) plus `guidance.margin`, preferring the nominal
+    /// half-width b_f. One rule for every method, so all follow the same
+    /// route.
+    pub fn route_search(&self) -> SearchSpec {
+        let (a_f, b_f) = self.size();
+        let morph = &self.method.mdrrf.morph;
+        SearchSpec {
+            need: morph.floor_frac * a_f.min(b_f) + morph.m_c + self.guidance.margin,
+            prefer: b_f,
+            weight: self.guidance.clearance_weight,
+            relax_radius: a_f.max(b_f),
+            near_need: self.robot.body_reach(),
+            slack: 0.5 * self.guidance.resolution,
+        }
+    }
+
+    /// Plans this group's route from `start` to `goal` (m) on `grid`,
+    /// through the optional waypoints (`method.mdrrf.waypoints`).
+    pub fn route_guide(
+        &self,
+        grid: Arc<ClearanceGrid>,
+        start: Vec2,
+        goal: Vec2,
+    ) -> Result<RouteGuide, NoRoute> {
+        let (a_f, b_f) = self.size();
+        let gp = &self.guidance;
+        let lookahead = if gp.lookahead > 0.0 {
+            gp.lookahead
+        } else {
+            a_f
+        };
+        let corridor = if gp.corridor > 0.0 {
+            gp.corridor
+        } else {
+            a_f.max(b_f)
+        };
+        let via = self
+            .method
+            .mdrrf
+            .waypoints
+            .iter()
+            .map(|&w| vec(w))
+            .collect();
+        RouteGuide::new(
+            grid,
+            self.route_search(),
+            gp.clone(),
+            lookahead,
+            corridor,
+            start,
+            via,
+            goal,
+        )
+    }
+}
