@@ -27,7 +27,7 @@ use anyhow::Context;
 use clap::{Parser, Subcommand};
 use flockform::guidance::GuidanceMode;
 use flockform::robot::RobotPreset;
-use flockform::scenario::{self, Overrides, ScenarioError};
+use flockform::scenario::{self, Overrides, ScenarioError, Source};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
@@ -431,43 +431,18 @@ fn parse_param(s: &str) -> Result<(String, String), String> {
     }
 }
 
-/// Loads a scenario (file or built-in, with generator parameters), applies
-/// command-line overrides and validates the result: every problem is bad input.
-fn load_checked(
-    arg: &str,
-    params: &[(String, String)],
-    o: Overrides,
-    perturb: Option<f64>,
-) -> anyhow::Result<(scenario::Scenario, scenario::Plan)> {
-    let (sc, label) = scenario::load_perturbed(arg, params, o.seed, perturb).map_err(bad)?;
-    with_checked(sc, &label, o)
+/// Prepares a scene (`Scenario::prepare`: load, overrides, perturbation,
+/// check, plan) and prints its warnings: every problem is bad input.
+fn prepared(source: &Source, o: &Overrides) -> anyhow::Result<scenario::Prepared> {
+    let p = scenario::Scenario::prepare(source, o).map_err(bad)?;
+    warn(&p.warnings);
+    Ok(p)
 }
 
-/// Applies command-line overrides and validates the result (the route
-/// check included): every problem is bad input. Returns the scene that
-/// runs and what the check built for it (world and routes, for
-/// `Scenario::build_planned`).
-fn with_checked(
-    sc: scenario::Scenario,
-    label: &str,
-    o: Overrides,
-) -> anyhow::Result<(scenario::Scenario, scenario::Plan)> {
-    o.check(&sc)
-        .map_err(|m| BadInput(format!("{label}: {m}")))?;
-    let mut sc = sc.with(&o);
-    if let Err(p) = scenario::attach_map(&mut sc, None) {
-        return Err(bad(ScenarioError::Invalid {
-            file: label.into(),
-            problems: vec![p],
-        }));
-    }
-    match scenario::check_plan(&sc) {
-        // The files written hold the scene that ran, perturbation applied.
-        Ok(plan) => Ok((sc.perturbed(), plan)),
-        Err(problems) => Err(bad(ScenarioError::Invalid {
-            file: format!("{label} (with command-line overrides)"),
-            problems,
-        })),
+/// Prints warnings about a scenario on stderr.
+pub(crate) fn warn(warnings: &[scenario::Warning]) {
+    for w in warnings {
+        eprintln!("{w}");
     }
 }
 
@@ -507,22 +482,25 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 start,
                 goal,
             };
-            let (sc, plan) = match map {
+            let source = match map {
                 Some(map) => {
-                    let (Some(s), Some(g)) = (start, goal) else {
+                    let (Some(start), Some(goal)) = (start, goal) else {
                         return Err(BadInput(format!(
                             "--map {map}: a map run needs both --start X,Y and --goal X,Y\n  hint: e.g. `flockform run --map {map} --start 1.0,2.0 --goal 8.0,2.0` (metres, in the map's frame)"
                         ))
                         .into());
                     };
-                    let sc = scenario::Scenario::on_map(&map, s, g);
-                    with_checked(sc, &format!("--map {map}"), o)?
+                    Source::Map { map, start, goal }
                 }
-                None => {
-                    let arg = scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string());
-                    load_checked(&arg, &params, o, perturb)?
-                }
+                None => Source::Named {
+                    arg: scenario.unwrap_or_else(|| scenario::DEFAULT_SCENARIO.to_string()),
+                    params,
+                    perturb,
+                },
             };
+            let scenario::Prepared {
+                scenario: sc, plan, ..
+            } = prepared(&source, &o)?;
             let mut outputs = output::Outputs::parse(&outputs, output::OUTPUT_NAMES, "--outputs")?;
             if no_render && !render {
                 outputs.pictures = flockform::render::Pictures::NONE;
@@ -617,19 +595,20 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             child,
         } => {
             let (sc, plan) = match scenario {
-                Some(arg) => load_checked(
-                    &arg,
-                    &params,
-                    Overrides {
+                Some(arg) => {
+                    let source = Source::Named {
+                        arg,
+                        params,
+                        perturb: None,
+                    };
+                    let o = Overrides {
                         method,
-                        seed: None,
                         agents,
-                        guidance: None,
                         ..Overrides::default()
-                    },
-                    None,
-                )
-                .map(|(sc, plan)| (Some(sc), Some(plan)))?,
+                    };
+                    let p = prepared(&source, &o)?;
+                    (Some(p.scenario), Some(p.plan))
+                }
                 None => (None, None),
             };
             let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
@@ -671,17 +650,19 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             Ok(())
         }
         Command::Validate { file } => {
-            let (sc, label) = scenario::load(&file).map_err(bad)?;
-            let problems = scenario::route_problems(&sc);
-            if !problems.is_empty() {
-                return Err(bad(ScenarioError::Invalid {
-                    file: label,
-                    problems,
-                }));
-            }
+            // Problems are named by the file alone (no overrides here).
+            let source = Source::Named {
+                arg: file,
+                params: Vec::new(),
+                perturb: None,
+            };
+            let p = scenario::Scenario::prepare_as(&source, &Overrides::default(), None)
+                .map_err(bad)?;
+            warn(&p.warnings);
+            let (sc, label) = (&p.scenario, &p.label);
             let map = match &sc.world.loaded_map {
                 Some(m) => {
-                    let w = scenario::build_world(&sc);
+                    let w = p.plan.world();
                     format!(
                         ", map {} × {} cells of {} m as {} rectangles",
                         m.width,

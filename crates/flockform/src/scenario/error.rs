@@ -50,6 +50,10 @@ pub enum ScenarioError {
         value: String,
         reason: String,
     },
+    /// Overrides that cannot apply to the scenario (a start or goal for a
+    /// scenario with `[[groups]]`): `LABEL: MESSAGE`.
+    #[error("{label}: {message}")]
+    Overrides { label: String, message: String },
     /// The file has problems (syntax, schema or meaning), all listed.
     #[error("{}", render_problems(file, problems))]
     Invalid {
@@ -99,5 +103,28 @@ fn render_problems(file: &str, problems: &[Problem]) -> String {
 impl fmt::Display for Problem {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "{}: {} ({})", self.path, self.message, self.hint)
+    }
+}
+
+/// Something in a scenario that works but should change (a deprecated
+/// key): shown as `FILE:LINE:COLUMN: warning: MESSAGE`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Warning {
+    /// The scenario's label (file path, `builtin:NAME`).
+    pub file: String,
+    /// Dotted key path, e.g. `method.mdrrf.waypoints`.
+    pub path: String,
+    /// 1-based line and column of the key, when known.
+    pub line: Option<(usize, usize)>,
+    /// What to change.
+    pub message: String,
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self.line {
+            Some((l, c)) => write!(f, "{}:{l}:{c}: warning: {}", self.file, self.message),
+            None => write!(f, "{}: warning: {}", self.file, self.message),
+        }
     }
 }

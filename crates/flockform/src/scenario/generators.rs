@@ -11,7 +11,7 @@
 use super::{
     FormationSpec, GoalSpec, JitterSpec, MAX_PERTURB, MethodSpec, ObstacleSpec, PointBins,
     PoseSpec, Problem, Scenario, ScenarioError, WorldSpec, displace, displace_obstacles,
-    perturbed_description, validate,
+    perturbed_description, validate_built,
 };
 use crate::geometry::polygon_area;
 use crate::math::{Vec2, rotate, v2};
@@ -567,6 +567,17 @@ impl Generator {
         seed: u64,
         s: f64,
     ) -> Result<Scenario, ScenarioError> {
+        self.generate_built(params, seed, s).map(|(sc, _)| sc)
+    }
+
+    /// [`Generator::generate_perturbed`], keeping the world its
+    /// validation built.
+    pub(crate) fn generate_built(
+        &self,
+        params: &[(String, String)],
+        seed: u64,
+        s: f64,
+    ) -> Result<(Scenario, crate::world::World), ScenarioError> {
         if !(0.0..=MAX_PERTURB).contains(&s) {
             return Err(ScenarioError::Invalid {
                 file: format!("builtin:{}", self.name),
@@ -587,8 +598,8 @@ impl Generator {
         if s > 0.0 {
             sc.description = perturbed_description(&sc.description, s, seed);
         }
-        let problems = validate(&sc);
-        if !problems.is_empty() {
+        let (problems, world) = validate_built(&sc);
+        let Some(world) = world.filter(|_| problems.is_empty()) else {
             let how = if s > 0.0 {
                 format!(
                     ", perturbed by up to {s} m from seed {seed}: lower --perturb or use another seed"
@@ -604,8 +615,8 @@ impl Generator {
                 ),
                 problems,
             });
-        }
-        Ok(sc)
+        };
+        Ok((sc, world))
     }
 }
 

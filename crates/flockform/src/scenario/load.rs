@@ -3,6 +3,7 @@
 //! top-level tables.
 
 use super::*;
+use crate::world::World;
 use crate::world::map::{MapError, OccupancyMap};
 use serde::Deserialize;
 use std::path::Path;
@@ -84,7 +85,7 @@ pub fn catalog() -> Vec<BuiltinInfo> {
 }
 
 /// Names of every built-in scenario, comma separated (for messages).
-fn builtin_names() -> String {
+pub(super) fn builtin_names() -> String {
     catalog()
         .iter()
         .map(|b| b.name)
@@ -128,7 +129,7 @@ fn generate_opt(
     Ok(sc)
 }
 
-fn no_params(scenario: &str, name: &str) -> ScenarioError {
+pub(super) fn no_params(scenario: &str, name: &str) -> ScenarioError {
     ScenarioError::UnknownParam {
         scenario: scenario.into(),
         name: name.into(),
@@ -350,6 +351,32 @@ pub fn parse(text: &str, label: &str) -> Result<Scenario, ScenarioError> {
 /// [`parse`] for the text of a file in folder `base`: a relative
 /// `[world] map` path is read relative to it.
 pub fn parse_at(text: &str, label: &str, base: Option<&Path>) -> Result<Scenario, ScenarioError> {
+    parse_built(text, label, base).map(|(sc, _)| sc)
+}
+
+/// [`parse_at`], keeping the world its validation built (for the scene
+/// that runs: perturbed when `perturb` is set).
+pub(super) fn parse_built(
+    text: &str,
+    label: &str,
+    base: Option<&Path>,
+) -> Result<(Scenario, World), ScenarioError> {
+    let sc = parse_unchecked(text, label, base)?;
+    let (problems, world) = validate_built(&sc);
+    match world {
+        Some(w) if problems.is_empty() => Ok((sc, w)),
+        _ => Err(located(text, label, problems)),
+    }
+}
+
+/// Parses scenario text up to validation: TOML and schema errors, group
+/// tables inherited, points of two numbers and the map read; those
+/// problems come back with their places.
+fn parse_unchecked(
+    text: &str,
+    label: &str,
+    base: Option<&Path>,
+) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
         let line = e.span().map(|s| locate::line_col(text, s.start));
         let at = e.span().and_then(|s| text.get(s)).unwrap_or("");
@@ -384,10 +411,15 @@ pub fn parse_at(text: &str, label: &str, base: Option<&Path>) -> Result<Scenario
     {
         problems.push(p);
     }
-    if problems.is_empty() {
-        problems = validate(&sc);
-    }
     if !problems.is_empty() {
+        return Err(located(text, label, problems));
+    }
+    Ok(sc)
+}
+
+/// Problems of scenario text `label` with their lines and columns.
+fn located(text: &str, label: &str, mut problems: Vec<Problem>) -> ScenarioError {
+    {
         for p in &mut problems {
             // A group's field it did not write comes from the top level.
             let found = locate::locate(text, &p.path).or_else(|| {
@@ -396,12 +428,11 @@ pub fn parse_at(text: &str, label: &str, base: Option<&Path>) -> Result<Scenario
             });
             p.line = found.map(|o| locate::line_col(text, o));
         }
-        return Err(ScenarioError::Invalid {
-            file: label.into(),
-            problems,
-        });
     }
-    Ok(sc)
+    ScenarioError::Invalid {
+        file: label.into(),
+        problems,
+    }
 }
 
 /// Reads the scenario's `[world] map`, if it names one and it is not read

@@ -45,11 +45,17 @@ impl Plan {
 /// when there is no problem, else every problem (the same verdicts and
 /// messages as [`check`], which calls this).
 pub fn check_plan(sc: &Scenario) -> Result<Plan, Vec<Problem>> {
-    let problems = validate(sc);
-    if !problems.is_empty() {
-        return Err(problems);
+    let (problems, world) = validate_built(sc);
+    match world {
+        Some(w) if problems.is_empty() => plan_on(sc, Arc::new(w)),
+        _ => Err(problems),
     }
-    let (world, guides, problems) = plan_routes(sc);
+}
+
+/// The route check of a valid scenario on `world` (its world, as
+/// [`validate`] built it): the plan, or the route problems.
+pub(super) fn plan_on(sc: &Scenario, world: Arc<World>) -> Result<Plan, Vec<Problem>> {
+    let (guides, problems) = plan_routes(sc, &world);
     if !problems.is_empty() {
         return Err(problems);
     }
@@ -64,15 +70,14 @@ pub fn check_plan(sc: &Scenario) -> Result<Plan, Vec<Problem>> {
 /// goal (empty when it has, or when guidance is off): a problem naming
 /// where the way is blocked and how wide the narrowest gap is.
 pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
-    plan_routes(sc).2
+    plan_routes(sc, &Arc::new(build_world(sc))).1
 }
 
-/// The world of a valid scenario, each group's route (`Some` for the
+/// Each group of a valid scenario's route on its `world` (`Some` for the
 /// route-guided groups whose route was planned) and the problems of
 /// [`route_problems`].
-fn plan_routes(sc: &Scenario) -> (Arc<World>, Vec<Option<RouteGuide>>, Vec<Problem>) {
+fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Problem>) {
     let groups = sc.groups();
-    let world = Arc::new(build_world(sc));
     let mut guides: Vec<Option<RouteGuide>> = Vec::with_capacity(groups.len());
     let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
     // Components of each clearance raster, computed once it is needed.
@@ -80,7 +85,7 @@ fn plan_routes(sc: &Scenario) -> (Arc<World>, Vec<Option<RouteGuide>>, Vec<Probl
     let mut out = Vec::new();
     for g in &groups {
         guides.push(None);
-        let grid = g.clearance_grid(&world, &mut grids);
+        let grid = g.clearance_grid(world, &mut grids);
         let start = vec(g.start.position);
         let goal = vec(g.goal.position);
         if g.guidance.mode != GuidanceMode::Route {
@@ -130,7 +135,7 @@ fn plan_routes(sc: &Scenario) -> (Arc<World>, Vec<Option<RouteGuide>>, Vec<Probl
             Err(e) => out.push(route_problem(g, &e)),
         }
     }
-    (world, guides, out)
+    (guides, out)
 }
 
 /// A group's route that cannot be planned, as a problem at its goal.

@@ -98,7 +98,9 @@ pub(super) fn validate_built(sc: &Scenario) -> (Vec<Problem>, Option<World>) {
         .range
         .is_some_and(|r| r.contains(sc.perturb));
     if !perturb_ok || sc.perturb == 0.0 {
-        return validate_geometry(sc);
+        let (problems, world) = validate_geometry(sc);
+        let world = world.or_else(|| problems.is_empty().then(|| build_world(sc)));
+        return (problems, world);
     }
     let (base, _) = validate_geometry(&Scenario {
         perturb: 0.0,
@@ -107,7 +109,9 @@ pub(super) fn validate_built(sc: &Scenario) -> (Vec<Problem>, Option<World>) {
     if !base.is_empty() {
         return (base, None);
     }
-    let (mut problems, world) = validate_geometry(&sc.perturbed());
+    let perturbed = sc.perturbed();
+    let (mut problems, world) = validate_geometry(&perturbed);
+    let world = world.or_else(|| problems.is_empty().then(|| build_world(&perturbed)));
     for p in &mut problems {
         p.message = format!(
             "after perturbing the obstacles by up to {} m (seed {}): {}",
