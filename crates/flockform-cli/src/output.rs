@@ -254,11 +254,7 @@ pub fn run_and_write(
         "agent_speed": va,
         "state_hash": format!("{:016x}", sim.state_hash()),
     });
-    if sim
-        .groups()
-        .iter()
-        .any(|g| g.method.outside(Default::default()).is_some())
-    {
+    if sim.groups().iter().any(|g| g.method.has_boundary()) {
         summary["agent_steps_outside_boundary"] = json!(c.agent_steps_outside_boundary);
         summary["max_outside_at_once"] = json!(c.max_outside_at_once);
     }

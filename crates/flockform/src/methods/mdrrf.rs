@@ -805,6 +805,9 @@ impl GroupMethod for Mdrrf {
         // may lie outside the boundary: it no longer shapes them.
         (self.handover == 0.0).then_some(self as &dyn Shaping)
     }
+    fn has_boundary(&self) -> bool {
+        true
+    }
     fn outside(&self, p: Vec2) -> Option<bool> {
         // During the hand-over the boundary no longer binds: no agent is
         // counted outside it (the group still has a boundary).

@@ -216,6 +216,12 @@ pub trait GroupMethod: Send + Sync + std::fmt::Debug {
     fn outside(&self, _p: Vec2) -> Option<bool> {
         None
     }
+    /// Whether the method keeps its agents inside a formation boundary
+    /// (MDRRF): then [`GroupMethod::outside`] answers `Some` for every
+    /// point. Default `false`.
+    fn has_boundary(&self) -> bool {
+        false
+    }
     /// Whether the formation has reached its goal pose and stopped.
     fn settled(&self) -> bool;
     /// Agent-level methods: the command of agent `id` (by id, one of this

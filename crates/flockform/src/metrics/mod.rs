@@ -1567,10 +1567,7 @@ impl MetricsCollector {
             lost_outside_boundary: count(LossCause::OutsideBoundary),
             lost_stalled: count(LossCause::Stalled),
             lost_moving: count(LossCause::Moving),
-            has_boundary: sim
-                .groups()
-                .iter()
-                .any(|g| g.method.outside(Vec2::ZERO).is_some()),
+            has_boundary: sim.groups().iter().any(|g| g.method.has_boundary()),
             agent_steps_outside_boundary: c.agent_steps_outside_boundary,
             max_outside_at_once: c.max_outside_at_once,
             boundary_exits: exits.exits,
@@ -1668,8 +1665,8 @@ impl MetricsCollector {
                     area_ratio_min: self.group_area.get(gi).and_then(Stat::min),
                     outside_travelling_agent_s: g
                         .method
-                        .outside(Vec2::ZERO)
-                        .map(|_| self.exits.group_outside_s(gi)),
+                        .has_boundary()
+                        .then(|| self.exits.group_outside_s(gi)),
                     shape_error_mean_m: tr.and_then(|t| t.shape.mean()),
                     shape_error_max_m: tr.and_then(|t| t.shape.max()),
                     gyration_mean_m: tr.and_then(|t| t.gyration.mean()),
