@@ -154,7 +154,12 @@ impl Scenario {
                 &mut poses,
             );
             let group_goals: Vec<Vec2> = layout.iter().map(|&q| goal.to_world(q)).collect();
-            let method = g.make_method(start, goal, &group_goals);
+            let method =
+                g.make_method(start, goal, &group_goals)
+                    .map_err(|p| ScenarioError::Invalid {
+                        file: self.name.clone(),
+                        problems: vec![p],
+                    })?;
             goals.extend_from_slice(&group_goals);
             let planned = plan.and_then(|p| p.guides.get(groups.len()).cloned().flatten());
             let guide = if let Some(r) = planned {
@@ -225,9 +230,18 @@ impl ResolvedGroup {
 }
 
 impl ResolvedGroup {
-    /// The group method of a (validated) group; `goals` are the agents'
-    /// goal points (boids and Olfati-Saber steer each agent to its own).
-    fn make_method(&self, start: Pose, goal: Pose, goals: &[Vec2]) -> Box<dyn GroupMethod> {
+    /// The group method of a group; `goals` are the agents' goal points
+    /// (boids and Olfati-Saber steer each agent to its own). A method name
+    /// that is not registered is an error (the problem [`validate`]
+    /// reports), never another method.
+    fn make_method(
+        &self,
+        start: Pose,
+        goal: Pose,
+        goals: &[Vec2],
+    ) -> Result<Box<dyn GroupMethod>, Problem> {
+        let info = crate::methods::method(&self.method.name)
+            .ok_or_else(|| unknown_method(&self.path, &self.method.name))?;
         let m = &self.method;
         let drive = self.drive();
         let args = MethodArgs {
@@ -241,9 +255,7 @@ impl ResolvedGroup {
             goal_radius: self.goal.radius,
             spec: m,
         };
-        // Validation admits only registered names; FRF stands in otherwise.
-        let info = crate::methods::method(&m.name).unwrap_or(&crate::methods::METHODS[2]);
-        (info.build)(&args)
+        Ok((info.build)(&args))
     }
 }
 
@@ -309,5 +321,53 @@ fn jittered_starts(
         }
         placed.add(chosen, r);
         out.push(chosen);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn open_field() -> Scenario {
+        parse(
+            builtin("open-field").expect("built-in").source,
+            "open-field",
+        )
+        .expect("valid")
+    }
+
+    /// An unknown method name is an error on the build path too, never
+    /// another method standing in (it once fell back to FRF).
+    #[test]
+    fn an_unknown_method_is_an_error_never_a_fallback() {
+        let mut sc = open_field();
+        sc.method.name = "no-such-method".into();
+        let e = sc.setup().err().expect("an unknown method must not build");
+        let m = e.to_string();
+        assert!(
+            m.contains("`method.name`: unknown method `no-such-method`"),
+            "{m}"
+        );
+        assert!(m.contains("use one of: "), "{m}");
+        assert!(sc.build().is_err());
+    }
+
+    /// Every registered method builds under its own name, and says it has
+    /// a boundary exactly when it answers `outside`.
+    #[test]
+    fn every_method_builds_as_itself() {
+        for info in crate::methods::METHODS {
+            let mut sc = open_field();
+            sc.method.name = info.name.into();
+            let setup = sc.setup().expect("builds");
+            let m = &setup.groups[0].method;
+            assert_eq!(m.name(), info.name);
+            assert_eq!(
+                m.has_boundary(),
+                m.outside(Vec2::ZERO).is_some(),
+                "{}",
+                info.name
+            );
+        }
     }
 }

@@ -510,11 +510,7 @@ fn check_method_rules(c: &mut Checker, sc: &Scenario, g: &ResolvedGroup) {
     let m = &g.method;
     let r = &g.robot;
     if crate::methods::method(&m.name).is_none() {
-        c.push(
-            "method.name",
-            format!("unknown method `{}`", m.name),
-            format!("use one of: {}", method_names().join(", ")),
-        );
+        c.0.push(unknown_method(&c.1, &m.name));
     }
     let (vf, va) = g.speeds();
     let sp_ok = c.ok("method.formation_speed") & c.ok("method.agent_speed");
@@ -587,6 +583,17 @@ fn check_turn_rate(c: &mut Checker, g: &ResolvedGroup) {
             ),
             "shrink the formation (formation.a_f, formation.b_f), lower method.drive.psi_rate_max (default 0.05 rad/s) or raise method.agent_speed",
         );
+    }
+}
+
+/// A method name that is not registered, as a problem at `PREFIX` +
+/// `method.name` (`prefix`: the group's, e.g. `groups[1].`).
+pub(super) fn unknown_method(prefix: &str, name: &str) -> Problem {
+    Problem {
+        path: format!("{prefix}method.name"),
+        line: None,
+        message: format!("unknown method `{name}`"),
+        hint: format!("use one of: {}", method_names().join(", ")),
     }
 }
 
