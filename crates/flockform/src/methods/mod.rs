@@ -16,7 +16,6 @@ pub mod orca;
 use crate::formation::SplineExit;
 use crate::guidance::RouteGuide;
 use crate::math::{Pose, Real, Vec2};
-use crate::orca::OrcaScratch;
 use crate::planner::{Command, Guidance, Shaping};
 use crate::robot::RobotParams;
 use crate::sim::record::GroupSample;
@@ -200,6 +199,39 @@ pub struct AgentView<'a> {
     pub omega_max: Real,
 }
 
+/// Working memory of [`GroupMethod::command`], reused from agent to agent
+/// and step to step (the engine keeps one per work chunk): a method keeps
+/// buffers of whatever type it needs in it ([`MethodScratch::get`]), so
+/// the trait names no method's own type. A clone is empty (it carries no
+/// state from one agent to the next).
+#[derive(Default)]
+pub struct MethodScratch(Option<Box<dyn std::any::Any + Send>>);
+
+impl MethodScratch {
+    /// The buffers of type `T`: those kept from earlier calls, or
+    /// `T::default()` when there are none or of another type (the only
+    /// time this allocates).
+    pub fn get<T: Default + Send + 'static>(&mut self) -> &mut T {
+        let b = self.0.get_or_insert_with(|| Box::new(T::default()));
+        if !b.is::<T>() {
+            *b = Box::new(T::default());
+        }
+        b.downcast_mut::<T>().expect("holds a T")
+    }
+}
+
+impl Clone for MethodScratch {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for MethodScratch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("MethodScratch")
+    }
+}
+
 /// A group method: formation planning above the per-agent planner.
 pub trait GroupMethod: Send + Sync + std::fmt::Debug {
     /// The method's name as scenario files and the CLI spell it.
@@ -234,7 +266,7 @@ pub trait GroupMethod: Send + Sync + std::fmt::Debug {
         _view: &AgentView<'_>,
         _id: usize,
         _guidance: Guidance,
-        _scratch: &mut OrcaScratch,
+        _scratch: &mut MethodScratch,
     ) -> Option<Command> {
         None
     }

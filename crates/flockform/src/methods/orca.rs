@@ -34,7 +34,7 @@
 //!   tracking error, as NH-ORCA (Alonso-Mora et al., 2010) enlarges the
 //!   radius by the largest tracking error.
 
-use super::{AgentView, GroupContext, GroupMethod, OwnGoals};
+use super::{AgentView, GroupContext, GroupMethod, MethodScratch, OwnGoals};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity, speed_along};
 use crate::planner::{Command, Guidance};
@@ -268,8 +268,10 @@ impl GroupMethod for Orca {
         view: &AgentView<'_>,
         id: usize,
         guidance: Guidance,
-        scratch: &mut OrcaScratch,
+        scratch: &mut MethodScratch,
     ) -> Option<Command> {
+        // ORCA's buffers live in the engine's per-chunk scratch.
+        let scratch: &mut OrcaScratch = scratch.get();
         let pref = match guidance {
             Guidance::Velocity(v) => v,
             Guidance::Reference { .. } => Vec2::ZERO,

@@ -658,7 +658,7 @@ impl Simulation {
                     index,
                     omega_max: g.robot.omega_max,
                 };
-                if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.orca) {
+                if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.method) {
                     *cmd = c;
                     return;
                 }

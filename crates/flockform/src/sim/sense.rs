@@ -323,8 +323,8 @@ pub struct SenseScratch {
     pub all_free: bool,
     /// Overlapping agent pairs found by this chunk (contacts).
     pub pairs: Vec<(u32, u32)>,
-    /// Buffers of agent-level methods (ORCA).
-    pub orca: crate::orca::OrcaScratch,
+    /// Buffers of agent-level methods ([`GroupMethod::command`](crate::methods::GroupMethod::command)).
+    pub method: crate::methods::MethodScratch,
 }
 
 /// A neighbour's body prepared for many rays from one origin: the origin
