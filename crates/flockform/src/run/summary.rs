@@ -131,10 +131,7 @@ impl RunSummary {
         wall_time_s: Real,
     ) -> Self {
         let c = sim.counters();
-        let boundary = sim
-            .groups()
-            .iter()
-            .any(|g| g.method.outside(Default::default()).is_some());
+        let boundary = sim.groups().iter().any(|g| g.method.has_boundary());
         let (formation_speed, agent_speed) = crate::scenario::speeds(sc);
         let groups = sc
             .groups()
