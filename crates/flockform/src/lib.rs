@@ -22,4 +22,5 @@ pub mod rng;
 pub mod robot;
 pub mod scenario;
 pub mod sim;
+pub mod spatial;
 pub mod world;

@@ -1,4 +1,6 @@
-//! Scalar and vector types shared by every module, and small angle helpers.
+//! Scalar and vector types shared by every module, small angle helpers,
+//! boxes, the FNV-1a hash, the coordinate limit ([`MAX_COORD`]) and a
+//! streaming quantile sketch ([`QuantileSketch`]).
 //!
 //! Everything inside the library is SI: metres, seconds, radians. One
 //! definition of [`Real`] and [`Vec2`] keeps the precision in one place.
@@ -193,6 +195,87 @@ impl Fnv1a {
     }
 }
 
+/// Largest coordinate a scenario (its world, poses and map) may use, m
+/// (±100 km).
+pub const MAX_COORD: Real = 1e5;
+
+/// Nearest-rank quantiles of a stream of non-negative values in O(1)
+/// memory per value: a histogram with logarithmic bins of relative width
+/// 0.5 % from 1e-6 up (values below 1e-6 share a bin with 0), each bin
+/// keeping its count and the largest value it saw. [`quantile`] returns
+/// that largest value of the bin holding the nearest-rank sample, so the
+/// answer is a value actually observed, at or above the exact quantile and
+/// less than 0.5 % above it (exact for values below 1e-6, e.g. 0).
+///
+/// [`quantile`]: Self::quantile
+#[derive(Clone, Debug, Default)]
+pub struct QuantileSketch {
+    counts: Vec<u64>,
+    maxes: Vec<Real>,
+    n: u64,
+}
+
+/// Smallest value with its own bin.
+const SKETCH_FLOOR: Real = 1e-6;
+/// Relative width of a bin.
+const SKETCH_STEP: Real = 0.005;
+
+impl QuantileSketch {
+    fn bin(x: Real) -> usize {
+        if x < SKETCH_FLOOR {
+            0
+        } else {
+            1 + ((x / SKETCH_FLOOR).ln() / SKETCH_STEP.ln_1p()) as usize
+        }
+    }
+    /// Makes room for values up to `x` now, so that adding them later does
+    /// not allocate (about 16 B per bin: 44 KB up to 1.0).
+    pub fn reserve_up_to(&mut self, x: Real) {
+        let b = Self::bin(x.max(0.0));
+        if b >= self.counts.len() {
+            self.counts.resize(b + 1, 0);
+            self.maxes.resize(b + 1, 0.0);
+        }
+    }
+    /// Adds a value (negative and NaN values count as 0).
+    pub fn add(&mut self, x: Real) {
+        let x = if x > 0.0 { x } else { 0.0 };
+        let b = Self::bin(x);
+        if b >= self.counts.len() {
+            self.counts.resize(b + 1, 0);
+            self.maxes.resize(b + 1, 0.0);
+        }
+        self.counts[b] += 1;
+        self.maxes[b] = self.maxes[b].max(x);
+        self.n += 1;
+    }
+    /// Values added.
+    pub fn len(&self) -> u64 {
+        self.n
+    }
+    /// Whether no value was added.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// The nearest-rank q-quantile (the ⌈q·n⌉-th smallest value, q ∈
+    /// [0, 1]) to within the bin width; `None` when empty.
+    pub fn quantile(&self, q: Real) -> Option<Real> {
+        if self.n == 0 {
+            return None;
+        }
+        let qn = (q * self.n as Real * 1e9).round() / 1e9;
+        let rank = (qn.ceil() as u64).clamp(1, self.n);
+        let mut seen = 0;
+        for (c, m) in self.counts.iter().zip(&self.maxes) {
+            seen += c;
+            if seen >= rank {
+                return Some(*m);
+            }
+        }
+        self.maxes.last().copied()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -233,5 +316,27 @@ mod tests {
         let mut h2 = Fnv1a::default();
         h2.write(b"flockforn");
         assert_ne!(h.0, h2.0);
+    }
+
+    #[test]
+    fn sketch_quantiles_are_within_half_a_percent() {
+        let mut s = QuantileSketch::default();
+        assert_eq!(s.quantile(0.99), None);
+        let xs: Vec<Real> = (1..=1000).map(|k| k as Real * 0.01).collect();
+        for &x in xs.iter().rev() {
+            s.add(x);
+        }
+        // Nearest rank: the 990th smallest is 9.90.
+        let p = s.quantile(0.99).unwrap();
+        assert!((9.90..9.90 * 1.005).contains(&p), "{p}");
+        assert!(xs.contains(&p), "an observed value");
+        assert_eq!(s.quantile(1.0), Some(10.0));
+        // Zeros are exact.
+        let mut z = QuantileSketch::default();
+        for k in 0..100 {
+            z.add(if k < 99 { 0.0 } else { 2.3 });
+        }
+        assert_eq!(z.quantile(0.99), Some(0.0));
+        assert_eq!(z.quantile(1.0), Some(2.3));
     }
 }

@@ -27,7 +27,19 @@
 //! after its parent ([`Params::tables`]): declaring the field is all it
 //! takes for its checks and docs.
 
-use crate::scenario::Problem;
+/// One problem found in a scenario file (a range check's finding, or any
+/// other rule the scenario validator checks).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Problem {
+    /// Dotted key path, e.g. `world.obstacles[2].radius` (empty for the whole file).
+    pub path: String,
+    /// 1-based line and column of the offending value, when known.
+    pub line: Option<(usize, usize)>,
+    /// What is wrong.
+    pub message: String,
+    /// How to fix it.
+    pub hint: String,
+}
 
 /// The valid range of a numeric parameter.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -565,7 +577,7 @@ macro_rules! declare_params {
             ];
 
             #[allow(unused_variables)]
-            fn check(&self, prefix: &str, out: &mut Vec<$crate::scenario::Problem>) {
+            fn check(&self, prefix: &str, out: &mut Vec<$crate::params::Problem>) {
                 $(
                     $(
                         let _ = $unit;

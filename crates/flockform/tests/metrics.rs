@@ -1,6 +1,10 @@
 //! Metrics of whole runs agree with the simulation's own bookkeeping.
 
-use flockform::metrics::{MetricsCollector, MetricsParams, RunMetrics, TimeSeries};
+use flockform::math::{Pose, Real, v2};
+use flockform::metrics::{
+    MetricsCollector, MetricsParams, RunMetrics, TimeSeries, min_clearance, min_clearance_with,
+};
+use flockform::rng::Rng;
 use flockform::scenario::{self, Overrides};
 use flockform::sim::{Event, Simulation};
 
@@ -334,6 +338,59 @@ fn formation_metrics_are_defined_for_any_method_and_match_the_group() {
                 g.outside_travelling_agent_s,
                 Some(m.outside_travelling_agent_s)
             ),
+        }
+    }
+}
+
+/// The ordered, capped search against the plain definition: every
+/// agent's exact distance, the smallest (lowest id on ties), in the
+/// tunnel and in a wide generated tunnel, agents anywhere (inside
+/// obstacles and on exact ties too).
+#[test]
+fn min_clearance_matches_the_definition() {
+    let mut rng = Rng::new(11);
+    let wide = [("clearance".to_string(), "19.4".to_string())];
+    let worlds = [
+        scenario::load("tunnel").unwrap().0.build().unwrap(),
+        scenario::generate("tunnel", &wide, 1)
+            .unwrap()
+            .build()
+            .unwrap(),
+    ];
+    let mut order = Vec::new();
+    for sim in &worlds {
+        let world = sim.world();
+        let b = world.bounds();
+        for trial in 0..300 {
+            let n = 1 + (rng.next_u64() % 40) as usize;
+            let mut poses: Vec<Pose> = (0..n)
+                .map(|_| {
+                    Pose::new(
+                        v2(
+                            rng.range(b.min.x - 0.5, b.max.x + 0.5),
+                            rng.range(b.min.y - 0.5, b.max.y + 0.5),
+                        ),
+                        0.0,
+                    )
+                })
+                .collect();
+            if trial % 5 == 0 && n > 2 {
+                poses[n - 1] = poses[1]; // an exact tie
+            }
+            let want = poses
+                .iter()
+                .enumerate()
+                .map(|(i, p)| (world.distance(p.p) - 0.0275, i))
+                .fold(None, |best: Option<(Real, usize)>, (d, i)| {
+                    if best.is_none_or(|b| d < b.0) {
+                        Some((d, i))
+                    } else {
+                        best
+                    }
+                });
+            let got = min_clearance_with(world, &poses, 0.0275, &mut order);
+            assert_eq!(got, want, "trial {trial}");
+            assert_eq!(min_clearance(world, &poses, 0.0275), want);
         }
     }
 }

@@ -28,11 +28,10 @@
 //! (a still reference point at itself, which the planner answers with
 //! v = ω = 0) until it leaves its goal circle.
 
-use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
+use super::{GroupContext, GroupMethod, GroupSample, OwnGoals};
 use crate::math::{Aabb, Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::planner::Guidance;
-use crate::sim::Scratch;
-use crate::sim::record::GroupSample;
+use crate::spatial::{Scratch, for_each_agent, group_neighbours};
 
 crate::declare_params! {
     /// Boids parameters (`[method.boids]`).

@@ -6,11 +6,10 @@
 //! turns to its direction of travel.
 
 use super::drive::{DriveParams, step_straight};
-use super::{GroupContext, GroupMethod};
+use super::{BoundaryKind, GroupContext, GroupMethod, GroupSample};
 use crate::formation::reference::{NominalEllipse, pivot_counts, reference_points};
 use crate::math::{Pose, Real, Vec2, v2};
 use crate::planner::Guidance;
-use crate::sim::record::{BoundaryKind, GroupSample};
 
 /// Fixed-reference-frame formation.
 #[derive(Clone, Debug)]

@@ -11,7 +11,7 @@
 //! agent's reference point on pivot lines that end on that boundary.
 
 use super::drive::{DriveParams, turn_rate};
-use super::{GroupContext, GroupMethod};
+use super::{BoundaryKind, GroupContext, GroupMethod, GroupSample};
 use crate::formation::{
     BoundParams, LsBoundary, MorphParams, PolylineBoundary, SplineExit, SplineParams,
     bounding_force, morph_step, nominal_nodes, pivot_counts, reference_points, sensor_reach,
@@ -21,7 +21,6 @@ use crate::geometry::{Polygon, point_in_polygon};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, perp, rotate, wrap_angle};
 use crate::planner::{Guidance, Shaping};
 use crate::rng::{gaussian_at, unit_at};
-use crate::sim::record::{BoundaryKind, GroupSample};
 use crate::world::{Candidates, World};
 
 /// Which boundary the formation fits through its control nodes.
@@ -205,9 +204,9 @@ pub struct Mdrrf {
     /// guidance only).
     trail: std::collections::VecDeque<Vec2>,
     /// Scratch of the sensor ray casts.
-    cand: crate::sim::Scratch<Candidates>,
+    cand: crate::spatial::Scratch<Candidates>,
     /// Scratch of the other-robot query.
-    near: crate::sim::Scratch<Vec<u32>>,
+    near: crate::spatial::Scratch<Vec<u32>>,
 }
 
 impl Mdrrf {
@@ -258,8 +257,8 @@ impl Mdrrf {
             goals: Vec::new(),
             handover: 0.0,
             trail: std::collections::VecDeque::new(),
-            cand: crate::sim::Scratch::default(),
-            near: crate::sim::Scratch::default(),
+            cand: crate::spatial::Scratch::default(),
+            near: crate::spatial::Scratch::default(),
             p,
         };
         m.fit_boundary();
@@ -896,7 +895,7 @@ mod tests {
     use super::*;
     use crate::math::{Aabb, v2};
     use crate::robot::RobotParams;
-    use crate::sim::{AgentIndex, Bodies};
+    use crate::spatial::{AgentIndex, Bodies};
     use crate::world::World;
 
     fn open_world() -> World {

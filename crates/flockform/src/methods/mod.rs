@@ -12,6 +12,11 @@ pub mod frf;
 pub mod mdrrf;
 pub mod olfati_saber;
 pub mod orca;
+mod sample;
+
+use boids::BoidsParams;
+use drive::DriveParams;
+use olfati_saber::OlfatiSaberParams;
 
 use crate::formation::SplineExit;
 use crate::guidance::RouteGuide;
@@ -19,8 +24,7 @@ use crate::math::{Pose, Real, Vec2};
 use crate::orca::OrcaScratch;
 use crate::planner::{Command, Guidance, Shaping};
 use crate::robot::RobotParams;
-use crate::sim::record::GroupSample;
-use crate::sim::{AgentIndex, Bodies};
+use crate::spatial::{AgentIndex, Bodies};
 use crate::world::World;
 
 pub use boids::Boids;
@@ -28,6 +32,7 @@ pub use frf::Frf;
 pub use mdrrf::{BoundaryMode, Mdrrf, MdrrfParams};
 pub use olfati_saber::OlfatiSaber;
 pub use orca::{Orca, OrcaParams};
+pub use sample::{BoundaryKind, GroupSample};
 
 /// What a method sees each step: a read-only snapshot.
 pub struct GroupContext<'a> {
@@ -56,7 +61,8 @@ pub struct GroupContext<'a> {
     /// Global id of this group's first agent: local agent `i` is global
     /// id `first + i` in `index`.
     pub first: usize,
-    /// Whether per-agent work may run in parallel ([`for_each_agent`]);
+    /// Whether per-agent work may run in parallel
+    /// ([`for_each_agent`](crate::spatial::for_each_agent));
     /// results are bit-identical either way.
     pub parallel: bool,
     /// The other groups' robots, for a method's own sensors (MDRRF's
@@ -69,69 +75,6 @@ pub struct GroupContext<'a> {
     /// [`crate::rng::unit_at`] under it, so noise is the same at any
     /// thread count. Unused when the robot has no range noise.
     pub noise_key: [u64; 3],
-}
-
-/// Agents per work unit of a method's per-agent pass ([`for_each_agent`]).
-pub const AGENT_CHUNK: usize = 64;
-
-/// Calls `f(i, &mut out[i], scratch)` for every agent `i` of `out`, in
-/// fixed chunks of [`AGENT_CHUNK`] agents, each chunk with its own scratch
-/// from `scratch` (grown when needed, reused across steps: no allocation
-/// once warm), in parallel (rayon) when `parallel`. `f` must write only
-/// its own slot and must not let scratch contents carry from one agent to
-/// the next into its result; then the results do not depend on the thread
-/// count or on `parallel`.
-pub fn for_each_agent<T: Send, S: Send + Default>(
-    out: &mut [T],
-    scratch: &mut Vec<S>,
-    parallel: bool,
-    f: impl Fn(usize, &mut T, &mut S) + Sync,
-) {
-    use rayon::prelude::*;
-    if parallel && out.len() > AGENT_CHUNK {
-        let chunks = out.len().div_ceil(AGENT_CHUNK);
-        if scratch.len() < chunks {
-            scratch.resize_with(chunks, S::default);
-        }
-        out.par_chunks_mut(AGENT_CHUNK)
-            .zip(scratch[..chunks].par_iter_mut())
-            .enumerate()
-            .for_each(|(c, (o, s))| {
-                for (k, x) in o.iter_mut().enumerate() {
-                    f(c * AGENT_CHUNK + k, x, s);
-                }
-            });
-    } else {
-        if scratch.is_empty() {
-            scratch.push(S::default());
-        }
-        let s = &mut scratch[0];
-        for (i, x) in out.iter_mut().enumerate() {
-            f(i, x, s);
-        }
-    }
-}
-
-/// Local indices (ascending) of the agents of a group of `len` agents whose
-/// first global id is `first`, found by `index` in cells meeting `area`,
-/// without `except` (a local index; `usize::MAX` for none), into `out`.
-/// Ascending order makes sums over the neighbours independent of the
-/// index's cell layout (and so of where other groups' agents are).
-pub fn group_neighbours(
-    index: &AgentIndex,
-    area: crate::math::Aabb,
-    first: usize,
-    len: usize,
-    except: usize,
-    out: &mut Vec<u32>,
-) {
-    index.near(area, out);
-    out.retain_mut(|j| {
-        let local = (*j as usize).wrapping_sub(first);
-        *j = local as u32;
-        local < len && local != except
-    });
-    out.sort_unstable();
 }
 
 /// Every robot in the world, as a group's own sensors see them: bodies,
@@ -285,7 +228,7 @@ pub(crate) fn sample_free_flock(
     out.nodes.clear();
     out.sensor_ends.clear();
     out.sensor_blocked.clear();
-    out.boundary_kind = crate::sim::record::BoundaryKind::None;
+    out.boundary_kind = BoundaryKind::None;
     out.boundary.clear();
     out.refs.clear();
     out.refs.extend_from_slice(goals);
@@ -389,13 +332,13 @@ pub struct MethodArgs<'a> {
     /// The group's `[method]` table as written (speeds and drive above are
     /// the resolved ones); each method reads its own table from it
     /// (`spec.mdrrf`, `spec.orca`, …).
-    pub spec: &'a crate::scenario::MethodSpec,
+    pub spec: &'a MethodSpec,
 }
 
 /// One method of this build: how scenario files and the CLI name it, its
 /// default speeds, and its constructor. Adding a method is its module, one
 /// entry in [`METHODS`] and, if it has constants of its own, one `@table`
-/// field in [`crate::scenario::MethodSpec`] (checks, `flockform params`,
+/// field in [`MethodSpec`] (checks, `flockform params`,
 /// docs/PARAMETERS.md and the JSON Schema follow from its declaration).
 pub struct MethodInfo {
     /// Name as scenario files and the CLI spell it.
@@ -501,4 +444,42 @@ pub fn method(name: &str) -> Option<&'static MethodInfo> {
 /// Names of the methods this build provides, in [`METHODS`] order.
 pub fn method_names() -> Vec<&'static str> {
     METHODS.iter().map(|m| m.name).collect()
+}
+
+crate::declare_params! {
+    /// The group method and its parameters: `name` chooses the method;
+    /// each method's own constants live in its table (`[method.mdrrf]`,
+    /// `[method.orca]`, …), read only when that method runs.
+    // A new method's table is one `@table` field here (its checks,
+    // `flockform params`, docs/PARAMETERS.md and the JSON Schema follow
+    // from the declaration) next to its entry in `METHODS` above.
+    #[serde(deny_unknown_fields, default)]
+    pub struct MethodSpec {
+        /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
+        name: String = "mdrrf-ls".into();
+        /// Formation speed v_f.
+        formation_speed: Option<f64> = None => "per method: 0.11 for mdrrf-ls, 0.07 for mdrrf-cc and frf (the paper's values)",
+            unit "m/s", gt 0, le 10;
+        /// Agent reference speed v_a (a little above v_f).
+        agent_speed: Option<f64> = None => "per method: 0.117 for mdrrf-ls, 0.075 for mdrrf-cc and frf",
+            unit "m/s", gt 0, le 10;
+        /// The formation's own motion near the goal and its turn limits.
+        @table drive: DriveParams = DriveParams::default();
+        /// MDRRF constants (used by `mdrrf-cc` and `mdrrf-ls`).
+        @table mdrrf: MdrrfParams = MdrrfParams::default();
+        /// Reynolds boids parameters (`[method.boids]`; used when `name = "boids"`).
+        @table boids: BoidsParams = BoidsParams::default();
+        /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
+        @table olfati_saber: OlfatiSaberParams = OlfatiSaberParams::default();
+        /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
+        @table orca: OrcaParams = OrcaParams::default();
+    }
+}
+
+/// Default (formation, agent) speeds of a method, m/s (the paper's values).
+/// Boids and Olfati-Saber have no formation of their own; they use the
+/// FRF/CC speeds so that their agents are as fast as FRF's.
+/// (The values live in [`METHODS`]; an unknown name gets the FRF speeds.)
+pub fn default_speeds(method: &str) -> (f64, f64) {
+    self::method(method).map_or((0.07, 0.075), |m| m.default_speeds)
 }

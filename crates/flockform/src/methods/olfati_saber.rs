@@ -68,11 +68,10 @@
 //!   goal circle: without it the double integrator would orbit the goal at
 //!   the scale of the unicycle's turning and the run would not end.
 
-use super::{GroupContext, GroupMethod, OwnGoals, for_each_agent, group_neighbours};
+use super::{GroupContext, GroupMethod, GroupSample, OwnGoals};
 use crate::math::{Aabb, Pose, Real, Vec2, perp, unit};
 use crate::planner::Guidance;
-use crate::sim::Scratch;
-use crate::sim::record::GroupSample;
+use crate::spatial::{Scratch, for_each_agent, group_neighbours};
 use crate::world::{Candidates, World};
 
 /// The paper's inter-agent distance d in its own length unit (\[OS06\] §VIII).
@@ -546,7 +545,7 @@ mod tests {
         let poses = [pose];
         let speeds = [0.0];
         let robot = crate::robot::RobotParams::default();
-        let mut index = crate::sim::AgentIndex::new(0.3);
+        let mut index = crate::spatial::AgentIndex::new(0.3);
         index.rebuild(&poses);
         let ctx = GroupContext {
             world: &world,

@@ -34,11 +34,10 @@
 //!   tracking error, as NH-ORCA (Alonso-Mora et al., 2010) enlarges the
 //!   radius by the largest tracking error.
 
-use super::{AgentView, GroupContext, GroupMethod, OwnGoals};
+use super::{AgentView, GroupContext, GroupMethod, GroupSample, OwnGoals};
 use crate::math::{Pose, Real, Vec2, angle_of, normalize_or, wrap_angle};
 use crate::orca::{AgentState, Obstacles, OrcaConfig, OrcaScratch, new_velocity, speed_along};
 use crate::planner::{Command, Guidance};
-use crate::sim::record::GroupSample;
 use crate::world::World;
 
 crate::declare_params! {

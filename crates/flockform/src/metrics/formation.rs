@@ -5,8 +5,8 @@
 //! accelerations, path length against the route. Each costs O(N) per
 //! observation. Formulas, windows and defaults in `docs/METRICS.md`.
 
-use crate::math::{Aabb, Pose, Real, Vec2, cross};
-use crate::sim::AgentIndex;
+use crate::math::{Aabb, Pose, QuantileSketch, Real, Vec2, cross};
+use crate::spatial::AgentIndex;
 
 /// Shape error: the RMS distance of the agents `actual` from the nominal
 /// pattern `nominal` (same order, same length) after the best rigid fit of
@@ -123,7 +123,7 @@ fn union_count(
     parent.extend(0..n as u32);
     let mut comps = n;
     for i in 0..n {
-        crate::methods::group_neighbours(
+        crate::spatial::group_neighbours(
             index,
             Aabb::around(poses[i].p, radius),
             first,
@@ -156,83 +156,6 @@ fn find(parent: &mut [u32], mut i: usize) -> usize {
         i = g as usize;
     }
     i
-}
-
-/// Nearest-rank quantiles of a stream of non-negative values in O(1)
-/// memory per value: a histogram with logarithmic bins of relative width
-/// 0.5 % from 1e-6 up (values below 1e-6 share a bin with 0), each bin
-/// keeping its count and the largest value it saw. [`quantile`] returns
-/// that largest value of the bin holding the nearest-rank sample, so the
-/// answer is a value actually observed, at or above the exact quantile and
-/// less than 0.5 % above it (exact for values below 1e-6, e.g. 0).
-///
-/// [`quantile`]: Self::quantile
-#[derive(Clone, Debug, Default)]
-pub struct QuantileSketch {
-    counts: Vec<u64>,
-    maxes: Vec<Real>,
-    n: u64,
-}
-
-/// Smallest value with its own bin.
-const SKETCH_FLOOR: Real = 1e-6;
-/// Relative width of a bin.
-const SKETCH_STEP: Real = 0.005;
-
-impl QuantileSketch {
-    fn bin(x: Real) -> usize {
-        if x < SKETCH_FLOOR {
-            0
-        } else {
-            1 + ((x / SKETCH_FLOOR).ln() / SKETCH_STEP.ln_1p()) as usize
-        }
-    }
-    /// Makes room for values up to `x` now, so that adding them later does
-    /// not allocate (about 16 B per bin: 44 KB up to 1.0).
-    pub fn reserve_up_to(&mut self, x: Real) {
-        let b = Self::bin(x.max(0.0));
-        if b >= self.counts.len() {
-            self.counts.resize(b + 1, 0);
-            self.maxes.resize(b + 1, 0.0);
-        }
-    }
-    /// Adds a value (negative and NaN values count as 0).
-    pub fn add(&mut self, x: Real) {
-        let x = if x > 0.0 { x } else { 0.0 };
-        let b = Self::bin(x);
-        if b >= self.counts.len() {
-            self.counts.resize(b + 1, 0);
-            self.maxes.resize(b + 1, 0.0);
-        }
-        self.counts[b] += 1;
-        self.maxes[b] = self.maxes[b].max(x);
-        self.n += 1;
-    }
-    /// Values added.
-    pub fn len(&self) -> u64 {
-        self.n
-    }
-    /// Whether no value was added.
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
-    /// The nearest-rank q-quantile (the ⌈q·n⌉-th smallest value, q ∈
-    /// [0, 1]) to within the bin width; `None` when empty.
-    pub fn quantile(&self, q: Real) -> Option<Real> {
-        if self.n == 0 {
-            return None;
-        }
-        let qn = (q * self.n as Real * 1e9).round() / 1e9;
-        let rank = (qn.ceil() as u64).clamp(1, self.n);
-        let mut seen = 0;
-        for (c, m) in self.counts.iter().zip(&self.maxes) {
-            seen += c;
-            if seen >= rank {
-                return Some(*m);
-            }
-        }
-        self.maxes.last().copied()
-    }
 }
 
 /// Running mean and maximum.
@@ -537,28 +460,6 @@ mod tests {
         let mut shared = AgentIndex::new(0.37);
         shared.rebuild(&all);
         assert_eq!(c.count_in(&all[50..50 + pts.len()], &shared, 50), brute);
-    }
-
-    #[test]
-    fn sketch_quantiles_are_within_half_a_percent() {
-        let mut s = QuantileSketch::default();
-        assert_eq!(s.quantile(0.99), None);
-        let xs: Vec<Real> = (1..=1000).map(|k| k as Real * 0.01).collect();
-        for &x in xs.iter().rev() {
-            s.add(x);
-        }
-        // Nearest rank: the 990th smallest is 9.90.
-        let p = s.quantile(0.99).unwrap();
-        assert!((9.90..9.90 * 1.005).contains(&p), "{p}");
-        assert!(xs.contains(&p), "an observed value");
-        assert_eq!(s.quantile(1.0), Some(10.0));
-        // Zeros are exact.
-        let mut z = QuantileSketch::default();
-        for k in 0..100 {
-            z.add(if k < 99 { 0.0 } else { 2.3 });
-        }
-        assert_eq!(z.quantile(0.99), Some(0.0));
-        assert_eq!(z.quantile(1.0), Some(2.3));
     }
 
     #[test]

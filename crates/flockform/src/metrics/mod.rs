@@ -29,7 +29,8 @@ pub mod formation;
 #[cfg(test)]
 mod tests;
 
-pub use formation::{Components, QuantileSketch, radius_of_gyration, shape_error};
+pub use crate::math::QuantileSketch;
+pub use formation::{Components, radius_of_gyration, shape_error};
 use formation::{GroupTrack, GroupView, default_comm_radius};
 
 use crate::math::{Aabb, Pose, Real, Vec2, rotate, unit};

@@ -130,7 +130,7 @@ fn shared_index_neighbours_of_a_subset_match_brute_force() {
     poses.push(pose(-30.0, 12.0, 0.0));
     let pick: Vec<bool> = (0..poses.len()).map(|i| i % 3 != 1).collect();
     for cell in [0.05, 0.37, 2.0] {
-        let mut index = crate::sim::AgentIndex::new(cell);
+        let mut index = crate::spatial::AgentIndex::new(cell);
         index.rebuild(&poses);
         let subset: Vec<Pose> = (0..poses.len())
             .filter(|&i| pick[i])
@@ -345,57 +345,6 @@ fn world_distance_to_walls_discs_and_sides() {
     close(world.distance(v2(-20.0, 20.0)), 30.0);
     assert_eq!(world.distance(v2(10.2, 0.1)), 0.0);
     assert_eq!(world.distance(v2(60.0, 0.0)), 0.0);
-}
-
-/// The ordered, capped search against the plain definition: every
-/// agent's exact distance, the smallest (lowest id on ties), in the
-/// tunnel and in a wide generated tunnel, agents anywhere (inside
-/// obstacles and on exact ties too).
-#[test]
-fn min_clearance_matches_the_definition() {
-    let mut rng = crate::rng::Rng::new(11);
-    let wide = [("clearance".to_string(), "19.4".to_string())];
-    let worlds = [
-        crate::scenario::load("tunnel").unwrap().0.build().unwrap(),
-        crate::scenario::generate("tunnel", &wide, 1)
-            .unwrap()
-            .build()
-            .unwrap(),
-    ];
-    let mut order = Vec::new();
-    for sim in &worlds {
-        let world = sim.world();
-        let b = world.bounds();
-        for trial in 0..300 {
-            let n = 1 + (rng.next_u64() % 40) as usize;
-            let mut poses: Vec<Pose> = (0..n)
-                .map(|_| {
-                    pose(
-                        rng.range(b.min.x - 0.5, b.max.x + 0.5),
-                        rng.range(b.min.y - 0.5, b.max.y + 0.5),
-                        0.0,
-                    )
-                })
-                .collect();
-            if trial % 5 == 0 && n > 2 {
-                poses[n - 1] = poses[1]; // an exact tie
-            }
-            let want = poses
-                .iter()
-                .enumerate()
-                .map(|(i, p)| (world.distance(p.p) - 0.0275, i))
-                .fold(None, |best: Option<(Real, usize)>, (d, i)| {
-                    if best.is_none_or(|b| d < b.0) {
-                        Some((d, i))
-                    } else {
-                        best
-                    }
-                });
-            let got = min_clearance_with(world, &poses, 0.0275, &mut order);
-            assert_eq!(got, want, "trial {trial}");
-            assert_eq!(min_clearance(world, &poses, 0.0275), want);
-        }
-    }
 }
 
 #[test]

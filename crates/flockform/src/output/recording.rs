@@ -668,7 +668,7 @@ impl<R: BufRead> Reader<R> {
 
 /// Largest coordinate a recording may hold, m (twice the scenario limit:
 /// robots stay inside their world).
-const MAX_RECORDED: Real = 2.0 * crate::scenario::MAX_COORD;
+const MAX_RECORDED: Real = 2.0 * crate::math::MAX_COORD;
 
 /// A recording file read in passes: [`open`](Self::open) reads it through
 /// once, checking every line and keeping the header, the routes, the frame

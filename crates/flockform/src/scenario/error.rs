@@ -1,20 +1,8 @@
 //! Typed errors for scenario loading, with every problem's place in the file.
 
+pub use crate::params::Problem;
 use std::fmt;
 use std::path::PathBuf;
-
-/// One problem found in a scenario file.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Problem {
-    /// Dotted key path, e.g. `world.obstacles[2].radius` (empty for the whole file).
-    pub path: String,
-    /// 1-based line and column of the offending value, when known.
-    pub line: Option<(usize, usize)>,
-    /// What is wrong.
-    pub message: String,
-    /// How to fix it.
-    pub hint: String,
-}
 
 /// Why a scenario could not be loaded or built.
 #[derive(Debug, thiserror::Error)]

@@ -524,8 +524,7 @@ fn merge_under(base: toml::Value, own: toml::Value) -> toml::Value {
     }
 }
 
-/// Largest coordinate a scenario may use, m (±100 km).
-pub const MAX_COORD: f64 = 1e5;
+pub use crate::math::MAX_COORD;
 
 /// Collects problems (without places; [`parse`] adds those). Paths get
 /// `prefix` in front (a group's `groups[i].`).

@@ -3,16 +3,12 @@
 //! angles written by people (converted to radians when built).
 
 use crate::guidance::GuidanceParams;
-use crate::methods::MdrrfParams;
-use crate::methods::boids::BoidsParams;
-use crate::methods::drive::DriveParams;
-use crate::methods::olfati_saber::OlfatiSaberParams;
-use crate::methods::orca::OrcaParams;
 use crate::planner::PlannerParams;
 use crate::robot::RobotParams;
 use crate::world::map::{OccupancyMap, UnknownCells};
 use serde::{Deserialize, Serialize};
 
+pub use crate::methods::{MethodSpec, default_speeds};
 pub use crate::params::Params;
 use std::sync::Arc;
 
@@ -376,43 +372,4 @@ crate::declare_params! {
         /// Heading jitter ±.
         heading_deg: f64 = 10.0, unit "deg", ge 0, le 180;
     }
-}
-
-crate::declare_params! {
-    /// The group method and its parameters: `name` chooses the method;
-    /// each method's own constants live in its table (`[method.mdrrf]`,
-    /// `[method.orca]`, …), read only when that method runs.
-    // A new method's table is one `@table` field here (its checks,
-    // `flockform params`, docs/PARAMETERS.md and the JSON Schema follow
-    // from the declaration) next to its entry in `crate::methods::METHODS`.
-    #[serde(deny_unknown_fields, default)]
-    pub struct MethodSpec {
-        /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
-        name: String = "mdrrf-ls".into();
-        /// Formation speed v_f.
-        formation_speed: Option<f64> = None => "per method: 0.11 for mdrrf-ls, 0.07 for mdrrf-cc and frf (the paper's values)",
-            unit "m/s", gt 0, le 10;
-        /// Agent reference speed v_a (a little above v_f).
-        agent_speed: Option<f64> = None => "per method: 0.117 for mdrrf-ls, 0.075 for mdrrf-cc and frf",
-            unit "m/s", gt 0, le 10;
-        /// The formation's own motion near the goal and its turn limits.
-        @table drive: DriveParams = DriveParams::default();
-        /// MDRRF constants (used by `mdrrf-cc` and `mdrrf-ls`).
-        @table mdrrf: MdrrfParams = MdrrfParams::default();
-        /// Reynolds boids parameters (`[method.boids]`; used when `name = "boids"`).
-        @table boids: BoidsParams = BoidsParams::default();
-        /// Olfati-Saber parameters (`[method.olfati_saber]`; used when `name = "olfati-saber"`).
-        @table olfati_saber: OlfatiSaberParams = OlfatiSaberParams::default();
-        /// ORCA parameters (`[method.orca]`; used when `name = "orca"`).
-        @table orca: OrcaParams = OrcaParams::default();
-    }
-}
-
-/// Default (formation, agent) speeds of a method, m/s (the paper's values).
-/// Boids and Olfati-Saber have no formation of their own; they use the
-/// FRF/CC speeds so that their agents are as fast as FRF's.
-/// (The values live in [`crate::methods::METHODS`]; an unknown name gets
-/// the FRF speeds.)
-pub fn default_speeds(method: &str) -> (f64, f64) {
-    crate::methods::method(method).map_or((0.07, 0.075), |m| m.default_speeds)
 }

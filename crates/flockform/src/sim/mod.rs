@@ -12,9 +12,8 @@ mod sense;
 
 use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
-use crate::math::{Aabb, Fnv1a, Pose, Real, Vec2};
+use crate::math::{Aabb, Fnv1a, Pose, QuantileSketch, Real, Vec2};
 use crate::methods::{AgentView, GroupContext, GroupMethod, OtherRobots};
-use crate::metrics::QuantileSketch;
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
@@ -25,7 +24,8 @@ use serde::Serialize;
 use std::ops::Range;
 use std::sync::Arc;
 
-pub use sense::{AgentIndex, Bodies, SenseScratch, inverse_rotation, sense_agent};
+pub use crate::spatial::{AgentIndex, Bodies};
+pub use sense::{SenseScratch, inverse_rotation, sense_agent};
 
 /// Agents per phase-one work unit (each has its own scratch).
 const CHUNK: usize = 64;
@@ -200,7 +200,7 @@ pub struct SimSetup {
 /// equal bit for bit and every group's parameters, route progress and
 /// method state are equal (a method compares by its `Debug` text, which
 /// writes every float exactly; scratch buffers are excluded, see
-/// [`Scratch`]).
+/// [`Scratch`](crate::spatial::Scratch)).
 #[derive(Clone, Debug)]
 pub struct SimState {
     /// The groups: method state, route guidance and parameters.
@@ -276,40 +276,6 @@ impl PartialEq for SimState {
             && self.events == o.events
             && self.counters == o.counters
             && self.all_arrived_at.map(Real::to_bits) == o.all_arrived_at.map(Real::to_bits)
-    }
-}
-
-/// Scratch buffers inside state-holding types (a method's neighbour
-/// lists, ray-cast candidates): not state. A clone is empty, any two
-/// compare equal, and `Debug` prints none of the contents, so a
-/// [`SimState`] clones and compares only what the run depends on.
-#[derive(Default)]
-pub struct Scratch<T>(pub T);
-
-impl<T: Default> Clone for Scratch<T> {
-    fn clone(&self) -> Self {
-        Self(T::default())
-    }
-}
-impl<T> PartialEq for Scratch<T> {
-    fn eq(&self, _: &Self) -> bool {
-        true
-    }
-}
-impl<T> std::fmt::Debug for Scratch<T> {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str("Scratch")
-    }
-}
-impl<T> std::ops::Deref for Scratch<T> {
-    type Target = T;
-    fn deref(&self) -> &T {
-        &self.0
-    }
-}
-impl<T> std::ops::DerefMut for Scratch<T> {
-    fn deref_mut(&mut self) -> &mut T {
-        &mut self.0
     }
 }
 

@@ -33,7 +33,7 @@
 //! servers do.
 
 use super::Obstacle;
-use crate::math::{Aabb, Real, Vec2, rotate, v2};
+use crate::math::{Aabb, MAX_COORD, Real, Vec2, rotate, v2};
 use serde::{Deserialize, Serialize};
 use std::fmt;
 use std::path::{Path, PathBuf};
@@ -44,8 +44,6 @@ pub const MAX_MAP_CELLS: u64 = 25_000_000;
 pub const MAX_YAML_BYTES: u64 = 1 << 20;
 /// Largest image file read, bytes (256 MiB).
 pub const MAX_IMAGE_BYTES: u64 = 256 << 20;
-/// Largest coordinate a map may reach, m (the scenario limit, ±100 km).
-const MAX_COORD: Real = 1e5;
 
 /// What unknown cells are (`[world] unknown`).
 #[derive(
