@@ -4,6 +4,22 @@
 //! through cluttered environments, after *Mobile Dynamically Reformable
 //! Formations for Efficient Flocking Behavior in Complex Environments*
 //! (MDRRF). See `ARCHITECTURE.md` for the map of modules.
+//!
+//! # Layers
+//!
+//! The modules form layers; a module uses only modules of lower layers
+//! (never one of its own layer or above), so the module graph has no
+//! cycle. From the bottom:
+//!
+//! `math` < `rng` < `params` < `geometry` < {`world`, `robot`,
+//! `formation`, `orca`} < `planner` < `guidance` < `spatial` < `methods` <
+//! `sim` < `output` < `metrics` < `render` < `scenario` < `experiment` <
+//! `run` < `bench`
+//!
+//! `planner` sits above `robot` because the agent planner plans for the
+//! robot it drives (its ray fan and limits). `tests/layers.rs` checks
+//! every `crate::` path of the sources against this order (a module
+//! listed here but not yet written, such as `run`, is simply absent).
 
 pub mod bench;
 pub mod experiment;
