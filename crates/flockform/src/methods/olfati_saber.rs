@@ -393,7 +393,7 @@ impl GroupMethod for OlfatiSaber {
         next.resize(poses.len(), Vec2::ZERO);
         let mut scratch = std::mem::take(&mut self.scratch.0);
         let this = &*self;
-        for_each_agent(&mut next, &mut scratch, ctx.parallel, |i, out, s| {
+        for_each_agent(&mut next[..], &mut scratch, ctx.parallel, |i, out, s| {
             *out = if this.own.parked[i] {
                 Vec2::ZERO
             } else {

@@ -18,17 +18,14 @@ use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_r
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
 use crate::world::World;
-use rayon::prelude::*;
 use record::{AgentSample, Frame, GroupSample, Recording};
 use serde::Serialize;
 use std::ops::Range;
 use std::sync::Arc;
 
+use crate::spatial::for_each_agent;
 pub use crate::spatial::{AgentIndex, Bodies};
 pub use sense::{SenseScratch, inverse_rotation, sense_agent};
-
-/// Agents per phase-one work unit (each has its own scratch).
-const CHUNK: usize = 64;
 
 /// Key offset of the actuation-noise draws (range noise uses the seed as is).
 const ACTUATION_STREAM: u64 = 0xAC7_0A7E_u64 << 32;
@@ -550,26 +547,52 @@ impl Simulation {
             touching_next: Vec::new(),
             step_times: StepTimes::default(),
         };
-        sim.update_contacts(true);
+        sim.rebuild_index();
+        let chunks = sim.find_contacts();
+        sim.record_events(true, chunks);
         sim
     }
 
-    /// Advances one step of Δt.
+    /// Advances one step of Δt, in phases as RVO2's `doStep` (each below):
+    /// the groups plan ([`plan_groups`](Self::plan_groups)), every agent
+    /// decides its command from the same snapshot
+    /// ([`decide`](Self::decide)), all commands are committed at once
+    /// ([`commit`](Self::commit)), then the step's agent index is built
+    /// from the committed poses ([`rebuild_index`](Self::rebuild_index))
+    /// for the contact pass ([`find_contacts`](Self::find_contacts)), whose
+    /// findings become counters and events in id order
+    /// ([`record_events`](Self::record_events)).
     pub fn step(&mut self) {
         let clock = std::time::Instant::now();
-        let dt = self.cfg.dt;
-        // Phase 0: group methods plan their frames from the snapshot (groups
-        // in parallel: each writes only its own agents' guidance).
-        let parallel0 =
-            self.state.poses.len() >= self.cfg.parallel_threshold && self.state.groups.len() > 1;
+        self.plan_groups();
+        self.decide();
+        self.commit();
+        self.rebuild_index();
+        let chunks = self.find_contacts();
+        self.record_events(false, chunks);
+        self.step_times.add(clock.elapsed().as_secs_f64());
+    }
+
+    /// Whether this simulation's per-agent passes run in parallel (results
+    /// are bit-identical either way).
+    fn parallel(&self) -> bool {
+        self.state.poses.len() >= self.cfg.parallel_threshold
+    }
+
+    /// Phase 0: route guidance advances and each group method plans its
+    /// frame from the snapshot, writing one [`Guidance`] per agent (groups
+    /// in parallel above the threshold: each writes only its own agents'
+    /// guidance).
+    fn plan_groups(&mut self) {
+        let parallel = self.parallel();
         let shared = Phase0 {
             world: &self.world,
             t: self.state.t,
-            dt,
+            dt: self.cfg.dt,
             poses: &self.state.poses,
             speeds: &self.state.speed,
             index: &self.index,
-            parallel: self.state.poses.len() >= self.cfg.parallel_threshold,
+            parallel,
             others: (self.state.groups.len() > 1).then_some((
                 &self.index,
                 Bodies {
@@ -583,17 +606,26 @@ impl Simulation {
                 self.state.step,
             ),
         };
+        let parallel_groups = parallel && self.state.groups.len() > 1;
         update_groups(
             &mut self.state.groups,
             &mut self.guidance,
             0,
             &shared,
-            parallel0,
+            parallel_groups,
         );
-        // Phase 1: every agent senses and plans from the same snapshot (the
-        // agent index was built from these poses after the last commit).
-        let n = self.state.poses.len();
-        let world = &*self.world;
+    }
+
+    /// Phase 1: every agent decides its [`Command`] from the same snapshot
+    /// (the agent index was built from these poses after the last
+    /// commit): an agent-level method (ORCA) chooses it itself; otherwise
+    /// the agent senses (range noise keyed by seed, step, agent and ray)
+    /// and the planner follows its guidance. Fixed chunks with reused
+    /// scratch ([`for_each_agent`]), each agent writing only its own
+    /// command and planner memory.
+    fn decide(&mut self) {
+        let parallel = self.parallel();
+        let (world, dt) = (&*self.world, self.cfg.dt);
         let bodies = Bodies {
             robots: &self.robots,
             group_of: &self.group_of,
@@ -610,90 +642,72 @@ impl Simulation {
         );
         let (speeds, avoid_radius) = (&self.state.speed, &self.avoid_radius);
         let (seed, step) = (self.cfg.noise_seed, self.state.step);
-        let plan_one =
-            |i: usize, cmd: &mut Command, mem: &mut AgentMemory, s: &mut SenseScratch| {
-                let gi = group_of[i] as usize;
-                let g = &groups[gi];
-                // Agent-level methods (ORCA) choose the command themselves.
-                let view = AgentView {
-                    world,
-                    dt,
-                    poses,
-                    speeds,
-                    radius: avoid_radius,
-                    index,
-                    omega_max: g.robot.omega_max,
-                };
-                if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.orca) {
-                    *cmd = c;
-                    return;
-                }
-                let fan = &fans[gi];
-                let shaping = g.method.shaping();
-                sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
-                if g.robot.range_noisy() && !s.all_free {
-                    let key = (seed, step, i as u64);
-                    add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
-                }
-                let rays = Rays {
-                    fan,
-                    dirs: &s.dirs,
-                    dist: &s.dist,
-                    solid: Some(&s.solid),
-                    all_free: s.all_free,
-                };
-                *cmd = plan_rays(
-                    &poses[i],
-                    guidance[i],
-                    &rays,
-                    &g.robot,
-                    &g.planner,
-                    g.method.agent_speed(),
-                    shaping,
-                    mem,
-                    dt,
-                );
+        let lanes = (&mut self.commands[..], &mut self.state.memory[..]);
+        for_each_agent(lanes, &mut self.sense, parallel, |i, (cmd, mem), s| {
+            let gi = group_of[i] as usize;
+            let g = &groups[gi];
+            // Agent-level methods (ORCA) choose the command themselves.
+            let view = AgentView {
+                world,
+                dt,
+                poses,
+                speeds,
+                radius: avoid_radius,
+                index,
+                omega_max: g.robot.omega_max,
             };
-        // Fixed chunks, each with its own reused scratch: which thread runs
-        // a chunk changes nothing (each agent writes only its own slots).
-        let parallel = n >= self.cfg.parallel_threshold;
-        let chunks = if parallel {
-            n.div_ceil(CHUNK).max(1)
-        } else {
-            1
-        };
-        self.sense.resize_with(chunks, SenseScratch::default);
-        if parallel {
-            self.commands
-                .par_chunks_mut(CHUNK)
-                .zip(self.state.memory.par_chunks_mut(CHUNK))
-                .zip(self.sense.par_iter_mut())
-                .enumerate()
-                .for_each(|(c, ((cmds, mems), s))| {
-                    for (k, (cmd, mem)) in cmds.iter_mut().zip(mems.iter_mut()).enumerate() {
-                        plan_one(c * CHUNK + k, cmd, mem, s);
-                    }
-                });
-        } else {
-            let s = &mut self.sense[0];
-            for (i, (c, m)) in self
-                .commands
-                .iter_mut()
-                .zip(self.state.memory.iter_mut())
-                .enumerate()
-            {
-                plan_one(i, c, m, s);
+            if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.orca) {
+                *cmd = c;
+                return;
             }
-        }
-        // Phase 2: commit: the robot executes the command through its
-        // acceleration limits and actuation noise (counter-based: the same
-        // draw whatever thread commits the agent), and the executed (v, ω)
-        // is integrated exactly. Each agent writes only its own slots, so
-        // the chunks run in parallel above the threshold.
+            let fan = &fans[gi];
+            let shaping = g.method.shaping();
+            sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
+            if g.robot.range_noisy() && !s.all_free {
+                let key = (seed, step, i as u64);
+                add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+            }
+            let rays = Rays {
+                fan,
+                dirs: &s.dirs,
+                dist: &s.dist,
+                solid: Some(&s.solid),
+                all_free: s.all_free,
+            };
+            *cmd = plan_rays(
+                &poses[i],
+                guidance[i],
+                &rays,
+                &g.robot,
+                &g.planner,
+                g.method.agent_speed(),
+                shaping,
+                mem,
+                dt,
+            );
+        });
+    }
+
+    /// Phase 2: commit every command at once: the robot executes it
+    /// through its acceleration limits and actuation noise (counter-based:
+    /// the same draw whatever thread commits the agent), and the executed
+    /// (v, ω) is integrated exactly; then time advances by Δt. Each agent
+    /// writes only its own pose, rotation and speeds, in fixed chunks
+    /// ([`for_each_agent`], no scratch).
+    fn commit(&mut self) {
+        let parallel = self.parallel();
+        let dt = self.cfg.dt;
         let (commands, robots, group_of) = (&self.commands, &self.robots, &self.group_of);
         let noise_seed = self.cfg.noise_seed ^ ACTUATION_STREAM;
         let step = self.state.step;
-        let commit_one = |i: usize, pose: &mut Pose, rot: &mut Vec2, v: &mut Real, w: &mut Real| {
+        let st = &mut self.state;
+        let lanes = (
+            (&mut st.poses[..], &mut self.rot[..]),
+            (&mut st.speed[..], &mut st.omega[..]),
+        );
+        // A `Vec` of `()` never allocates.
+        let mut none: Vec<()> = Vec::new();
+        for_each_agent(lanes, &mut none, parallel, |i, ((pose, rot), (v, w)), _| {
             let c = commands[i];
             if let Some(h) = c.heading
                 && h.is_finite()
@@ -714,63 +728,25 @@ impl Simulation {
             *rot = inverse_rotation(pose.theta);
             *v = v1;
             *w = w1;
-        };
-        let st = &mut self.state;
-        if parallel {
-            st.poses
-                .par_chunks_mut(CHUNK)
-                .zip(self.rot.par_chunks_mut(CHUNK))
-                .zip(st.speed.par_chunks_mut(CHUNK))
-                .zip(st.omega.par_chunks_mut(CHUNK))
-                .enumerate()
-                .for_each(|(c, (((ps, rs), vs), ws))| {
-                    for (k, (((p, r), v), w)) in ps
-                        .iter_mut()
-                        .zip(rs.iter_mut())
-                        .zip(vs.iter_mut())
-                        .zip(ws.iter_mut())
-                        .enumerate()
-                    {
-                        commit_one(c * CHUNK + k, p, r, v, w);
-                    }
-                });
-        } else {
-            for (i, (((p, r), v), w)) in st
-                .poses
-                .iter_mut()
-                .zip(self.rot.iter_mut())
-                .zip(st.speed.iter_mut())
-                .zip(st.omega.iter_mut())
-                .enumerate()
-            {
-                commit_one(i, p, r, v, w);
-            }
-        }
+        });
         self.state.t = (self.state.step + 1) as Real * dt;
         self.state.step += 1;
-        self.update_contacts(false);
-        self.step_times.add(clock.elapsed().as_secs_f64());
     }
 
-    /// Records overlaps, arrivals and boundary exits after a commit.
-    fn update_contacts(&mut self, initial: bool) {
-        let n = self.state.poses.len();
-        let t = self.state.t;
-        // The one agent index of the step: built from the committed poses,
-        // used here for contacts and by the next step's sensing.
+    /// The step's one agent index, built from the committed poses: used
+    /// by the contact pass, the next step's sensing and methods, and
+    /// metrics.
+    fn rebuild_index(&mut self) {
         self.index.rebuild(&self.state.poses);
-        // Per agent (in parallel above the threshold; each agent writes its
-        // own slots and its chunk's pair list): obstacle overlap, boundary
-        // exit, and overlaps with higher-numbered agents.
-        let parallel = n >= self.cfg.parallel_threshold;
-        let chunks = if parallel {
-            n.div_ceil(CHUNK).max(1)
-        } else {
-            1
-        };
-        if self.sense.len() < chunks {
-            self.sense.resize_with(chunks, SenseScratch::default);
-        }
+    }
+
+    /// The contact pass, per agent in fixed chunks ([`for_each_agent`]):
+    /// obstacle overlap (into `hit_now`), boundary exit (into the state's
+    /// `outside`), and overlaps with higher-numbered agents (into the
+    /// chunk's scratch `pairs`). Returns how many scratch entries (chunks)
+    /// hold pairs, for [`record_events`](Self::record_events).
+    fn find_contacts(&mut self) -> usize {
+        let parallel = self.parallel();
         let (world, poses, index, groups, group_of) = (
             &*self.world,
             &self.state.poses,
@@ -784,7 +760,11 @@ impl Simulation {
             reach: self.body_reach,
         };
         let reach = 2.0 * self.body_reach;
-        let one = |i: usize, hit: &mut bool, outside: &mut bool, s: &mut SenseScratch| {
+        for s in &mut self.sense {
+            s.pairs.clear();
+        }
+        let lanes = (&mut self.hit_now[..], &mut self.state.outside[..]);
+        for_each_agent(lanes, &mut self.sense, parallel, |i, (hit, outside), s| {
             let body = bodies.body(i, &poses[i]);
             // A box around the body's reach holds its bounding box (extra
             // candidates are tested exactly, so the answer is the same).
@@ -807,32 +787,17 @@ impl Simulation {
                     s.pairs.push((i as u32, j as u32));
                 }
             }
-        };
-        for s in &mut self.sense[..chunks] {
-            s.pairs.clear();
-        }
-        if parallel {
-            self.hit_now
-                .par_chunks_mut(CHUNK)
-                .zip(self.state.outside.par_chunks_mut(CHUNK))
-                .zip(self.sense[..chunks].par_iter_mut())
-                .enumerate()
-                .for_each(|(c, ((hits, outs), s))| {
-                    for (k, (h, o)) in hits.iter_mut().zip(outs.iter_mut()).enumerate() {
-                        one(c * CHUNK + k, h, o, s);
-                    }
-                });
-        } else {
-            let s = &mut self.sense[0];
-            for (i, (h, o)) in self
-                .hit_now
-                .iter_mut()
-                .zip(self.state.outside.iter_mut())
-                .enumerate()
-            {
-                one(i, h, o, s);
-            }
-        }
+        })
+    }
+
+    /// The contact pass's findings (the pairs in the first `chunks`
+    /// scratch entries) in id order: obstacle and agent–agent overlap
+    /// onsets, arrivals, progress, boundary exits, counters and events.
+    /// `initial`: the state before the first step (overlaps there are
+    /// not collisions, exits not counted).
+    fn record_events(&mut self, initial: bool, chunks: usize) {
+        let n = self.state.poses.len();
+        let t = self.state.t;
         // In id order: counters and events.
         for i in 0..n {
             let hit = self.hit_now[i];

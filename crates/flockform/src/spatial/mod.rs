@@ -1,7 +1,7 @@
 //! What the step loop and the methods share about where the agents are and
 //! how per-agent work is walked: the step's [`AgentIndex`], every agent's
 //! body ([`Bodies`]), a group's neighbours in the index
-//! ([`group_neighbours`]), the methods' chunked per-agent loop
+//! ([`group_neighbours`]), the one chunked per-agent loop
 //! ([`for_each_agent`]: fixed chunks with reused scratch, parallel or in
 //! order with the same results) and [`Scratch`], the marker for buffers
 //! inside state-holding types.
@@ -13,6 +13,7 @@ pub use index::{AgentIndex, DENSE_CELLS_PER_AGENT, SMALL_INDEX};
 use crate::geometry::Ellipse;
 use crate::math::{Aabb, Pose, Real};
 use crate::robot::RobotParams;
+use rayon::iter::ParallelIterator;
 
 /// Every agent's body, from its group's robot (groups may differ).
 #[derive(Clone, Copy)]
@@ -93,40 +94,116 @@ impl<T> std::ops::DerefMut for Scratch<T> {
 /// Agents per work unit of a chunked per-agent pass ([`for_each_agent`]).
 pub const AGENT_CHUNK: usize = 64;
 
-/// Calls `f(i, &mut out[i], scratch)` for every agent `i` of `out`, in
-/// fixed chunks of [`AGENT_CHUNK`] agents, each chunk with its own scratch
-/// from `scratch` (grown when needed, reused across steps: no allocation
-/// once warm), in parallel (rayon) when `parallel`. `f` must write only
-/// its own slot and must not let scratch contents carry from one agent to
-/// the next into its result; then the results do not depend on the thread
-/// count or on `parallel`.
-pub fn for_each_agent<T: Send, S: Send + Default>(
-    out: &mut [T],
+/// Per-agent slots walked together, agent by agent: one `&mut [T]`, or a
+/// pair of `Lanes` (nest pairs for more: `((a, b), c)`), all of one length.
+pub trait Lanes: Send + Sized {
+    /// One agent's slots (`&mut T`, or a pair of the parts' items).
+    type Item;
+    /// The slots, agent by agent.
+    type Iter: Iterator<Item = Self::Item>;
+    /// Number of agents.
+    fn agents(&self) -> usize;
+    /// The first `mid` agents' slots and the rest.
+    fn split_agents(self, mid: usize) -> (Self, Self);
+    /// The slots, agent by agent.
+    fn into_slots(self) -> Self::Iter;
+}
+
+impl<'a, T: Send> Lanes for &'a mut [T] {
+    type Item = &'a mut T;
+    type Iter = std::slice::IterMut<'a, T>;
+    #[inline]
+    fn agents(&self) -> usize {
+        self.len()
+    }
+    #[inline]
+    fn split_agents(self, mid: usize) -> (Self, Self) {
+        self.split_at_mut(mid)
+    }
+    #[inline]
+    fn into_slots(self) -> Self::Iter {
+        self.iter_mut()
+    }
+}
+
+impl<A: Lanes, B: Lanes> Lanes for (A, B) {
+    type Item = (A::Item, B::Item);
+    type Iter = std::iter::Zip<A::Iter, B::Iter>;
+    #[inline]
+    fn agents(&self) -> usize {
+        debug_assert_eq!(self.0.agents(), self.1.agents());
+        self.0.agents()
+    }
+    #[inline]
+    fn split_agents(self, mid: usize) -> (Self, Self) {
+        let (a0, a1) = self.0.split_agents(mid);
+        let (b0, b1) = self.1.split_agents(mid);
+        ((a0, b0), (a1, b1))
+    }
+    #[inline]
+    fn into_slots(self) -> Self::Iter {
+        self.0.into_slots().zip(self.1.into_slots())
+    }
+}
+
+/// Calls `f(i, slots, scratch)` for every agent `i` of `lanes` (its slots
+/// in each of them), in fixed chunks of [`AGENT_CHUNK`] agents, each chunk
+/// with its own scratch from `scratch` (grown when needed, reused across
+/// steps: no allocation once warm), in parallel (rayon) when `parallel`
+/// and there is more than one chunk, otherwise in order with `scratch[0]`.
+/// Returns how many scratch entries this call used (the first ones): the
+/// chunks' own outputs left in their scratch are read from those, in
+/// chunk order.
+///
+/// `f` must write only its own agent's slots (and its scratch) and must
+/// not let scratch contents carry from one agent to the next into its
+/// result; then the results do not depend on the thread count or on
+/// `parallel`.
+pub fn for_each_agent<L: Lanes, S: Send + Default>(
+    lanes: L,
     scratch: &mut Vec<S>,
     parallel: bool,
-    f: impl Fn(usize, &mut T, &mut S) + Sync,
-) {
-    use rayon::prelude::*;
-    if parallel && out.len() > AGENT_CHUNK {
-        let chunks = out.len().div_ceil(AGENT_CHUNK);
+    f: impl Fn(usize, L::Item, &mut S) + Sync,
+) -> usize {
+    let n = lanes.agents();
+    if parallel && n > AGENT_CHUNK {
+        let chunks = n.div_ceil(AGENT_CHUNK);
         if scratch.len() < chunks {
             scratch.resize_with(chunks, S::default);
         }
-        out.par_chunks_mut(AGENT_CHUNK)
-            .zip(scratch[..chunks].par_iter_mut())
-            .enumerate()
-            .for_each(|(c, (o, s))| {
-                for (k, x) in o.iter_mut().enumerate() {
-                    f(c * AGENT_CHUNK + k, x, s);
-                }
-            });
+        // Halves at chunk boundaries, as rayon's adaptive splitting asks
+        // for them; each piece then walks its chunks in order.
+        rayon::iter::split((0, lanes, &mut scratch[..chunks]), |(first, lanes, s)| {
+            if s.len() < 2 {
+                return ((first, lanes, s), None);
+            }
+            let mid = s.len() / 2;
+            let (la, lb) = lanes.split_agents(mid * AGENT_CHUNK);
+            let (sa, sb) = s.split_at_mut(mid);
+            ((first, la, sa), Some((first + mid * AGENT_CHUNK, lb, sb)))
+        })
+        .for_each(|(mut first, mut lanes, s)| {
+            for s in s {
+                let take = AGENT_CHUNK.min(lanes.agents());
+                let (chunk, rest) = lanes.split_agents(take);
+                run_chunk(first, chunk, s, &f);
+                (first, lanes) = (first + take, rest);
+            }
+        });
+        chunks
     } else {
         if scratch.is_empty() {
             scratch.push(S::default());
         }
-        let s = &mut scratch[0];
-        for (i, x) in out.iter_mut().enumerate() {
-            f(i, x, s);
-        }
+        run_chunk(0, lanes, &mut scratch[0], &f);
+        1
+    }
+}
+
+/// `f` for each agent of `lanes`, whose first agent is `first`, in order.
+#[inline]
+fn run_chunk<L: Lanes, S>(first: usize, lanes: L, s: &mut S, f: &impl Fn(usize, L::Item, &mut S)) {
+    for (k, x) in lanes.into_slots().enumerate() {
+        f(first + k, x, s);
     }
 }
