@@ -4,6 +4,22 @@
 //! through cluttered environments, after *Mobile Dynamically Reformable
 //! Formations for Efficient Flocking Behavior in Complex Environments*
 //! (MDRRF). See `ARCHITECTURE.md` for the map of modules.
+//!
+//! # Layers
+//!
+//! The modules form layers; a module uses only modules of lower layers
+//! (never one of its own layer or above), so the module graph has no
+//! cycle. From the bottom:
+//!
+//! `math` < `rng` < `params` < `geometry` < {`world`, `robot`,
+//! `formation`, `orca`} < `planner` < `guidance` < `spatial` < `methods` <
+//! `sim` < `output` < `metrics` < `render` < `scenario` < `run` <
+//! `experiment` < `bench`
+//!
+//! `planner` sits above `robot` because the agent planner plans for the
+//! robot it drives (its ray fan and limits); `experiment` (many runs) runs
+//! each job through `run` (one scenario with outputs). `tests/layers.rs`
+//! checks every `crate::` path of the sources against this order.
 
 pub mod bench;
 pub mod experiment;
@@ -24,4 +40,5 @@ pub mod robot;
 pub mod run;
 pub mod scenario;
 pub mod sim;
+pub mod spatial;
 pub mod world;

@@ -21,8 +21,7 @@ pub const MAX_OBSTACLE_POINTS: usize = 20_000;
 /// Most polygon and wall points in the whole world.
 pub const MAX_WORLD_POINTS: usize = 1_000_000;
 
-/// Largest coordinate a scenario may use, m (±100 km).
-pub const MAX_COORD: f64 = 1e5;
+pub use crate::math::MAX_COORD;
 
 /// Collects problems (without places; [`parse`] adds those). Paths get
 /// `prefix` in front (a group's `groups[i].`).
