@@ -18,7 +18,7 @@ use super::{
 use crate::guidance::GuidanceMode;
 use crate::methods::method_names;
 use crate::robot::RobotPreset;
-use crate::scenario::{self, Overrides, Plan, Scenario, ScenarioError};
+use crate::scenario::{self, Overrides, Plan, Scenario, ScenarioError, Source};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -610,7 +610,8 @@ fn check_spec(spec: &CompareSpec) -> Result<(), CompareError> {
 }
 
 /// One seed's scene from generator parameters `drawn`: the scene that runs
-/// (perturbation applied) and, per method, its checked scene and plan.
+/// (perturbation applied) and, per method, the scene prepared for it
+/// ([`Scenario::prepare_as`]: checked and planned once) and its plan.
 #[allow(clippy::type_complexity)]
 fn scene(
     spec: &CompareSpec,
@@ -625,19 +626,21 @@ fn scene(
         ..Overrides::default()
     });
     let speeds = pair_of(spec.speeds, &sc, &spec.methods[0]);
+    let source = Source::Scenario {
+        scenario: Box::new(sc.clone()),
+        label,
+    };
     let mut runs = Vec::with_capacity(spec.methods.len());
     for m in &spec.methods {
-        let s = sc.clone().with(&Overrides {
+        let overrides = Overrides {
             method: Some(m.clone()),
             seed: Some(seed),
             speeds,
             ..Overrides::default()
-        });
-        let plan = scenario::check_plan(&s).map_err(|problems| ScenarioError::Invalid {
-            file: format!("{label} (method {m}, seed {seed})"),
-            problems,
-        })?;
-        runs.push((s.perturbed(), Mutex::new(Some(plan))));
+        };
+        let context = format!("method {m}, seed {seed}");
+        let p = Scenario::prepare_as(&source, &overrides, Some(&context))?;
+        runs.push((p.scenario, Mutex::new(Some(p.plan))));
     }
     Ok((sc.perturbed(), runs))
 }

@@ -14,11 +14,19 @@
 //! [`RunFolder`] keeps a folder whole: files are staged and moved in when
 //! the run succeeded, `summary.json` last.
 //!
-//! ```no_run
+//! ```
 //! use flockform::run::{RunOptions, Runner};
-//! let (sc, _label) = flockform::scenario::load("tunnel").unwrap();
-//! let outcome = Runner::new(&sc).options(RunOptions::default()).run(&mut []).unwrap();
+//! use flockform::scenario::{Overrides, Scenario, Source};
+//!
+//! let source = Source::Named { arg: "u-gap".into(), params: vec![], perturb: None };
+//! let prepared = Scenario::prepare(&source, &Overrides { seed: Some(7), ..Default::default() })?;
+//! let outcome = Runner::new(&prepared.scenario)
+//!     .plan(&prepared.plan)
+//!     .options(RunOptions { max_steps: Some(200), ..Default::default() })
+//!     .run(&mut [])?; // or sinks: trajectory, recording, your own
 //! println!("{} of {} home", outcome.summary.arrived, outcome.summary.agents);
+//! assert_eq!(outcome.summary.steps, 200);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod folder;

@@ -187,6 +187,28 @@ pub fn load(arg: &str) -> Result<(Scenario, String), ScenarioError> {
     load_with(arg, &[], None)
 }
 
+/// When `path` names a file (or a link, so a dangling link or a link loop
+/// is reported as what it is rather than as a missing file): its text and
+/// label; generator parameters are refused for a file.
+pub(super) fn file_text(
+    path: &Path,
+    params: &[(String, String)],
+) -> Option<Result<(String, String), ScenarioError>> {
+    path.symlink_metadata().ok()?;
+    let label = path.display().to_string();
+    if let Some((k, _)) = params.first() {
+        return Some(Err(no_params(&label, k)));
+    }
+    Some(
+        read_text(path, MAX_SCENARIO_BYTES)
+            .map(|text| (text, label))
+            .map_err(|e| ScenarioError::Io {
+                path: path.into(),
+                source: e,
+            }),
+    )
+}
+
 /// [`load`] with generator parameters and a seed: a generator draws its
 /// random content from `seed` (default 1). Files take no parameters; their
 /// seed is left to [`Scenario::with`].
@@ -196,17 +218,8 @@ pub fn load_with(
     seed: Option<u64>,
 ) -> Result<(Scenario, String), ScenarioError> {
     let path = Path::new(arg);
-    // `symlink_metadata` so a dangling link or a link loop is reported as
-    // what it is rather than as a missing file.
-    if path.symlink_metadata().is_ok() {
-        let label = path.display().to_string();
-        if let Some((k, _)) = params.first() {
-            return Err(no_params(&label, k));
-        }
-        let text = read_text(path, MAX_SCENARIO_BYTES).map_err(|e| ScenarioError::Io {
-            path: path.into(),
-            source: e,
-        })?;
+    if let Some(read) = file_text(path, params) {
+        let (text, label) = read?;
         return Ok((parse_at(&text, &label, path.parent())?, label));
     }
     if generators::generator(arg).is_some() || builtin(arg).is_some() {

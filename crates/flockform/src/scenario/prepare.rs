@@ -240,17 +240,8 @@ pub(super) fn load_named(
         return Ok((sc, format!("builtin:{arg}"), Some(world)));
     }
     let path = Path::new(arg);
-    // `symlink_metadata` so a dangling link or a link loop is reported as
-    // what it is rather than as a missing file.
-    if path.symlink_metadata().is_ok() {
-        let label = path.display().to_string();
-        if let Some((k, _)) = params.first() {
-            return Err(no_params(&label, k));
-        }
-        let text = read_text(path, MAX_SCENARIO_BYTES).map_err(|e| ScenarioError::Io {
-            path: path.into(),
-            source: e,
-        })?;
+    if let Some(read) = super::load::file_text(path, params) {
+        let (text, label) = read?;
         let (sc, world) = parse_built(&text, &label, path.parent())?;
         return Ok((sc, label, Some(world)));
     }
