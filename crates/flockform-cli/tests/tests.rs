@@ -702,6 +702,109 @@ fn summary(dir: &Path) -> serde_json::Value {
     serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).unwrap()).unwrap()
 }
 
+/// open-field (4 agents) with `extra` appended, written to `dir/name`.
+fn open_field_file(dir: &Path, name: &str, extra: &str) -> PathBuf {
+    let text = std::fs::read_to_string(repo().join("scenarios/open-field.toml")).unwrap();
+    let path = dir.join(name);
+    std::fs::write(
+        &path,
+        format!("{}{extra}", text.replace("agents = 15\n", "agents = 4\n")),
+    )
+    .unwrap();
+    path
+}
+
+/// The deprecated `method.mdrrf.waypoints` still runs (exit 0) with a
+/// warning on stderr naming the file, the line and the new key, and gives
+/// the run of `[guidance] waypoints`; both keys are bad input naming both.
+#[test]
+fn old_waypoints_key_warns_and_runs_like_guidance_waypoints() {
+    let dir = tempfile::tempdir().unwrap();
+    let old = open_field_file(
+        dir.path(),
+        "old.toml",
+        "\n[method.mdrrf]\nwaypoints = [[4.5, 1.5]]\n",
+    );
+    let new = open_field_file(
+        dir.path(),
+        "new.toml",
+        "\n[guidance]\nwaypoints = [[4.5, 1.5]]\n",
+    );
+    let line = std::fs::read_to_string(&old)
+        .unwrap()
+        .lines()
+        .position(|l| l.starts_with("waypoints"))
+        .unwrap()
+        + 1;
+    let warning = format!("{}:{line}:1: warning: ", old.display());
+    let (a, b) = (dir.path().join("a"), dir.path().join("b"));
+    let o = run(&[
+        "run",
+        old.to_str().unwrap(),
+        "--outputs",
+        "summary",
+        "--out",
+        a.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains(&warning), "{e}");
+    assert!(e.contains("`method.mdrrf.waypoints` is deprecated"), "{e}");
+    assert!(e.contains("`[guidance] waypoints`"), "{e}");
+    let o = run(&[
+        "run",
+        new.to_str().unwrap(),
+        "--outputs",
+        "summary",
+        "--out",
+        b.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let (sa, sb) = (summary(&a), summary(&b));
+    assert!(sa["state_hash"].is_string(), "{sa}");
+    assert_eq!(sa["state_hash"], sb["state_hash"]);
+    assert_eq!(sa["arrived"], 4, "{sa}");
+
+    // `validate` warns too.
+    let o = run(&["validate", old.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).contains(&warning), "{}", stderr(&o));
+
+    let both = open_field_file(
+        dir.path(),
+        "both.toml",
+        "\n[method.mdrrf]\nwaypoints = [[4.5, 1.5]]\n\n[guidance]\nwaypoints = [[4.5, 1.5]]\n",
+    );
+    let c = dir.path().join("c");
+    let c = c.to_str().unwrap();
+    for args in [
+        vec![
+            "run",
+            both.to_str().unwrap(),
+            "--outputs",
+            "summary",
+            "--out",
+            c,
+        ],
+        vec!["validate", both.to_str().unwrap()],
+    ] {
+        let cmd = args[0];
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{cmd}: {}", stderr(&o));
+        let e = stderr(&o);
+        assert!(
+            e.contains(&format!("{}:{line}:1: ", both.display())),
+            "{cmd}: {e}"
+        );
+        assert!(
+            e.contains("guidance.waypoints") && e.contains("method.mdrrf.waypoints"),
+            "{cmd}: {e}"
+        );
+        assert!(e.contains("hint: keep one list"), "{cmd}: {e}");
+    }
+}
+
 /// `flockform run` without a scenario runs the tunnel generator.
 #[test]
 fn scenarios_lists_every_builtin_with_parameters() {

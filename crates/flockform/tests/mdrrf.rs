@@ -138,12 +138,13 @@ fn centers(sim: &mut Simulation, steps: usize) -> Vec<(flockform::math::Vec2, Ve
     out
 }
 
-/// Optional waypoints (a guide path) pull the formation through them in order.
+/// Optional waypoints (a guide path, `[guidance] waypoints`) pull the
+/// formation through them in order.
 #[test]
 fn waypoints_guide_the_formation() {
     let text = scenario::builtin("open-field").unwrap().source.replace(
         "[method]\nname = \"mdrrf-ls\"",
-        "[method]\nname = \"mdrrf-ls\"\n\n[method.mdrrf]\nwaypoints = [[4.5, 2.5]]",
+        "[method]\nname = \"mdrrf-ls\"\n\n[guidance]\nwaypoints = [[4.5, 2.5]]",
     );
     assert!(text.contains("waypoints"));
     let sc = scenario::parse(&text, "waypoint").expect("valid");

@@ -70,6 +70,23 @@ crate::declare_params! {
         corridor: Real = 0.0, unit "m", ge 0, le 100;
         /// Most re-plans per group in a run.
         max_replans: u32 = 20, unit "count", ge 0, le 1000;
+        /// Route width: the formation's smallest admissible half-width, so
+        /// that every method's route search needs clearance this + `margin`
+        /// (twice that: the narrowest passage a route takes). Unset, it is
+        /// derived from `[method.mdrrf.morph]` as `floor_frac`·min(a_f, b_f)
+        /// + `m_c` (the fully contracted MDRRF formation's half-width; 0.3 m
+        /// for the paper's formation), whatever the method.
+        [serde(skip_serializing_if = "Option::is_none")]
+        route_half_width: Option<Real> = None
+            => "floor_frac·min(a_f, b_f) + m_c of [method.mdrrf.morph]",
+            unit "m", gt 0, le 50;
+        /// Optional guide path: waypoints [x, y] (m) the route passes through
+        /// in order before the goal (without a route, `mdrrf-ls` and
+        /// `mdrrf-cc` head for them in turn). Default none. Replaces the
+        /// deprecated `method.mdrrf.waypoints`, which is still read (with a
+        /// warning) when this is not set; setting both is an error.
+        [serde(skip_serializing_if = "Vec::is_empty")]
+        waypoints: Vec<[Real; 2]> = Vec::new();
     }
 }
 

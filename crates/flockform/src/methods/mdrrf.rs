@@ -104,8 +104,10 @@ crate::declare_params! {
         k_fs: Real = 3.0, unit "1", ge 0, le 20;
         /// No lateral shift within this distance of the goal.
         no_shift_radius: Real = 0.3, unit "m", ge 0, le 100;
-        /// Optional guide path: waypoints [x, y] (m) the formation heads for
-        /// in order before the goal. Default none (the paper's
+        /// Deprecated: write the guide path as `[guidance] waypoints`. Still
+        /// read, with a warning, when `[guidance] waypoints` is not set
+        /// (setting both is an error): waypoints [x, y] (m) the formation
+        /// heads for in order before the goal. Default none (the paper's
         /// goal-direction mode).
         waypoints: Vec<[Real; 2]> = Vec::new();
         /// A waypoint counts as passed within this distance.
@@ -194,6 +196,8 @@ pub struct Mdrrf {
     fitted: Fitted,
     refs: Vec<Vec2>,
     prev_refs: Vec<Vec2>,
+    /// The guide path, m (world; [`Mdrrf::with_waypoints`]).
+    waypoints: Vec<Vec2>,
     waypoint: usize,
     settled: bool,
     /// Each agent's goal point, m (world; empty: no hand-over).
@@ -252,6 +256,7 @@ impl Mdrrf {
             fitted: Fitted::Ls(LsBoundary::fit(&nominal, p.eps)),
             refs: Vec::with_capacity(n),
             prev_refs: Vec::with_capacity(n),
+            waypoints: p.waypoints.iter().map(|w| Vec2::new(w[0], w[1])).collect(),
             waypoint: 0,
             settled: false,
             goals: Vec::new(),
@@ -276,6 +281,15 @@ impl Mdrrf {
         self
     }
 
+    /// Gives the formation its guide path: waypoints [x, y] (m, world) it
+    /// heads for in order before the goal without route guidance (a
+    /// scenario's `[guidance] waypoints`), replacing the parameters'
+    /// [`MdrrfParams::waypoints`].
+    pub fn with_waypoints(mut self, waypoints: &[[Real; 2]]) -> Self {
+        self.waypoints = waypoints.iter().map(|w| Vec2::new(w[0], w[1])).collect();
+        self
+    }
+
     /// The hand-over weight w of [`MdrrfParams::handover_radius`] for the
     /// frame's current pose.
     fn handover_weight(&self) -> Real {
@@ -286,7 +300,7 @@ impl Mdrrf {
         if self.settled {
             return 1.0;
         }
-        if self.waypoint < self.p.waypoints.len() {
+        if self.waypoint < self.waypoints.len() {
             return 0.0;
         }
         let d = (self.goal.p - self.frame.p).length();
@@ -444,9 +458,8 @@ impl Mdrrf {
     }
 
     fn target(&mut self) -> Vec2 {
-        while self.waypoint < self.p.waypoints.len() {
-            let w = self.p.waypoints[self.waypoint];
-            let w = Vec2::new(w[0], w[1]);
+        while self.waypoint < self.waypoints.len() {
+            let w = self.waypoints[self.waypoint];
             if (w - self.frame.p).length() > self.p.waypoint_radius {
                 return w;
             }
@@ -464,7 +477,7 @@ impl Mdrrf {
             Some(q) => (q, true),
             None => {
                 let t = self.target();
-                (t, self.waypoint >= self.p.waypoints.len())
+                (t, self.waypoint >= self.waypoints.len())
             }
         };
         let p = &self.p;

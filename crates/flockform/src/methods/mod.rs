@@ -367,6 +367,9 @@ pub struct MethodArgs<'a> {
     pub goals: &'a [Vec2],
     /// Goal circle radius, m.
     pub goal_radius: Real,
+    /// The group's guide path, waypoints [x, y] (m) in order (its
+    /// `[guidance] waypoints`, or the deprecated `method.mdrrf.waypoints`).
+    pub waypoints: &'a [[Real; 2]],
     /// The group's `[method]` table as written (speeds and drive above are
     /// the resolved ones); each method reads its own table from it
     /// (`spec.mdrrf`, `spec.orca`, …).
@@ -401,7 +404,8 @@ fn build_mdrrf(mode: BoundaryMode, a: &MethodArgs<'_>) -> Box<dyn GroupMethod> {
             a.drive.clone(),
             a.spec.mdrrf.clone(),
         )
-        .with_goals(a.goals.to_vec()),
+        .with_goals(a.goals.to_vec())
+        .with_waypoints(a.waypoints),
     )
 }
 

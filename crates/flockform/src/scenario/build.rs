@@ -253,6 +253,7 @@ impl ResolvedGroup {
             drive: &drive,
             goals,
             goal_radius: self.goal.radius,
+            waypoints: self.waypoints(),
             spec: m,
         };
         Ok((info.build)(&args))

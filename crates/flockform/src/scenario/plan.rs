@@ -100,7 +100,7 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
                 }
             };
             let stops: Vec<Vec2> = std::iter::once(start)
-                .chain(g.method.mdrrf.waypoints.iter().map(|&w| vec(w)))
+                .chain(g.waypoints().iter().map(|&w| vec(w)))
                 .chain(std::iter::once(goal))
                 .collect();
             let lab = &labels[k].1;
@@ -140,11 +140,18 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
 
 /// A group's route that cannot be planned, as a problem at its goal.
 pub(super) fn route_problem(g: &ResolvedGroup, e: &NoRoute) -> Problem {
+    let shrink = if g.guidance.route_half_width.is_some() {
+        "guidance.route_half_width, guidance.margin"
+    } else {
+        "formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin"
+    };
     Problem {
         path: format!("{}goal.position", g.path),
         line: None,
         message: e.to_string(),
-        hint: "widen the passage, move the start or goal, or shrink the formation (formation.b_f, method.mdrrf.morph.floor_frac, guidance.margin); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route".into(),
+        hint: format!(
+            "widen the passage, move the start or goal, or shrink the formation ({shrink}); `--guidance none` (or [guidance] mode = \"none\") runs the paper's reactive mode without a route"
+        ),
     }
 }
 
@@ -166,16 +173,29 @@ impl ResolvedGroup {
         g
     }
 
+    /// The formation's smallest admissible half-width a route must leave
+    /// room for, m: `guidance.route_half_width`, or — unset — the MDRRF
+    /// side nodes' floor plus the morphing margin,
+    /// `floor_frac`·min(a_f, b_f) + m_c of `method.mdrrf.morph`.
+    pub fn route_half_width(&self) -> f64 {
+        match self.guidance.route_half_width {
+            Some(w) => w,
+            None => {
+                let (a_f, b_f) = self.size();
+                let morph = &self.method.mdrrf.morph;
+                morph.floor_frac * a_f.min(b_f) + morph.m_c
+            }
+        }
+    }
+
     /// The route search this group's formation needs: clearance at least
-    /// its smallest admissible half-width (the side nodes' floor plus the
-    /// morphing margin m_c) plus `guidance.margin`, preferring the nominal
-    /// half-width b_f. One rule for every method, so all follow the same
-    /// route.
+    /// its smallest admissible half-width ([`ResolvedGroup::route_half_width`])
+    /// plus `guidance.margin`, preferring the nominal half-width b_f. One
+    /// rule for every method, so all follow the same route.
     pub fn route_search(&self) -> SearchSpec {
         let (a_f, b_f) = self.size();
-        let morph = &self.method.mdrrf.morph;
         SearchSpec {
-            need: morph.floor_frac * a_f.min(b_f) + morph.m_c + self.guidance.margin,
+            need: self.route_half_width() + self.guidance.margin,
             prefer: b_f,
             weight: self.guidance.clearance_weight,
             relax_radius: a_f.max(b_f),
@@ -185,7 +205,7 @@ impl ResolvedGroup {
     }
 
     /// Plans this group's route from `start` to `goal` (m) on `grid`,
-    /// through the optional waypoints (`method.mdrrf.waypoints`).
+    /// through the optional waypoints ([`ResolvedGroup::waypoints`]).
     pub fn route_guide(
         &self,
         grid: Arc<ClearanceGrid>,
@@ -204,13 +224,7 @@ impl ResolvedGroup {
         } else {
             a_f.max(b_f)
         };
-        let via = self
-            .method
-            .mdrrf
-            .waypoints
-            .iter()
-            .map(|&w| vec(w))
-            .collect();
+        let via = self.waypoints().iter().map(|&w| vec(w)).collect();
         RouteGuide::new(
             grid,
             self.route_search(),
@@ -221,5 +235,69 @@ impl ResolvedGroup {
             via,
             goal,
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn corridor() -> Scenario {
+        load("corridor").expect("built-in").0
+    }
+
+    /// Unset, `guidance.route_half_width` is the width derived from
+    /// `method.mdrrf.morph` (bit for bit the search of before the key);
+    /// written, it is every method's route width and morph no longer counts.
+    #[test]
+    fn route_half_width_sets_every_methods_route_search() {
+        let sc = corridor();
+        let g = &sc.groups()[0];
+        assert_eq!(g.guidance.route_half_width, None);
+        let (a_f, b_f) = g.size();
+        let morph = &g.method.mdrrf.morph;
+        let derived = morph.floor_frac * a_f.min(b_f) + morph.m_c + g.guidance.margin;
+        let spec = g.route_search();
+        assert_eq!(spec.need.to_bits(), derived.to_bits());
+        assert_eq!(g.route_half_width() + g.guidance.margin, spec.need);
+
+        // The derived value written out gives the same search and run.
+        let mut same = sc.clone();
+        same.guidance.route_half_width = Some(g.route_half_width());
+        assert_eq!(same.groups()[0].route_search(), spec);
+        let (a, b) = (sc.build().expect("builds"), same.build().expect("builds"));
+        assert_eq!(a.state_hash(), b.state_hash());
+
+        // Another value changes the need of every method, and only the need.
+        let mut set = sc.clone();
+        set.guidance.route_half_width = Some(0.25);
+        set.method.mdrrf.morph.m_c = 0.3;
+        for m in crate::methods::METHODS {
+            set.method.name = m.name.into();
+            let s = set.groups()[0].route_search();
+            assert_eq!(s.need, 0.25 + set.guidance.margin, "{}", m.name);
+            assert_eq!(
+                SearchSpec {
+                    need: spec.need,
+                    ..s
+                },
+                spec,
+                "{}",
+                m.name
+            );
+        }
+
+        // Wider than the 1.2 m tunnel allows: no route, and the hint names
+        // the key that set the width.
+        let mut wide = sc.clone();
+        wide.guidance.route_half_width = Some(0.5);
+        let problems = check(&wide);
+        assert_eq!(problems.len(), 1, "{problems:?}");
+        assert!(problems[0].message.contains("needs 1.40 m"), "{problems:?}");
+        assert!(
+            problems[0].hint.contains("guidance.route_half_width"),
+            "{problems:?}"
+        );
+        assert!(check(&sc).is_empty());
     }
 }

@@ -191,12 +191,12 @@ fn load_source(source: &Source, seed: Option<u64>) -> Result<Loaded, ScenarioErr
             params,
             perturb,
         } => {
-            let (scenario, label, world) = load_named(arg, params, seed, *perturb)?;
+            let (scenario, label, world, warnings) = load_named(arg, params, seed, *perturb)?;
             Ok(Loaded {
                 scenario,
                 label,
                 world,
-                warnings: Vec::new(),
+                warnings,
             })
         }
         Source::Map { map, start, goal } => Ok(Loaded {
@@ -208,36 +208,92 @@ fn load_source(source: &Source, seed: Option<u64>) -> Result<Loaded, ScenarioErr
         Source::Text { text, label, base } => {
             let (scenario, world) = parse_built(text, label, base.as_deref())?;
             Ok(Loaded {
+                warnings: deprecations(&scenario, Some(text), label),
                 scenario,
                 label: label.clone(),
                 world: Some(world),
-                warnings: Vec::new(),
             })
         }
         Source::Scenario { scenario, label } => Ok(Loaded {
+            warnings: deprecations(scenario, None, label),
             scenario: (**scenario).clone(),
             label: label.clone(),
             world: None,
-            warnings: Vec::new(),
         }),
     }
 }
 
+/// The deprecated keys `sc` uses, as warnings in file order: each
+/// `method.mdrrf.waypoints` (the top level's, then each group's own),
+/// at its line and column when `text` (the scenario's source, labelled
+/// `label`) is given.
+pub(super) fn deprecations(sc: &Scenario, text: Option<&str>, label: &str) -> Vec<Warning> {
+    const OLD: &str = "method.mdrrf.waypoints";
+    let warning = |path: String, line, message: String| Warning {
+        file: label.into(),
+        path,
+        line,
+        message,
+    };
+    let top = format!(
+        "`{OLD}` is deprecated: write the waypoints as `[guidance] waypoints` (the old key is still read)"
+    );
+    let group = |i: usize| {
+        format!(
+            "`groups[{i}].{OLD}` is deprecated: write the waypoints as `waypoints` in the group's `[groups.guidance]` table (the old key is still read)"
+        )
+    };
+    let mut out = Vec::new();
+    match text {
+        Some(text) => {
+            let at = |path: &str| locate::locate(text, path).map(|o| locate::line_col(text, o));
+            if let Some(l) = at(OLD) {
+                out.push(warning(OLD.into(), Some(l), top));
+            }
+            for i in 0..sc.groups.len() {
+                let path = format!("groups[{i}].{OLD}");
+                if let Some(l) = at(&path) {
+                    out.push(warning(path, Some(l), group(i)));
+                }
+            }
+        }
+        None => {
+            let old = &sc.method.mdrrf.waypoints;
+            if !old.is_empty() {
+                out.push(warning(OLD.into(), None, top));
+            }
+            for (i, g) in sc.groups.iter().enumerate() {
+                if let Some(m) = &g.method
+                    && !m.mdrrf.waypoints.is_empty()
+                    && m.mdrrf.waypoints != *old
+                {
+                    out.push(warning(format!("groups[{i}].{OLD}"), None, group(i)));
+                }
+            }
+        }
+    }
+    out.sort_by_key(|w| w.line);
+    out
+}
+
 /// [`load_with`] keeping the world its check built: a file or built-in
 /// file as written (its seed not yet overridden), or a generator's scene
-/// drawn from `seed` (default 1) and, when `perturb` is not 0, perturbed.
+/// drawn from `seed` (default 1) and, when `perturb` is not 0, perturbed;
+/// with the warnings about its deprecated keys ([`deprecations`]).
 pub(super) fn load_named(
     arg: &str,
     params: &[(String, String)],
     seed: Option<u64>,
     perturb: Option<f64>,
-) -> Result<(Scenario, String, Option<World>), ScenarioError> {
+) -> Result<(Scenario, String, Option<World>, Vec<Warning>), ScenarioError> {
     let s = perturb.unwrap_or(0.0);
+    let label = format!("builtin:{arg}");
     if perturbs_generator(arg, perturb)
         && let Some(g) = generators::generator(arg)
     {
         let (sc, world) = g.generate_built(params, seed.unwrap_or(1), s)?;
-        return Ok((sc, format!("builtin:{arg}"), Some(world)));
+        let warnings = deprecations(&sc, None, &label);
+        return Ok((sc, label, Some(world), warnings));
     }
     let path = Path::new(arg);
     // `symlink_metadata` so a dangling link or a link loop is reported as
@@ -252,18 +308,21 @@ pub(super) fn load_named(
             source: e,
         })?;
         let (sc, world) = parse_built(&text, &label, path.parent())?;
-        return Ok((sc, label, Some(world)));
+        let warnings = deprecations(&sc, Some(&text), &label);
+        return Ok((sc, label, Some(world), warnings));
     }
     if let Some(g) = generators::generator(arg) {
         let (sc, world) = g.generate_built(params, seed.unwrap_or(1), 0.0)?;
-        return Ok((sc, format!("builtin:{arg}"), Some(world)));
+        let warnings = deprecations(&sc, None, &label);
+        return Ok((sc, label, Some(world), warnings));
     }
     if let Some(b) = builtin(arg) {
         if let Some((k, _)) = params.first() {
             return Err(no_params(arg, k));
         }
         let (sc, world) = parse_built(b.source, &format!("builtin:{}", b.name), None)?;
-        return Ok((sc, format!("builtin:{arg}"), Some(world)));
+        let warnings = deprecations(&sc, Some(b.source), &label);
+        return Ok((sc, label, Some(world), warnings));
     }
     if arg.ends_with(".toml") || arg.contains('/') {
         Err(ScenarioError::Io {
@@ -281,6 +340,7 @@ pub(super) fn load_named(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::guidance::GuidanceMode;
 
     fn named(arg: &str) -> Source {
         Source::Named {
@@ -310,6 +370,106 @@ mod tests {
         let b = sc.perturbed().build_planned(&plan).expect("builds");
         assert_eq!(a.state_hash(), b.state_hash());
         assert_eq!(a.poses(), b.poses());
+    }
+
+    /// open-field (4 agents) with `extra` appended, as file text.
+    fn open_field_with(extra: &str) -> Source {
+        let text = builtin("open-field").expect("built-in").source;
+        Source::Text {
+            text: format!("{}{extra}", text.replace("agents = 15\n", "agents = 4\n")),
+            label: "w.toml".into(),
+            base: None,
+        }
+    }
+
+    /// `method.mdrrf.waypoints` is read as the guidance waypoints, with a
+    /// warning at its place naming the new key: the same route and run as
+    /// `[guidance] waypoints`, with and without route guidance.
+    #[test]
+    fn old_waypoints_key_warns_and_runs_as_the_new_one() {
+        let old = "\n[method.mdrrf]\nwaypoints = [[4.5, 1.5]]\n";
+        let new = "\n[guidance]\nwaypoints = [[4.5, 1.5]]\n";
+        for mode in [GuidanceMode::Route, GuidanceMode::None] {
+            let o = Overrides {
+                guidance: Some(mode),
+                ..Overrides::default()
+            };
+            let a = Scenario::prepare(&open_field_with(old), &o).expect("valid");
+            let b = Scenario::prepare(&open_field_with(new), &o).expect("valid");
+            let Source::Text { text, .. } = open_field_with(old) else {
+                unreachable!()
+            };
+            let line = text
+                .lines()
+                .position(|l| l.starts_with("waypoints"))
+                .expect("written")
+                + 1;
+            assert_eq!(a.warnings.len(), 1, "{:?}", a.warnings);
+            let w = &a.warnings[0];
+            assert_eq!(
+                (w.file.as_str(), w.path.as_str(), w.line),
+                ("w.toml", "method.mdrrf.waypoints", Some((line, 1)))
+            );
+            assert!(w.message.contains("`[guidance] waypoints`"), "{w}");
+            assert!(
+                w.to_string()
+                    .starts_with(&format!("w.toml:{line}:1: warning: ")),
+                "{w}"
+            );
+            assert!(b.warnings.is_empty());
+            let ga = &a.scenario.groups()[0];
+            assert_eq!(ga.waypoints(), &[[4.5, 1.5]]);
+            assert_eq!(ga.waypoints(), b.scenario.groups()[0].waypoints());
+            if mode == GuidanceMode::Route {
+                let (ra, rb) = (
+                    a.plan.guide(0).expect("route"),
+                    b.plan.guide(0).expect("route"),
+                );
+                assert_eq!(ra.route(), rb.route());
+                // The route passes through the waypoint.
+                assert!(ra.route().points().contains(&crate::math::v2(4.5, 1.5)));
+            }
+            let (mut sa, mut sb) = (a.build().expect("builds"), b.build().expect("builds"));
+            for _ in 0..300 {
+                sa.step();
+                sb.step();
+            }
+            assert_eq!(sa.state_hash(), sb.state_hash(), "{mode:?}");
+        }
+    }
+
+    /// Both waypoint keys at once are a problem at the old key naming both.
+    #[test]
+    fn both_waypoint_keys_are_an_error() {
+        let both =
+            "\n[method.mdrrf]\nwaypoints = [[4.5, 1.5]]\n\n[guidance]\nwaypoints = [[4.5, 1.5]]\n";
+        let e = Scenario::prepare(&open_field_with(both), &Overrides::default())
+            .expect_err("both keys");
+        let m = e.to_string();
+        assert!(m.starts_with("w.toml:"), "{m}");
+        assert!(m.contains("`method.mdrrf.waypoints`: both `guidance.waypoints` and the deprecated `method.mdrrf.waypoints` are set"), "{m}");
+        assert!(m.contains("hint: keep one list"), "{m}");
+    }
+
+    /// A group's own `method.mdrrf.waypoints` warns at its place, once.
+    #[test]
+    fn a_groups_old_waypoints_key_warns_with_its_path() {
+        let text = builtin("crossing").expect("built-in").source;
+        let (sc, _) = parse_built(text, "crossing", None).expect("valid");
+        assert!(deprecations(&sc, Some(text), "crossing").is_empty());
+        let g = &sc.groups()[0];
+        let w = [
+            0.5 * (g.start.position[0] + g.goal.position[0]),
+            0.5 * (g.start.position[1] + g.goal.position[1]),
+        ];
+        let mut own = sc.clone();
+        let mut m = g.method.clone();
+        m.mdrrf.waypoints = vec![w];
+        own.groups[0].method = Some(m);
+        let ws = deprecations(&own, None, "x");
+        assert_eq!(ws.len(), 1, "{ws:?}");
+        assert_eq!(ws[0].path, "groups[0].method.mdrrf.waypoints");
+        assert_eq!(ws[0].line, None);
     }
 
     /// Overrides that cannot apply, and problems that appear only after

@@ -175,6 +175,29 @@ impl ResolvedGroup {
     pub fn size(&self) -> (f64, f64) {
         self.formation.size(self.agents)
     }
+
+    /// The group's guide path, waypoints [x, y] (m) in order: its
+    /// `[guidance] waypoints`, or — when that is not set — the deprecated
+    /// `method.mdrrf.waypoints` (validation refuses both set). What the
+    /// route search, the route check and the MDRRF methods read.
+    pub fn waypoints(&self) -> &[[f64; 2]] {
+        if self.guidance.waypoints.is_empty() {
+            &self.method.mdrrf.waypoints
+        } else {
+            &self.guidance.waypoints
+        }
+    }
+
+    /// The key the group's waypoints are read from
+    /// ([`ResolvedGroup::waypoints`]): `guidance.waypoints` or the
+    /// deprecated `method.mdrrf.waypoints`.
+    pub fn waypoints_key(&self) -> &'static str {
+        if self.guidance.waypoints.is_empty() && !self.method.mdrrf.waypoints.is_empty() {
+            "method.mdrrf.waypoints"
+        } else {
+            "guidance.waypoints"
+        }
+    }
 }
 
 fn default_name() -> String {

@@ -534,7 +534,8 @@ fn check_method_rules(c: &mut Checker, sc: &Scenario, g: &ResolvedGroup) {
     }
 }
 
-/// Every waypoint finite, inside the world and outside the obstacles.
+/// Not both waypoint keys, and every waypoint (of the key read) finite,
+/// inside the world and outside the obstacles.
 fn check_waypoints(
     c: &mut Checker,
     g: &ResolvedGroup,
@@ -542,8 +543,16 @@ fn check_waypoints(
     bounds: Aabb,
     world: Option<&World>,
 ) {
-    for (k, w) in g.method.mdrrf.waypoints.iter().enumerate() {
-        let path = format!("method.mdrrf.waypoints[{k}]");
+    if !g.guidance.waypoints.is_empty() && !g.method.mdrrf.waypoints.is_empty() {
+        c.push(
+            "method.mdrrf.waypoints",
+            "both `guidance.waypoints` and the deprecated `method.mdrrf.waypoints` are set: only one list can guide the formation",
+            "keep one list: write the waypoints as [guidance] waypoints and delete `waypoints` from [method.mdrrf]",
+        );
+    }
+    let key = g.waypoints_key();
+    for (k, w) in g.waypoints().iter().enumerate() {
+        let path = format!("{key}[{k}]");
         if c.point(&path, *w) && world_ok && !bounds.contains(vec(*w)) {
             c.push(
                 path,
