@@ -80,7 +80,11 @@ pub fn compare(spec: CompareSpec, out: &Path) -> anyhow::Result<()> {
     let bars = Bars::default();
     let comparison = Comparison::prepare(spec, &bars).map_err(compare_error);
     bars.finish();
-    let result = comparison?
+    let comparison = comparison?;
+    for w in comparison.warnings() {
+        eprintln!("{w}");
+    }
+    let result = comparison
         .run_in(out, crate::interrupt_flag(), &bars)
         .map_err(compare_error)?;
     say!("{}", result.markdown);

@@ -803,6 +803,22 @@ fn old_waypoints_key_warns_and_runs_like_guidance_waypoints() {
         );
         assert!(e.contains("hint: keep one list"), "{cmd}: {e}");
     }
+    // `compare` warns too (once, however many seeds and methods).
+    let c = dir.path().join("c");
+    let o = run(&[
+        "compare",
+        old.to_str().unwrap(),
+        "--methods",
+        "mdrrf-ls,frf",
+        "--seeds",
+        "2",
+        "--out",
+        c.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert_eq!(e.matches("warning: ").count(), 1, "{e}");
+    assert!(e.contains("[guidance] waypoints"), "{e}");
 }
 
 /// `flockform run` without a scenario runs the tunnel generator.

@@ -18,7 +18,7 @@ use super::{
 use crate::guidance::GuidanceMode;
 use crate::methods::method_names;
 use crate::robot::RobotPreset;
-use crate::scenario::{self, Overrides, Plan, Scenario, ScenarioError, Source};
+use crate::scenario::{self, Overrides, Plan, Scenario, ScenarioError, Source, Warning};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -187,6 +187,8 @@ struct Scene {
     /// check's plan, taken when the run starts (so memory falls as runs
     /// finish).
     runs: Vec<(Scenario, Mutex<Option<Plan>>)>,
+    /// What preparing it warned of (deprecated keys), once per key.
+    warnings: Vec<Warning>,
 }
 
 /// Calls a comparison makes as it goes (all from any thread; every
@@ -272,11 +274,12 @@ impl Comparison {
                 _ => drawn.clone(),
             };
             match scene(&spec, &drawn, seed) {
-                Ok((base, runs)) => scenes.push(Scene {
+                Ok((base, runs, warnings)) => scenes.push(Scene {
                     seed,
                     base,
                     params: used,
                     runs,
+                    warnings,
                 }),
                 Err(e) if tolerant => refused.push(Refused {
                     seed,
@@ -317,6 +320,12 @@ impl Comparison {
     /// The draws refused.
     pub fn refused(&self) -> &[Refused] {
         &self.refused
+    }
+
+    /// What preparing the first scene warned of (deprecated keys: every
+    /// seed's scene comes from the same source).
+    pub fn warnings(&self) -> &[Warning] {
+        &self.scenes[0].warnings
     }
 
     /// The speed pair every method runs at, if one is imposed.
@@ -617,7 +626,7 @@ fn scene(
     spec: &CompareSpec,
     drawn: &[(String, String)],
     seed: u64,
-) -> Result<(Scenario, Vec<(Scenario, Mutex<Option<Plan>>)>), ScenarioError> {
+) -> Result<(Scenario, Vec<(Scenario, Mutex<Option<Plan>>)>, Vec<Warning>), ScenarioError> {
     let (sc, label) = scenario::load_perturbed(&spec.scenario, drawn, Some(seed), spec.perturb)?;
     let sc = sc.with(&Overrides {
         seed: Some(seed),
@@ -631,6 +640,7 @@ fn scene(
         label,
     };
     let mut runs = Vec::with_capacity(spec.methods.len());
+    let mut warnings: Vec<Warning> = Vec::new();
     for m in &spec.methods {
         let overrides = Overrides {
             method: Some(m.clone()),
@@ -640,9 +650,14 @@ fn scene(
         };
         let context = format!("method {m}, seed {seed}");
         let p = Scenario::prepare_as(&source, &overrides, Some(&context))?;
+        for w in p.warnings {
+            if !warnings.contains(&w) {
+                warnings.push(w);
+            }
+        }
         runs.push((p.scenario, Mutex::new(Some(p.plan))));
     }
-    Ok((sc.perturbed(), runs))
+    Ok((sc.perturbed(), runs, warnings))
 }
 
 /// The speed pair every method runs at, if one is imposed: `Matched` takes
