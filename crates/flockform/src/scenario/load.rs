@@ -225,16 +225,22 @@ pub fn load_with(
     if generators::generator(arg).is_some() || builtin(arg).is_some() {
         return Ok((generate_opt(arg, params, seed)?, format!("builtin:{arg}")));
     }
+    Err(not_found(arg))
+}
+
+/// `arg` is neither a file nor a built-in: a missing file when it looks
+/// like a path, else an unknown built-in naming the ones there are.
+pub(super) fn not_found(arg: &str) -> ScenarioError {
     if arg.ends_with(".toml") || arg.contains('/') {
-        Err(ScenarioError::Io {
-            path: path.into(),
+        ScenarioError::Io {
+            path: arg.into(),
             source: std::io::Error::from(std::io::ErrorKind::NotFound),
-        })
+        }
     } else {
-        Err(ScenarioError::UnknownBuiltin {
+        ScenarioError::UnknownBuiltin {
             name: arg.into(),
             available: builtin_names(),
-        })
+        }
     }
 }
 

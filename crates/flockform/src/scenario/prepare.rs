@@ -315,17 +315,7 @@ pub(super) fn load_named(
         let warnings = deprecations(&sc, Some(b.source), &label);
         return Ok((sc, label, Some(world), warnings));
     }
-    if arg.ends_with(".toml") || arg.contains('/') {
-        Err(ScenarioError::Io {
-            path: path.into(),
-            source: std::io::Error::from(std::io::ErrorKind::NotFound),
-        })
-    } else {
-        Err(ScenarioError::UnknownBuiltin {
-            name: arg.into(),
-            available: builtin_names(),
-        })
-    }
+    Err(super::load::not_found(arg))
 }
 
 #[cfg(test)]
