@@ -327,16 +327,15 @@ impl<'a> Runner<'a> {
         let metrics = collector.finish(&sim);
         // `finish` may add the last observation's row.
         stream.rows(&mut collector, sim.groups().len())?;
-        let mut summary = RunSummary::new(
+        let summary = RunSummary::new(
             self.sc,
             &sim,
             reason,
             metrics,
             collector.arrival_times().to_vec(),
             collector.lost_agents().to_vec(),
-            0.0,
+            wall,
         );
-        summary.timings.wall_time_s = wall.elapsed().as_secs_f64();
         let mut reports = Vec::with_capacity(stream.sinks.len());
         for s in stream.sinks.iter_mut() {
             let clock = std::time::Instant::now();

@@ -120,7 +120,8 @@ pub struct Timings {
 impl RunSummary {
     /// The summary of `sim`, run from `sc` until it stopped for `reason`;
     /// `metrics` is what the collector finished with, `arrival_times_s`
-    /// and `lost_agents` its per-agent figures.
+    /// and `lost_agents` its per-agent figures; the wall-clock time is
+    /// counted from `wall`.
     pub(crate) fn new(
         sc: &Scenario,
         sim: &Simulation,
@@ -128,7 +129,7 @@ impl RunSummary {
         metrics: RunMetrics,
         arrival_times_s: Vec<Option<Real>>,
         lost_agents: Vec<LostAgent>,
-        wall_time_s: Real,
+        wall: std::time::Instant,
     ) -> Self {
         let c = sim.counters();
         let boundary = sim.groups().iter().any(|g| g.method.has_boundary());
@@ -182,7 +183,7 @@ impl RunSummary {
             arrival_times_s,
             lost_agents,
             timings: Timings {
-                wall_time_s,
+                wall_time_s: wall.elapsed().as_secs_f64(),
                 mean_step_ms: sim.step_times().mean_ms().unwrap_or(0.0),
             },
             files: Vec::new(),
