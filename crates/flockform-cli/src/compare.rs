@@ -20,20 +20,20 @@ pub fn parse_speeds(s: &str) -> Result<Speeds, String> {
 
 /// The two bars: scenes checked, then runs.
 #[derive(Default)]
-struct Bars {
+pub(crate) struct Bars {
     bar: Mutex<Option<Progress>>,
 }
 
 impl Bars {
-    fn start(&self, total: u64, unit: &str) {
+    pub(crate) fn start(&self, total: u64, unit: &str) {
         *self.bar.lock().unwrap_or_else(|p| p.into_inner()) = Some(Progress::new(total, unit));
     }
-    fn inc(&self) {
+    pub(crate) fn inc(&self) {
         if let Some(b) = self.bar.lock().unwrap_or_else(|p| p.into_inner()).as_ref() {
             b.inc();
         }
     }
-    fn finish(&self) {
+    pub(crate) fn finish(&self) {
         if let Some(b) = self.bar.lock().unwrap_or_else(|p| p.into_inner()).take() {
             b.finish();
         }

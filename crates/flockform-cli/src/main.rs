@@ -22,6 +22,7 @@ macro_rules! say_raw {
 mod bench;
 mod compare;
 mod output;
+mod sweep;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -46,6 +47,23 @@ static DEFAULT_METHODS: std::sync::LazyLock<String> =
 struct Cli {
     #[command(subcommand)]
     command: Command,
+}
+
+#[derive(Subcommand)]
+enum SweepAction {
+    /// Merge the folders of a sweep's shards into the files an unsharded
+    /// sweep writes (runs sorted by run id), naming missing or duplicated runs.
+    Merge {
+        /// The shard folders.
+        #[arg(required = true)]
+        dirs: Vec<PathBuf>,
+        /// The merged folder.
+        #[arg(long)]
+        out: PathBuf,
+        /// Merge even when runs are missing (listed in meta.json).
+        #[arg(long)]
+        partial: bool,
+    },
 }
 
 #[derive(Subcommand)]
@@ -193,6 +211,37 @@ enum Command {
         /// Output folder (default: out/compare-<scenario>).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Worker threads (default: all cores; results are identical).
+        #[arg(long)]
+        threads: Option<usize>,
+    },
+    /// Run a parameter sweep from a plan file (TOML: a base scene, methods,
+    /// seeds, and axes over generator parameters, run options and any
+    /// scenario field; see docs/SWEEPS.md): one row per run in runs.csv and
+    /// runs.jsonl as runs finish (resumable), then summary.csv, table.md and
+    /// a plot per metric and axis. `sweep merge` joins shard folders.
+    #[command(args_conflicts_with_subcommands = true, subcommand_negates_reqs = true)]
+    Sweep {
+        #[command(subcommand)]
+        action: Option<SweepAction>,
+        /// The plan file.
+        #[arg(required = true)]
+        plan: Option<PathBuf>,
+        /// Output folder (default: out/sweep-<plan>, with -shard-K-of-N for a shard).
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Run only shard K of N (0 ≤ K < N: the runs whose index in plan
+        /// order is K modulo N), or `slurm`: K and N from the job array's
+        /// SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT (--array=0-(N-1)).
+        #[arg(long, value_name = "K/N|slurm", value_parser = sweep::parse_shard)]
+        shard: Option<flockform::experiment::sweep::Shard>,
+        /// Run only the plan's first N seeds (a smoke test).
+        #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
+        seeds: Option<u64>,
+        /// `failed`: draw the sheet of each failed run (not every agent home,
+        /// a collision, or refused) into <out>/runs/<run_id>/; `none`.
+        #[arg(long, value_name = "WHICH", default_value = "none", value_parser = sweep::parse_pictures)]
+        pictures: flockform::experiment::sweep::Pictures,
         /// Worker threads (default: all cores; results are identical).
         #[arg(long)]
         threads: Option<usize>,
@@ -570,8 +619,30 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 guidance,
                 speeds,
                 robot,
+                agents: None,
+                fields: Vec::new(),
+                base: None,
             };
             compare::compare(spec, &out)
+        }
+        Command::Sweep {
+            action: Some(SweepAction::Merge { dirs, out, partial }),
+            ..
+        } => sweep::merge_cmd(&dirs, &out, partial),
+        Command::Sweep {
+            action: None,
+            plan,
+            out,
+            shard,
+            seeds,
+            pictures,
+            threads,
+        } => {
+            set_threads(threads)?;
+            let plan = plan.unwrap_or_default();
+            let shard = shard.unwrap_or_default();
+            let out = out.unwrap_or_else(|| sweep::default_out(&plan, shard));
+            sweep::sweep(&plan, &out, shard, seeds.map(|n| n as usize), pictures)
         }
         Command::Bench {
             scenario,

@@ -68,6 +68,9 @@ impl std::str::FromStr for Speeds {
     }
 }
 
+/// Generator parameters (NAME, VALUE).
+pub type Params = Vec<(String, String)>;
+
 /// What a comparison runs.
 #[derive(Clone, Debug, PartialEq)]
 pub struct CompareSpec {
@@ -92,6 +95,15 @@ pub struct CompareSpec {
     pub speeds: Speeds,
     /// Robot preset for every run (`None`: the scenario's robots).
     pub robot: Option<RobotPreset>,
+    /// Agents per group for every run (`None`: the scenario's).
+    pub agents: Option<usize>,
+    /// Scenario fields set by dotted path before the other overrides
+    /// ([`Scenario::set_fields`]), e.g. `("planner.t_h", 3.0)`.
+    pub fields: Vec<(String, toml::Value)>,
+    /// A scene made in memory (e.g. a ROS map with a start and a goal,
+    /// [`Scenario::on_map`]) and its label: when set, it is the base
+    /// scene and `scenario` only names it.
+    pub base: Option<(Box<Scenario>, String)>,
 }
 
 impl CompareSpec {
@@ -109,8 +121,103 @@ impl CompareSpec {
             guidance: None,
             speeds: Speeds::PerMethod,
             robot: None,
+            agents: None,
+            fields: Vec::new(),
+            base: None,
         }
     }
+
+    /// The scene of `seed` before the per-method overrides, from the
+    /// generator parameters `drawn`: loaded (or the in-memory base),
+    /// perturbed, its fields set, then the seed, guidance, robot and agents
+    /// applied; with its label.
+    fn seed_scene(
+        &self,
+        drawn: &[(String, String)],
+        seed: u64,
+    ) -> Result<(Scenario, String), ScenarioError> {
+        let (sc, label) = match &self.base {
+            Some((sc, label)) => {
+                let mut sc = (**sc).clone();
+                if let Some(p) = self.perturb {
+                    sc.perturb = p;
+                }
+                (sc, label.clone())
+            }
+            None => scenario::load_perturbed(&self.scenario, drawn, Some(seed), self.perturb)?,
+        };
+        let folder = Path::new(&self.scenario)
+            .is_file()
+            .then(|| Path::new(&self.scenario).parent())
+            .flatten();
+        let sc = sc.set_fields(&self.fields, &label, folder)?;
+        let sc = sc.with(&Overrides {
+            seed: Some(seed),
+            guidance: self.guidance,
+            robot: self.robot,
+            agents: self.agents,
+            ..Overrides::default()
+        });
+        Ok((sc, label))
+    }
+
+    /// The generator parameters `seed`'s scene is drawn with (`randomize`
+    /// draws the free ones from the seed) and the ones it is made with
+    /// (widths moved when perturbing).
+    pub fn seed_params(&self, seed: u64) -> (Params, Params) {
+        let generator = self.generator();
+        let drawn = match generator {
+            Some(g) if self.randomize => g.random_params_fixing(seed, &self.params),
+            _ => self.params.clone(),
+        };
+        let used = match (generator, self.perturb) {
+            (Some(g), Some(s)) if s > 0.0 => g.perturbed_params(&drawn, s, seed),
+            _ => drawn.clone(),
+        };
+        (drawn, used)
+    }
+
+    /// The generator `scenario` names (and no file or in-memory base does).
+    pub fn generator(&self) -> Option<&'static scenario::generators::Generator> {
+        let arg = self.scenario.as_str();
+        scenario::generators::generator(arg)
+            .filter(|_| self.base.is_none() && !Path::new(arg).exists())
+    }
+
+    /// One run's scene, checked and planned: `method` on `seed` (the
+    /// comparison's scene of that seed for that method, made alone).
+    pub fn prepare_run(
+        &self,
+        method: &str,
+        seed: u64,
+    ) -> Result<scenario::Prepared, ScenarioError> {
+        let (drawn, _) = self.seed_params(seed);
+        let (sc, label) = self.seed_scene(&drawn, seed)?;
+        let speeds = pair_of(self.speeds, &sc, &self.methods[0]);
+        let source = Source::Scenario {
+            scenario: Box::new(sc),
+            label,
+        };
+        prepare_method(&source, method, seed, speeds)
+    }
+}
+
+/// `source` prepared for `method` on `seed` at `speeds`, named
+/// `LABEL (method M, seed S)` in messages.
+fn prepare_method(
+    source: &Source,
+    method: &str,
+    seed: u64,
+    speeds: Option<(f64, f64)>,
+) -> Result<scenario::Prepared, ScenarioError> {
+    let overrides = Overrides {
+        method: Some(method.to_string()),
+        seed: Some(seed),
+        speeds,
+        ..Overrides::default()
+    };
+    let context = format!("method {method}, seed {seed}");
+    Scenario::prepare_as(source, &overrides, Some(&context))
 }
 
 /// Why a comparison failed.
@@ -241,7 +348,7 @@ impl Comparison {
         let all_seeds: Vec<u64> = (0..spec.seeds)
             .map(|k| spec.first_seed.wrapping_add(k))
             .collect();
-        let generator = scenario::generators::generator(arg).filter(|_| !Path::new(arg).exists());
+        let generator = spec.generator();
         if spec.randomize && generator.is_none() {
             return Err(bad(format!(
                 "--randomize draws a generator's parameters, and `{arg}` is not a generator\n  hint: use one of: {}; to vary a scenario file, use --perturb",
@@ -264,15 +371,7 @@ impl Comparison {
         progress.checking(all_seeds.len() as u64);
         for &seed in &all_seeds {
             progress.checked();
-            let drawn = match generator {
-                Some(g) if spec.randomize => g.random_params_fixing(seed, &spec.params),
-                _ => spec.params.clone(),
-            };
-            // The parameters the scene is made with (widths moved when perturbing).
-            let used = match (generator, spec.perturb) {
-                (Some(g), Some(s)) if s > 0.0 => g.perturbed_params(&drawn, s, seed),
-                _ => drawn.clone(),
-            };
+            let (drawn, used) = spec.seed_params(seed);
             match scene(&spec, &drawn, seed) {
                 Ok((base, runs, warnings)) => scenes.push(Scene {
                     seed,
@@ -627,13 +726,7 @@ fn scene(
     drawn: &[(String, String)],
     seed: u64,
 ) -> Result<(Scenario, Vec<(Scenario, Mutex<Option<Plan>>)>, Vec<Warning>), ScenarioError> {
-    let (sc, label) = scenario::load_perturbed(&spec.scenario, drawn, Some(seed), spec.perturb)?;
-    let sc = sc.with(&Overrides {
-        seed: Some(seed),
-        guidance: spec.guidance,
-        robot: spec.robot,
-        ..Overrides::default()
-    });
+    let (sc, label) = spec.seed_scene(drawn, seed)?;
     let speeds = pair_of(spec.speeds, &sc, &spec.methods[0]);
     let source = Source::Scenario {
         scenario: Box::new(sc.clone()),
@@ -642,14 +735,7 @@ fn scene(
     let mut runs = Vec::with_capacity(spec.methods.len());
     let mut warnings: Vec<Warning> = Vec::new();
     for m in &spec.methods {
-        let overrides = Overrides {
-            method: Some(m.clone()),
-            seed: Some(seed),
-            speeds,
-            ..Overrides::default()
-        };
-        let context = format!("method {m}, seed {seed}");
-        let p = Scenario::prepare_as(&source, &overrides, Some(&context))?;
+        let p = prepare_method(&source, m, seed, speeds)?;
         for w in p.warnings {
             if !warnings.contains(&w) {
                 warnings.push(w);
@@ -793,16 +879,8 @@ fn runs_csv(runs: &[RunRecord]) -> String {
     let mut keys: Vec<String> = Vec::new();
     let mut rows = Vec::new();
     for r in runs {
-        let v = serde_json::to_value(&r.metrics).unwrap_or_default();
-        let mut obj = v.as_object().cloned().unwrap_or_default();
-        // Per-group figures as columns `g<i>.<key>`.
-        if let Some(serde_json::Value::Array(groups)) = obj.remove("groups") {
-            for (i, g) in groups.iter().enumerate() {
-                for (k, x) in g.as_object().into_iter().flatten() {
-                    obj.insert(format!("g{i}.{k}"), x.clone());
-                }
-            }
-        }
+        let obj: serde_json::Map<String, serde_json::Value> =
+            super::flat_metrics(&r.metrics).into_iter().collect();
         if keys.is_empty() {
             keys = obj.keys().cloned().collect();
         }

@@ -58,6 +58,55 @@ pub enum JournalError {
     },
 }
 
+/// The rows of a journal's bytes for `key` and the length of its whole
+/// lines (a last line without its newline is not counted).
+fn parse_rows<R: serde::de::DeserializeOwned>(
+    bytes: &[u8],
+    path: &Path,
+    key: &str,
+) -> Result<(Vec<R>, usize), JournalError> {
+    let mut records = Vec::new();
+    let mut keep = 0usize;
+    let mut line_no = 0;
+    let mut start = 0;
+    while let Some(n) = bytes[start..].iter().position(|&b| b == b'\n') {
+        let line = &bytes[start..start + n];
+        line_no += 1;
+        let corrupt = || JournalError::Corrupt {
+            path: path.to_path_buf(),
+            line: line_no,
+        };
+        if line_no == 1 {
+            let h: Header = serde_json::from_slice(line).map_err(|_| corrupt())?;
+            if h.key != key || h.flockform_journal != FORMAT {
+                return Err(JournalError::OtherComparison {
+                    path: path.to_path_buf(),
+                    found: h.key,
+                    wanted: key.to_string(),
+                });
+            }
+        } else {
+            records.push(serde_json::from_slice(line).map_err(|_| corrupt())?);
+        }
+        start += n + 1;
+        keep = start;
+    }
+    Ok((records, keep))
+}
+
+/// The rows of the journal at `path` for `key`, read only (a last line
+/// cut short is left out, and left in the file).
+pub fn read_rows<R: serde::de::DeserializeOwned>(
+    path: &Path,
+    key: &str,
+) -> Result<Vec<R>, JournalError> {
+    let bytes = std::fs::read(path).map_err(|source| JournalError::Io {
+        path: path.to_path_buf(),
+        source,
+    })?;
+    Ok(parse_rows(&bytes, path, key)?.0)
+}
+
 /// An open journal, appending records (shareable between worker threads).
 #[derive(Debug)]
 pub struct Journal {
@@ -72,46 +121,27 @@ impl Journal {
     /// cut from the file; any other unreadable line is an error, as is a
     /// journal of another comparison.
     pub fn open(path: &Path, key: &str) -> Result<(Journal, Vec<RunRecord>), JournalError> {
+        Self::open_rows(path, key)
+    }
+
+    /// [`Journal::open`] for journals of other rows (a sweep's).
+    pub fn open_rows<R: serde::de::DeserializeOwned>(
+        path: &Path,
+        key: &str,
+    ) -> Result<(Journal, Vec<R>), JournalError> {
         let io_err = |source| JournalError::Io {
             path: path.to_path_buf(),
             source,
         };
-        let mut records = Vec::new();
-        let mut keep = 0usize; // bytes of whole lines
+        let (records, keep) = match std::fs::read(path) {
+            Ok(bytes) => parse_rows(&bytes, path, key)?,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => (Vec::new(), 0),
+            Err(e) => return Err(io_err(e)),
+        };
         let header = Header {
             flockform_journal: FORMAT,
             key: key.to_string(),
         };
-        match std::fs::read(path) {
-            Ok(bytes) => {
-                let mut line_no = 0;
-                let mut start = 0;
-                while let Some(n) = bytes[start..].iter().position(|&b| b == b'\n') {
-                    let line = &bytes[start..start + n];
-                    line_no += 1;
-                    let corrupt = || JournalError::Corrupt {
-                        path: path.to_path_buf(),
-                        line: line_no,
-                    };
-                    if line_no == 1 {
-                        let h: Header = serde_json::from_slice(line).map_err(|_| corrupt())?;
-                        if h.key != key || h.flockform_journal != FORMAT {
-                            return Err(JournalError::OtherComparison {
-                                path: path.to_path_buf(),
-                                found: h.key,
-                                wanted: key.to_string(),
-                            });
-                        }
-                    } else {
-                        records.push(serde_json::from_slice(line).map_err(|_| corrupt())?);
-                    }
-                    start += n + 1;
-                    keep = start;
-                }
-            }
-            Err(e) if e.kind() == io::ErrorKind::NotFound => {}
-            Err(e) => return Err(io_err(e)),
-        }
         let mut file = OpenOptions::new()
             .create(true)
             .truncate(false)
@@ -138,6 +168,11 @@ impl Journal {
     /// Appends one finished run as one line, written by one call (a kill
     /// leaves at most this line cut short).
     pub fn append(&self, r: &RunRecord) -> Result<(), JournalError> {
+        self.append_row(r)
+    }
+
+    /// [`Journal::append`] for other rows.
+    pub fn append_row<R: Serialize>(&self, r: &R) -> Result<(), JournalError> {
         let io_err = |source| JournalError::Io {
             path: self.path.clone(),
             source,
@@ -147,6 +182,15 @@ impl Journal {
         let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
         f.write_all(&line).map_err(io_err)?;
         f.flush().map_err(io_err)
+    }
+
+    /// The first line of a journal for `key`, newline included.
+    pub fn header_line(key: &str) -> String {
+        let h = Header {
+            flockform_journal: FORMAT,
+            key: key.to_string(),
+        };
+        serde_json::to_string(&h).unwrap_or_default() + "\n"
     }
 
     /// The journal's path.

@@ -11,6 +11,7 @@
 mod comparison;
 pub mod journal;
 pub mod stats;
+pub mod sweep;
 
 pub use comparison::{
     CompareError, CompareProgress, CompareSpec, Comparison, ComparisonResult, JOURNAL, MAX_SEEDS,
@@ -290,6 +291,22 @@ pub struct Stat {
     pub ci_hi: Option<Real>,
 }
 
+impl Stat {
+    /// The table cell: `mean [lo, hi] (n)`, or `–` when undefined.
+    pub fn markdown(&self) -> String {
+        match (self.mean, self.ci_lo, self.ci_hi) {
+            (Some(m), Some(lo), Some(hi)) => format!(
+                "{} [{}, {}] ({})",
+                fmt_num(m),
+                fmt_num(lo),
+                fmt_num(hi),
+                self.n
+            ),
+            _ => "–".into(),
+        }
+    }
+}
+
 /// [`stat_in_stream`] with stream 0.
 pub fn stat(values: &[Option<Real>]) -> Stat {
     stat_in_stream(values, 0)
@@ -426,7 +443,52 @@ pub fn aggregate(methods: &[String], runs: &[RunRecord]) -> Table {
     }
 }
 
-fn fmt_num(x: Real) -> String {
+/// A run's metrics as (column, value) pairs in field order, each group's
+/// as `g<i>.<key>`: the columns of `runs.csv`.
+pub fn flat_metrics(m: &RunMetrics) -> Vec<(String, serde_json::Value)> {
+    let mut out = Vec::new();
+    let v = serde_json::to_value(m).unwrap_or_default();
+    let mut groups = None;
+    for (k, x) in v.as_object().into_iter().flatten() {
+        if k == "groups" {
+            groups = Some(x);
+        } else {
+            out.push((k.clone(), x.clone()));
+        }
+    }
+    if let Some(serde_json::Value::Array(groups)) = groups {
+        for (i, g) in groups.iter().enumerate() {
+            for (k, x) in g.as_object().into_iter().flatten() {
+                out.push((format!("g{i}.{k}"), x.clone()));
+            }
+        }
+    }
+    out
+}
+
+/// The keys of [`TABLE_METRICS`].
+pub fn metric_keys() -> Vec<&'static str> {
+    TABLE_METRICS.iter().map(|m| m.0).collect()
+}
+
+/// The label of metric `key` (`g<i>.<key>` as `group g<i>: label`), or
+/// the key itself.
+pub fn metric_label(key: &str) -> String {
+    if let Some((g, k)) = group_key(key) {
+        let l = GROUP_TABLE_METRICS
+            .iter()
+            .find(|m| m.0 == k)
+            .map_or(k, |m| m.1);
+        return format!("group g{g}: {l}");
+    }
+    TABLE_METRICS
+        .iter()
+        .find(|m| m.0 == key)
+        .map_or_else(|| key.to_string(), |m| m.1.to_string())
+}
+
+/// A number as the tables print it (4 significant figures or so).
+pub(crate) fn fmt_num(x: Real) -> String {
     let a = x.abs();
     if a == 0.0 {
         "0".into()
@@ -459,17 +521,7 @@ impl Table {
             }
             s.push_str(&format!("| {label} |"));
             for st in stats {
-                let cell = match (st.mean, st.ci_lo, st.ci_hi) {
-                    (Some(m), Some(lo), Some(hi)) => format!(
-                        "{} [{}, {}] ({})",
-                        fmt_num(m),
-                        fmt_num(lo),
-                        fmt_num(hi),
-                        st.n
-                    ),
-                    _ => "–".into(),
-                };
-                s.push_str(&format!(" {cell} |"));
+                s.push_str(&format!(" {} |", st.markdown()));
             }
             s.push('\n');
         }

@@ -5,12 +5,15 @@ use crate::math::{Pose, Real, Vec2};
 use crate::sim::record::{Frame, Recording};
 
 /// One line of a plot.
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, Debug, PartialEq, Default)]
 pub struct Series {
     /// Legend name.
     pub name: String,
     /// (x, y) points in x order.
     pub points: Vec<(Real, Real)>,
+    /// An interval band around the line: (x, low, high) in x order
+    /// (empty: none), drawn in the line's colour, translucent.
+    pub band: Vec<(Real, Real, Real)>,
 }
 
 /// A line plot description.
@@ -26,6 +29,9 @@ pub struct LinePlot {
     pub series: Vec<Series>,
     /// Fixed y range (`None`: from the data, including 0 when close).
     pub y_range: Option<(Real, Real)>,
+    /// x ticks at these positions with these labels (`None`: numeric
+    /// ticks), e.g. for categories at 0, 1, 2.
+    pub x_ticks: Option<Vec<(Real, String)>>,
     /// Size, px.
     pub size: (u32, u32),
 }
@@ -135,6 +141,7 @@ pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
         vec![Series {
             name: name.into(),
             points: zip(y),
+            ..Series::default()
         }]
     };
     let n = agents as Real;
@@ -145,6 +152,7 @@ pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
         y_label: y_label.into(),
         series,
         y_range,
+        x_ticks: None,
         size,
     };
     let area: Vec<Series> = m
@@ -154,6 +162,7 @@ pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
         .map(|(g, a)| Series {
             name: format!("group {g}"),
             points: zip(a),
+            ..Series::default()
         })
         .collect();
     vec![
@@ -274,7 +283,14 @@ fn axes_frame(scene: &mut Scene, title: &str, x_label: &str, y_label: &str) -> [
 pub fn line_plot(p: &LinePlot) -> Scene {
     let mut scene = Scene::new(p.size.0, p.size.1);
     let [px, py, pw, ph] = axes_frame(&mut scene, &p.title, &p.x_label, &p.y_label);
-    let all = || p.series.iter().flat_map(|s| s.points.iter().copied());
+    let all = || {
+        p.series.iter().flat_map(|s| {
+            s.points
+                .iter()
+                .copied()
+                .chain(s.band.iter().flat_map(|&(x, lo, hi)| [(x, lo), (x, hi)]))
+        })
+    };
     let (mut x0, mut x1) = all().fold((Real::INFINITY, Real::NEG_INFINITY), |a, q| {
         (a.0.min(q.0), a.1.max(q.0))
     });
@@ -302,9 +318,12 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     let mut grid = Vec::new();
     let mut ticks = Vec::new();
     let ink = Stroke::solid(palette::INK, 1.0);
-    let xt = nice_ticks(x0, x1, 6);
-    let xs = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
-    for &x in &xt {
+    let xt: Vec<(Real, String)> = p.x_ticks.clone().unwrap_or_else(|| {
+        let xt = nice_ticks(x0, x1, 6);
+        let xs = if xt.len() > 1 { xt[1] - xt[0] } else { 1.0 };
+        xt.into_iter().map(|x| (x, tick_label(x, xs))).collect()
+    });
+    for (x, label) in xt {
         let xx = mx(x);
         grid.push(Item::line(
             (xx, py),
@@ -317,7 +336,7 @@ pub fn line_plot(p: &LinePlot) -> Scene {
             12.0,
             Anchor::Middle,
             palette::INK,
-            tick_label(x, xs),
+            label,
         ));
     }
     y_ticks((y0, y1), (px, pw), &my, &mut grid, &mut ticks);
@@ -325,6 +344,21 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     let mut lines = Vec::new();
     for (i, s) in p.series.iter().enumerate() {
         let col = palette::SERIES[i % palette::SERIES.len()];
+        if !s.band.is_empty() {
+            let upper = s
+                .band
+                .iter()
+                .map(|&(x, _, hi)| (mx(x), my(hi.clamp(y0, y1))));
+            let lower = s
+                .band
+                .iter()
+                .rev()
+                .map(|&(x, lo, _)| (mx(x), my(lo.clamp(y0, y1))));
+            lines.push(Item::polygon(
+                upper.chain(lower).collect(),
+                Style::fill(Rgba { a: 56, ..col }),
+            ));
+        }
         let pts: Vec<Px> = s
             .points
             .iter()

@@ -14,6 +14,7 @@
 
 mod build;
 mod error;
+mod fields;
 pub mod generators;
 mod load;
 mod locate;
