@@ -81,7 +81,9 @@ impl<'a> Here<'a> {
                 a.get_mut(*i)
                     .ok_or_else(|| format!("index [{i}] is past the end ({n} elements)"))?
             }
-            (Here::Table(_), Seg::Index(i)) => return Err(format!("[{i}] indexes a table")),
+            (Here::Table(_), Seg::Index(i)) => {
+                return Err(format!("there is no array here to index with [{i}]"));
+            }
             (Here::Array(_), Seg::Key(k)) => return Err(format!("`{k}` is a key of an array")),
         };
         match v {
@@ -103,7 +105,9 @@ impl<'a> Here<'a> {
                     .ok_or_else(|| format!("index [{i}] is past the end ({n} elements)"))? = value;
                 Ok(())
             }
-            (Here::Table(_), Seg::Index(i)) => Err(format!("[{i}] indexes a table")),
+            (Here::Table(_), Seg::Index(i)) => {
+                Err(format!("there is no array here to index with [{i}]"))
+            }
             (Here::Array(_), Seg::Key(k)) => Err(format!("`{k}` is a key of an array")),
         }
     }
@@ -163,6 +167,16 @@ mod tests {
             )
             .unwrap_err()
             .to_string();
+        assert!(e.contains("no array here to index with [3]"), "{e}");
+        let crossing = load("crossing").unwrap().0;
+        let set = |path: &str, n: i64| {
+            crossing.set_fields(&[(path.into(), toml::Value::Integer(n))], "t", None)
+        };
+        let e = set("groups[7].agents", 2).unwrap_err().to_string();
         assert!(e.contains("past the end"), "{e}");
+        assert_eq!(
+            set("groups[1].agents", 3).unwrap().groups[1].agents,
+            Some(3)
+        );
     }
 }
