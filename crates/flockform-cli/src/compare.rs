@@ -80,7 +80,7 @@ pub fn compare(spec: CompareSpec, out: &Path) -> anyhow::Result<()> {
     let bars = Bars::default();
     let comparison = Comparison::prepare(spec, &bars).map_err(compare_error);
     bars.finish();
-    let comparison = comparison?;
+    let comparison = comparison?.with_command(std::env::args().collect());
     for w in comparison.warnings() {
         eprintln!("{w}");
     }
@@ -89,7 +89,7 @@ pub fn compare(spec: CompareSpec, out: &Path) -> anyhow::Result<()> {
         .map_err(compare_error)?;
     say!("{}", result.markdown);
     say!(
-        "wrote {} (table.md, summary.csv/json, runs.csv/json, paired.csv/json, bar_*.svg/png)",
+        "wrote {} (table.md, summary.csv/json, runs.csv/json, paired.csv/json, bar_*.svg/png, plan.toml, meta.json)",
         out.display()
     );
     Ok(())

@@ -328,3 +328,91 @@ fn failed_runs_get_their_sheet_and_the_folder_records_what_ran() {
     let meta: serde_json::Value = serde_json::from_str(&read(p.join("o/meta.json"))).unwrap();
     assert_eq!(meta["runs_this_session"], 0);
 }
+
+#[test]
+fn compare_records_what_it_ran_and_refuses_a_repeated_param() {
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path();
+    let o = run(
+        p,
+        &[
+            "compare",
+            "u-gap",
+            "--seeds",
+            "2",
+            "--methods",
+            "frf",
+            "--param",
+            "cup_width=1.0",
+            "--param",
+            "cup_width=1.2",
+            "--out",
+            "c",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&o.stderr).contains("--param cup_width is given twice"));
+    ok(
+        p,
+        &[
+            "compare",
+            "u-gap",
+            "--seeds",
+            "2",
+            "--methods",
+            "frf,mdrrf-ls",
+            "--param",
+            "cup_width=1.0",
+            "--guidance",
+            "none",
+            "--robot",
+            "wheeled",
+            "--out",
+            "c",
+        ],
+    );
+    let plan = read(p.join("c/plan.toml"));
+    for want in [
+        "cup_width = 1.0",
+        "guidance = \"none\"",
+        "robot = \"wheeled\"",
+        "count = 2",
+    ] {
+        assert!(plan.contains(want), "{want} in {plan}");
+    }
+    let meta: serde_json::Value = serde_json::from_str(&read(p.join("c/meta.json"))).unwrap();
+    assert!(
+        meta["command"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|a| a == "cup_width=1.0")
+    );
+    // The record is a plan: the sweep of it gives the comparison's numbers.
+    ok(p, &["sweep", "c/plan.toml", "--out", "s"]);
+    let sweep_table = read(p.join("s/table.md"));
+    let compare_table = read(p.join("c/table.md"));
+    let cells = |line: &str| {
+        line.split('|')
+            .skip(2)
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .map(String::from)
+            .collect::<Vec<_>>()
+    };
+    let row = |t: &str, after: &str| {
+        t.lines()
+            .skip_while(|l| !l.contains(after))
+            .find(|l| l.starts_with("| ") && l.contains('['))
+            .map(String::from)
+            .unwrap()
+    };
+    let from_compare = cells(&row(&compare_table, "| metric |"));
+    let from_sweep: Vec<String> = row(&sweep_table, "### arrival fraction")
+        .split('|')
+        .map(str::trim)
+        .filter(|c| !c.is_empty())
+        .map(String::from)
+        .collect();
+    assert_eq!(from_compare, from_sweep, "arrival fraction per method");
+}

@@ -177,6 +177,76 @@ impl CompareSpec {
         (drawn, used)
     }
 
+    /// The comparison as a sweep plan (docs/SWEEPS.md): `flockform sweep`
+    /// on it runs the same runs. Written to the comparison's `plan.toml`.
+    pub fn plan_toml(&self) -> String {
+        let mut t = toml::Table::new();
+        t.insert("scenario".into(), self.scenario.clone().into());
+        t.insert(
+            "methods".into(),
+            self.methods
+                .iter()
+                .map(|m| toml::Value::from(m.as_str()))
+                .collect::<Vec<_>>()
+                .into(),
+        );
+        let mut seeds = toml::Table::new();
+        seeds.insert("first".into(), toml::Value::Integer(self.first_seed as i64));
+        seeds.insert("count".into(), toml::Value::Integer(self.seeds as i64));
+        t.insert("seeds".into(), seeds.into());
+        if !self.params.is_empty() {
+            let params: toml::Table = self
+                .params
+                .iter()
+                .map(|(k, v)| {
+                    let value = v
+                        .parse::<f64>()
+                        .map_or_else(|_| toml::Value::from(v.as_str()), toml::Value::Float);
+                    (k.clone(), value)
+                })
+                .collect();
+            t.insert("params".into(), params.into());
+        }
+        if !self.fields.is_empty() {
+            let set: toml::Table = self.fields.iter().cloned().collect();
+            t.insert("set".into(), set.into());
+        }
+        if let Some(g) = self.guidance {
+            let g = match g {
+                GuidanceMode::Route => "route",
+                GuidanceMode::None => "none",
+            };
+            t.insert("guidance".into(), g.into());
+        }
+        if let Some(r) = self.robot
+            && let Some((name, _)) = RobotPreset::ALL.iter().find(|p| p.1 == r)
+        {
+            t.insert("robot".into(), (*name).into());
+        }
+        if self.randomize {
+            t.insert("randomize".into(), true.into());
+        }
+        if let Some(p) = self.perturb {
+            t.insert("perturb".into(), p.into());
+        }
+        if let Some(n) = self.agents {
+            t.insert("agents".into(), toml::Value::Integer(n as i64));
+        }
+        match self.speeds {
+            Speeds::PerMethod => {}
+            Speeds::Matched => {
+                t.insert("speeds".into(), "matched".into());
+            }
+            Speeds::Pair(vf, va) => {
+                t.insert("speeds".into(), vec![vf, va].into());
+            }
+        }
+        format!(
+            "# This comparison as a sweep plan: `flockform sweep plan.toml` runs the same runs.\n{}",
+            toml::to_string(&t).unwrap_or_default()
+        )
+    }
+
     /// The generator `scenario` names (and no file or in-memory base does).
     pub fn generator(&self) -> Option<&'static scenario::generators::Generator> {
         let arg = self.scenario.as_str();
@@ -330,6 +400,7 @@ pub struct Comparison {
     refused: Vec<Refused>,
     speeds: Option<(f64, f64)>,
     generator: Option<&'static scenario::generators::Generator>,
+    command: Vec<String>,
 }
 
 impl Comparison {
@@ -403,7 +474,14 @@ impl Comparison {
             refused,
             speeds,
             generator,
+            command: Vec::new(),
         })
+    }
+
+    /// The command line recorded in the folder's `meta.json`.
+    pub fn with_command(mut self, command: Vec<String>) -> Self {
+        self.command = command;
+        self
     }
 
     /// The spec.
@@ -512,6 +590,8 @@ impl Comparison {
         })?;
         // table.md, written last, marks a finished comparison.
         remove_if_present(&out.join("table.md"))?;
+        let started = super::sweep::now_utc();
+        write_whole(&out.join("plan.toml"), &self.spec.plan_toml())?;
         let jobs = self.jobs();
         let mut have: std::collections::HashMap<Job, RunRecord> = kept
             .into_iter()
@@ -564,6 +644,20 @@ impl Comparison {
             });
         }
         let runs: Vec<RunRecord> = jobs.iter().filter_map(|j| have.remove(j)).collect();
+        let meta = serde_json::json!({
+            "flockform_version": env!("CARGO_PKG_VERSION"),
+            "command": self.command,
+            "started_utc": started,
+            "finished_utc": super::sweep::now_utc(),
+            "key": self.key(),
+            "runs": jobs.len(),
+            "runs_this_session": this_session,
+            "threads": rayon::current_num_threads(),
+        });
+        write_whole(
+            &out.join("meta.json"),
+            &serde_json::to_string_pretty(&meta).unwrap_or_default(),
+        )?;
         let result = self.result(runs, wall_s);
         result.write(out)?;
         Ok(result)
@@ -699,6 +793,14 @@ fn check_spec(spec: &CompareSpec) -> Result<(), CompareError> {
         return Err(bad(format!(
             "--methods names `{d}` twice\n  hint: list each method once"
         )));
+    }
+    let key = |k: &str| k.trim().replace('-', "_");
+    for (i, (k, v)) in spec.params.iter().enumerate() {
+        if let Some((_, first)) = spec.params[..i].iter().find(|(j, _)| key(j) == key(k)) {
+            return Err(bad(format!(
+                "--param {k} is given twice ({k}={first} and {k}={v})\n  hint: give each parameter once; to run several values, write a sweep plan (`flockform sweep`, docs/SWEEPS.md)"
+            )));
+        }
     }
     if spec.seeds == 0 || spec.seeds > MAX_SEEDS {
         return Err(bad(format!(
