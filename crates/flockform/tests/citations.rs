@@ -6,8 +6,9 @@
 //!   `§2, §3` and `§2 and §3`, ranges such as `§3–§5` or `§4.1–4.2`, a
 //!   citation broken across comment lines) in the repository's `.rs`,
 //!   `.md`, `.toml` and `.json` files names a numbered heading of
-//!   docs/ALGORITHM.md; likewise every `RESULTS §n` / `RESULTS.md §n.m`
-//!   against docs/RESULTS.md's numbered headings.
+//!   docs/ALGORITHM.md; likewise every `HISTORY §n` / `HISTORY.md §n.m`
+//!   against docs/HISTORY.md's (the measurement log) and `RESULTS §n`
+//!   against docs/RESULTS.md's.
 //! - Every row `| `key` | default | unit | … |` of a table headed
 //!   `| key | default | unit |` in docs/ALGORITHM.md names a parameter of
 //!   docs/PARAMETERS.md (full path, `method.mdrrf.k_f`) with the same
@@ -268,6 +269,9 @@ fn unresolved(doc: &str, sections: &BTreeSet<String>) -> (Vec<String>, usize) {
 fn algo() -> String {
     ["ALGO", "RITHM"].concat()
 }
+fn history() -> String {
+    ["HIST", "ORY"].concat()
+}
 fn results() -> String {
     ["RESU", "LTS"].concat()
 }
@@ -352,18 +356,27 @@ fn algorithm_citations_name_sections_that_exist() {
 }
 
 #[test]
-fn results_citations_name_sections_that_exist() {
-    let sections = headings(&read("docs/RESULTS.md"));
+fn history_citations_name_sections_that_exist() {
+    let sections = headings(&read("docs/HISTORY.md"));
     assert!(
         sections.len() > 20 && sections.contains("19.6"),
-        "docs/RESULTS.md's numbered headings: {sections:?}"
+        "docs/HISTORY.md's numbered headings: {sections:?}"
     );
-    let (bad, count) = unresolved(&results(), &sections);
-    println!("{count} RESULTS citations checked");
+    let (bad, count) = unresolved(&history(), &sections);
+    println!("{count} HISTORY citations checked");
     assert!(
         count > 30,
-        "the parser found only {count} RESULTS citations"
+        "the parser found only {count} HISTORY citations"
     );
+    assert!(bad.is_empty(), "unresolved citations:\n{}", bad.join("\n"));
+}
+
+#[test]
+fn results_citations_name_sections_that_exist() {
+    let sections = headings(&read("docs/RESULTS.md"));
+    assert!(sections.len() >= 5, "docs/RESULTS.md's numbered headings: {sections:?}");
+    let (bad, count) = unresolved(&results(), &sections);
+    println!("{count} RESULTS citations checked");
     assert!(bad.is_empty(), "unresolved citations:\n{}", bad.join("\n"));
 }
 

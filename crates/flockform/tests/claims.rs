@@ -28,7 +28,7 @@ fn runs(name: &str, methods: &[&str]) -> Vec<RunRecord> {
             // guidance, swept safety, dropped opposing goal, turn
             // hysteresis) are measured in docs/RESULTS.md. T_h is §2's 3 s,
             // not the project's default 1 s: with 1 s and the sector rule an
-            // agent touches a U-gap wall (RESULTS §17).
+            // agent touches a U-gap wall (HISTORY §17).
             let mut sc = sc;
             sc.planner.safety = flockform::planner::Safety::Sector;
             sc.planner.drop_opposing_goal = false;

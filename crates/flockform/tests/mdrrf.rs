@@ -42,7 +42,7 @@ fn arrived(s: &Simulation) -> usize {
 /// MDRRF-LS brings at least 14 of 15 agents home without touching a wall,
 /// and FRF does no better on the same seed. (With T_h = 3 s FRF lost agents
 /// at the corridor's mouth and LS did strictly better; with the default
-/// T_h = 1 s FRF brings all 15 too, docs/RESULTS.md §17.)
+/// T_h = 1 s FRF brings all 15 too, docs/HISTORY.md §17.)
 #[test]
 fn mdrrf_ls_passes_the_corridor_and_frf_does_no_better() {
     let (mut ls_total, mut frf_total) = (0, 0);

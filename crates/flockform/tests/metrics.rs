@@ -260,7 +260,7 @@ fn frf_has_no_crossings_and_a_sparse_series_keeps_the_last_row() {
 fn corridor_frf_metrics_match_the_simulation() {
     // A run that loses agents: FRF with ALGORITHM §2's side-commitment
     // time T_h = 3 s leaves agents at the corridor's mouth (with the
-    // default 1 s it brings all 15, docs/RESULTS.md §17).
+    // default 1 s it brings all 15, docs/HISTORY.md §17).
     let (sim, m, ts, collector) =
         run_full_with("corridor", "frf", MetricsParams::default(), |sc| {
             sc.planner.t_h = 3.0

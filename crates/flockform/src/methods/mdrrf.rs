@@ -47,7 +47,7 @@ crate::declare_params! {
         /// Obstacle steering gain k_f.
         k_f: Real = 1.0, unit "1", ge 0, le 10;
         /// Obstacle steering gain for walls while the formation follows a
-        /// route (route guidance; our addition, docs/RESULTS.md §18). The
+        /// route (route guidance; our addition, docs/HISTORY.md §18). The
         /// route is planned on the map and keeps clear of its walls, so their
         /// repulsion only corrects it; at k_f it pulled the frame off the
         /// route's line and into turns that the turning cap pays for in speed.
@@ -55,7 +55,7 @@ crate::declare_params! {
         /// Without a route (the paper's mode) walls steer with k_f. Unset, it
         /// is 0.25 for `mdrrf-ls` and k_f for `mdrrf-cc`, whose slower agents
         /// (v_a 0.075 m/s) lose the faster frame at the U-gap's cup with 0.25
-        /// (RESULTS §18).
+        /// (HISTORY §18).
         k_f_route: Option<Real> = None => "0.25 for mdrrf-ls; k_f (1.0) for mdrrf-cc",
             unit "1", ge 0, le 10;
         /// Trail following (route guidance; our addition, docs/RESULTS.md
@@ -75,7 +75,7 @@ crate::declare_params! {
         trail_length: Real = 6.0, unit "m", ge 0.5, le 100, or 0;
         /// Spacing of the frame's trail points (`trail_length`), m.
         trail_spacing: Real = 0.1, unit "m", gt 0, le 2;
-        /// Trail following only out of pockets (docs/RESULTS.md §19.6): a
+        /// Trail following only out of pockets (docs/HISTORY.md §19.6): a
         /// cut-off agent follows the trail only if two rays turned by
         /// ± this angle from the direction to its reference point both meet
         /// a wall within max(distance to the point, `trail_pocket_reach`),
@@ -140,13 +140,13 @@ crate::declare_params! {
         /// that had a hit and reads nothing keeps its last hit for up to this
         /// long, as a robot that knows its sensor drops out would (our
         /// addition, like `planner.robot_aware`). No effect without dropout
-        /// (measured in docs/RESULTS.md §16.3).
+        /// (measured in docs/HISTORY.md §16.3).
         dropout_hold: Real = 0.15, unit "s", ge 0, le 5;
     }
 }
 
 /// Default wall gain of `mdrrf-ls` along a route
-/// ([`MdrrfParams::k_f_route`] unset; docs/RESULTS.md §18).
+/// ([`MdrrfParams::k_f_route`] unset; docs/HISTORY.md §18).
 pub const K_F_ROUTE_LS: Real = 0.25;
 
 /// The fitted boundary in world coordinates.

@@ -22,7 +22,7 @@ crate::declare_params! {
         /// Side-commitment time T_h: the chosen side is kept until nothing
         /// has been sensed for this long. ALGORITHM §2 says 3.0; with 3 s
         /// flank agents stay latched on the wrong side at the corridor's
-        /// mouth and the bottleneck's gap (docs/RESULTS.md §17).
+        /// mouth and the bottleneck's gap (docs/HISTORY.md §17).
         t_h: Real = 1.0, unit "s", ge 0, le 60;
         /// Obstacle blending gain κ_o (λ = min(1, κ_o·I)).
         kappa_o: Real = 2.0, unit "1", gt 0, le 20;

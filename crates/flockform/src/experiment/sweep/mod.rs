@@ -265,13 +265,13 @@ impl Sweep {
         let mut specs = Vec::with_capacity(cells.len());
         let mut fixed = base_spec(&plan);
         for s in &plan.fixed {
-            apply(&mut fixed, s).map_err(|m| at(&plan, s.line, m))?;
+            apply(&plan, &mut fixed, s).map_err(|m| at(&plan, s.line, m))?;
         }
         check_params(&plan, &fixed, &plan.fixed)?;
         for cell in &cells {
             let mut spec = fixed.clone();
             for s in cell {
-                apply(&mut spec, s).map_err(|m| at(&plan, s.line, m))?;
+                apply(&plan, &mut spec, s).map_err(|m| at(&plan, s.line, m))?;
             }
             check_params(&plan, &spec, cell)?;
             specs.push(spec);
@@ -623,7 +623,7 @@ fn value_text(v: &toml::Value) -> String {
 }
 
 /// Applies one setting to a cell's spec.
-fn apply(spec: &mut CompareSpec, s: &Setting) -> Result<(), String> {
+fn apply(plan: &SweepPlan, spec: &mut CompareSpec, s: &Setting) -> Result<(), String> {
     let name = s.name.as_str();
     let text = || {
         s.value
@@ -643,6 +643,10 @@ fn apply(spec: &mut CompareSpec, s: &Setting) -> Result<(), String> {
         return Ok(());
     }
     match name {
+        "scenario" => {
+            spec.scenario = plan.resolve_scene(text()?);
+            spec.base = None;
+        }
         "guidance" => {
             spec.guidance = Some(match text()? {
                 "route" => GuidanceMode::Route,

@@ -30,6 +30,7 @@ use toml::de::{DeTable, DeValue};
 
 /// The run options a plan (or an axis) can set besides scenario fields.
 pub const OPTIONS: &[&str] = &[
+    "scenario",
     "guidance",
     "robot",
     "perturb",
@@ -193,7 +194,10 @@ impl SweepPlan {
             let here = |m: String, hint: &str| at(line, m, hint);
             match k.as_str() {
                 "name" | "description" => {}
-                "scenario" => base_name = Some(string(v, k).map_err(|m| here(m, ""))?),
+                "scenario" => {
+                    let s = string(v, k).map_err(|m| here(m, ""))?;
+                    base_name = Some(s);
+                }
                 "map" => map = Some(string(v, k).map_err(|m| here(m, ""))?),
                 "start" => start = Some(pose(v).map_err(|m| here(m, "write [x, y] or [x, y, heading_deg]"))?),
                 "goal" => goal = Some(pose(v).map_err(|m| here(m, "write [x, y] or [x, y, heading_deg]"))?),
@@ -254,6 +258,17 @@ impl SweepPlan {
                 folder.join(q).to_string_lossy().into_owned()
             }
         };
+        // A scene axis stands in for a missing base scene.
+        let scene_axis = grid
+            .iter()
+            .chain(&zip)
+            .filter(|a| a.name == "scenario")
+            .map(|a| a.values[0].0.clone())
+            .chain(cases.iter().flatten().filter(|s| s.name == "scenario").map(|s| s.value.clone()))
+            .next();
+        if base_name.is_none() && map.is_none() {
+            base_name = scene_axis.and_then(|v| v.as_str().map(str::to_string));
+        }
         let base = match (base_name, map) {
             (Some(_), Some(_)) => {
                 return Err(at(
@@ -357,6 +372,22 @@ impl SweepPlan {
             ));
         }
         Ok(plan)
+    }
+
+    /// A scene named in the plan: a file relative to the plan's folder when
+    /// there is one (or it looks like a path), else a built-in's name.
+    pub fn resolve_scene(&self, written: &str) -> String {
+        let folder = self.path.parent().unwrap_or(Path::new(""));
+        let file = if Path::new(written).is_absolute() {
+            PathBuf::from(written)
+        } else {
+            folder.join(written)
+        };
+        if file.exists() || written.ends_with(".toml") || written.contains('/') {
+            file.to_string_lossy().into_owned()
+        } else {
+            written.to_string()
+        }
     }
 
     /// Every cell, in order: cases outermost, then the grid (last axis
