@@ -58,7 +58,7 @@ crate::declare_params! {
         /// (HISTORY §18).
         k_f_route: Option<Real> = None => "0.25 for mdrrf-ls; k_f (1.0) for mdrrf-cc",
             unit "1", ge 0, le 10;
-        /// Trail following (route guidance; our addition, docs/RESULTS.md
+        /// Trail following (route guidance; our addition, docs/HISTORY.md
         /// §19): the frame records its centre every `trail_spacing` m over
         /// the last `trail_length` m of its path, and an agent whose body
         /// cannot drive straight to its reference point without meeting a
