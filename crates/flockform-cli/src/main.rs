@@ -29,7 +29,7 @@ use flockform::guidance::GuidanceMode;
 use flockform::robot::RobotPreset;
 use flockform::run::RunOptions;
 use flockform::scenario::{self, Overrides, ScenarioError, Source};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::ExitCode;
 
 /// `compare`'s default methods: every method of this build, comma-separated
@@ -190,7 +190,8 @@ enum Command {
         /// (every method at the first method's pair) or VF,VA in m/s.
         #[arg(long, value_name = "SPEEDS", default_value = "method", value_parser = compare::parse_speeds)]
         speeds: compare::Speeds,
-        /// Output folder (default: out/compare-<scenario>).
+        /// Output folder (default: out/compare-<scenario> followed by what
+        /// differs from the defaults: methods, seeds, parameters, options).
         #[arg(long)]
         out: Option<PathBuf>,
         /// Worker threads (default: all cores; results are identical).
@@ -555,10 +556,6 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             threads,
         } => {
             set_threads(threads)?;
-            let stem = Path::new(&scenario)
-                .file_stem()
-                .map_or("scenario".into(), |s| s.to_string_lossy().into_owned());
-            let out = out.unwrap_or_else(|| PathBuf::from(format!("out/compare-{stem}")));
             let spec = flockform::experiment::CompareSpec {
                 scenario,
                 params,
@@ -571,6 +568,9 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 speeds,
                 robot,
             };
+            let out = out.unwrap_or_else(|| {
+                compare::default_out(&spec, &flockform::methods::method_names())
+            });
             compare::compare(spec, &out)
         }
         Command::Bench {

@@ -150,13 +150,14 @@ fn snapshot_png_has_obstacles_and_agents_where_the_world_puts_them() {
     // Agent bodies (behind the centre; the heading tick points forward).
     let last = &rec.frames[N_FRAMES - 1];
     for (id, a) in last.agents.iter().enumerate() {
+        // Every body in its group's colour (one group here), whether
+        // outside its boundary or not...
         let c = px_color(&pm, view.px(v2(a.x - 0.06, a.y)));
-        let want = if a.outside {
-            palette::AGENT_OUTSIDE
-        } else {
-            palette::AGENT
-        };
-        assert!(close(c, want, 6), "agent {id}: {c:?} vs {want:?}");
+        assert!(close(c, palette::AGENT, 6), "agent {id}: {c:?}");
+        // ...and a red ring at the rim of those outside it.
+        let rim = px_color(&pm, view.px(v2(a.x - 0.12, a.y)));
+        let red = rim.r > 180 && rim.g < 90 && rim.b < 90;
+        assert_eq!(red, a.outside, "agent {id} rim {rim:?}");
     }
     // The blocked sensor ray (index 2 points +y) is red half-way out.
     let g = &last.groups[0];
@@ -224,7 +225,10 @@ fn snapshot_svg_has_one_element_per_thing_per_layer() {
         group(&svg, "goals").unwrap().matches("<circle").count() == 1,
         "identical goals drawn once"
     );
-    assert!(svg.contains("t = 1.0 s"));
+    assert!(
+        svg.contains("t = 1.0 / 4.9 s"),
+        "time and total in the label"
+    );
     // The route in effect at t = 1.0 s (the first: one inner vertex dot).
     let route = group(&svg, "route").expect("route layer");
     assert_eq!(route.matches("<polyline").count(), 1);
@@ -357,11 +361,7 @@ fn gif_has_one_frame_per_tick_at_the_requested_size() {
             .iter()
             .all(|r| (r[2] as u32 * r[3] as u32) < full)
     );
-    let view = View::fit(
-        w.bounds(),
-        [0.0, 0.0, gw as f32, gh as f32],
-        opts.style.margin,
-    );
+    let view = gif_view(&w, &opts);
     let at = |k: usize, p: Vec2| {
         let (x, y) = view.px(p);
         let i = (y as usize * gw as usize + x as usize) * 4;
@@ -403,7 +403,9 @@ fn gif_frames_compose_to_the_whole_frames() {
     for k in [1, n / 2, n - 1] {
         // A one-frame animation of frame k is drawn whole.
         let mut one = Vec::new();
-        let mut g = GifStream::new(&w, &rec, &opts, &mut one).unwrap();
+        let mut g = GifStream::new(&w, &rec, &opts, &mut one)
+            .unwrap()
+            .with_end(rec.frames[N_FRAMES - 1].t);
         g.frame(&rec, frame_at(&rec, times[k])).unwrap();
         g.finish().unwrap();
         let (_, whole, _, _) = decode_gif(&one);
@@ -687,4 +689,372 @@ fn replay_page_draws_the_recorded_agents_in_chromium() {
             a.y
         );
     }
+}
+
+/// The replay page's controls, driven in headless Chromium by real
+/// events: the wheel zooms, a drag pans, a double-click fits the world, a
+/// click on a robot follows its group (the view stays on the group's
+/// centre as time goes on), the list follows another, Esc stops and `+`
+/// zooms; the scale bar follows the zoom; the time reads `t / total`; the
+/// tooltip stays inside the canvas; the legend names the groups; no
+/// console errors.
+#[test]
+fn replay_page_zooms_pans_and_follows_groups_in_chromium() {
+    let Some(bin) = chromium() else {
+        assert!(
+            std::env::var_os("FLOCKFORM_REQUIRE_CHROMIUM").is_none(),
+            "FLOCKFORM_REQUIRE_CHROMIUM is set but no Chromium was found"
+        );
+        println!("note: skipping the Chromium replay controls test");
+        return;
+    };
+    let (w, mut rec) = (world(), recording());
+    // Two groups: agents 0–1 ("east", centred on agent 1) and 2 ("north").
+    rec.groups = vec![
+        GroupInfo {
+            agents: 0..2,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+        GroupInfo {
+            agents: 2..3,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+    ];
+    for f in &mut rec.frames {
+        let mut g = f.groups[0].clone();
+        g.center = v2(f.agents[2].x, f.agents[2].y);
+        f.groups.push(g);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let page = dir.path().join("replay.html");
+    let opts = HtmlOptions {
+        interval_s: 0.1,
+        names: vec!["east".into(), "north".into()],
+        ..HtmlOptions::default()
+    };
+    std::fs::write(&page, replay_html(&w, &rec, &opts)).unwrap();
+    let url = format!("file://{}?t=1.5&test=1&selftest=0", page.display());
+    let out = std::process::Command::new(&bin)
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--no-first-run",
+            "--window-size=1200,800",
+            "--virtual-time-budget=3000",
+        ])
+        .arg(format!(
+            "--user-data-dir={}",
+            dir.path().join("profile").display()
+        ))
+        .arg("--dump-dom")
+        .arg(&url)
+        .output()
+        .expect("run chromium");
+    let dom = String::from_utf8_lossy(&out.stdout);
+    let tag = "<pre id=\"test-output\">";
+    let body = &dom[dom.find(tag).expect("test output") + tag.len()..];
+    let body = body[..body.find("</pre>").unwrap()]
+        .replace("&lt;", "<")
+        .replace("&gt;", ">")
+        .replace("&quot;", "\"")
+        .replace("&amp;", "&");
+    let v: serde_json::Value =
+        serde_json::from_str(&body).unwrap_or_else(|e| panic!("{e}: {body}"));
+    assert_eq!(v["errors"].as_array().unwrap().len(), 0, "{}", v["errors"]);
+    let log = &v["extra"]["selftest"];
+    let f = |k: &str, f: &str| {
+        log[k][f]
+            .as_f64()
+            .unwrap_or_else(|| panic!("{k}.{f}: {log}"))
+    };
+    // Fitted at first: zoom 1 on the world's centre, nothing followed.
+    assert_eq!(f("start", "zoom"), 1.0);
+    assert!((f("start", "cx") - 5.0).abs() < 1e-9 && (f("start", "cy") - 2.5).abs() < 1e-9);
+    assert_eq!(f("start", "follow"), -1.0);
+    // The wheel zooms in about the pointer (left of centre: the centre moves left).
+    assert!(f("wheel", "zoom") > 3.0, "{log}");
+    assert!(f("wheel", "cx") < 5.0, "{log}");
+    assert_ne!(
+        log["scale_start"], log["scale_zoomed"],
+        "scale bar follows the zoom"
+    );
+    // A drag right and down moves the view's centre left and up in the world.
+    assert!(
+        f("drag", "cx") < f("wheel", "cx") && f("drag", "cy") > f("wheel", "cy"),
+        "{log}"
+    );
+    assert_eq!(f("drag", "zoom"), f("wheel", "zoom"));
+    // Double-click fits.
+    assert_eq!(f("fit", "zoom"), 1.0);
+    assert!((f("fit", "cx") - 5.0).abs() < 1e-9);
+    // A click on agent 0 follows its group, centred on the group.
+    assert_eq!(f("click", "follow"), 0.0);
+    assert_eq!(log["click_group"], 0);
+    let centre = |k: &str| {
+        let c = log[k].as_array().unwrap();
+        (c[0].as_f64().unwrap(), c[1].as_f64().unwrap())
+    };
+    let (gx, gy) = centre("click_centre");
+    assert!((f("click", "cx") - gx).abs() < 1e-6 && (f("click", "cy") - gy).abs() < 1e-6);
+    // Later the view has moved with the group.
+    let (lx, ly) = centre("follow_later_centre");
+    assert!(lx > gx + 0.5, "the group moved: {gx} → {lx}");
+    assert!(
+        (f("follow_later", "cx") - lx).abs() < 1e-6 && (f("follow_later", "cy") - ly).abs() < 1e-6
+    );
+    // The list follows the last group; Esc stops, `+` zooms by 1.25.
+    assert_eq!(f("list", "follow"), 1.0);
+    assert_eq!(f("keys", "follow"), -1.0);
+    assert!((f("keys", "zoom") - 1.25).abs() < 1e-9, "{log}");
+    // The tooltip at the canvas's far corner is kept inside it.
+    let tip = &log["tip_corner"];
+    let g = |k: &str| tip[k].as_f64().unwrap();
+    assert!(g("w") > 40.0 && g("h") > 40.0, "{tip}");
+    assert!(g("x") >= 0.0 && g("x") + g("w") <= g("canvas_w"), "{tip}");
+    assert!(g("y") >= 0.0 && g("y") + g("h") <= g("canvas_h"), "{tip}");
+    // Time as t / total; the groups named in the legend and the list.
+    let label = v["time_label"].as_str().unwrap();
+    assert!(label.ends_with("/ 4.9 s"), "{label}");
+    let legend = &dom[dom.find("id=\"legend\"").unwrap()..];
+    let legend = &legend[..legend.find("</div>").unwrap()];
+    assert!(
+        legend.contains("east") && legend.contains("north"),
+        "{legend}"
+    );
+    assert!(
+        legend.contains("double-click"),
+        "shortcuts listed: {legend}"
+    );
+    assert!(
+        dom.contains("<option value=\"1\">north</option>"),
+        "follow list"
+    );
+}
+
+/// Every text item of `items`, recursively.
+fn texts(items: &[Item], out: &mut Vec<String>) {
+    for it in items {
+        match it {
+            Item::Text { text, .. } => out.push(text.clone()),
+            Item::Group { items, .. } => texts(items, out),
+            _ => {}
+        }
+    }
+}
+
+/// The raster font has a glyph for every character the pictures write:
+/// captions, titles with em dashes, legends, plot and bar-chart labels of
+/// every compared metric (en dashes, m/s²), "n/a" (no box drawn for a
+/// missing glyph).
+#[test]
+fn every_character_the_pictures_write_has_a_glyph() {
+    use flockform::experiment::{GROUP_TABLE_METRICS, TABLE_METRICS};
+    let (w, mut rec) = (world(), recording());
+    rec.groups.push(GroupInfo {
+        agents: 3..3,
+        body: (0.12, 0.08),
+        sensing: (0.3, 0.2),
+    });
+    let mut all = Vec::new();
+    let mut sheet_opts = SheetOptions {
+        title: Some("tunnel \u{2014} mdrrf-ls \u{2014} seed 1 \u{2014} 15 agents".into()),
+        ..SheetOptions::default()
+    };
+    sheet_opts.style.names = vec!["east".into(), "north".into()];
+    texts(&sheet(&w, &rec, &sheet_opts).items, &mut all);
+    texts(
+        &snapshot(&w, &rec, 10, &SnapshotOptions::default()).items,
+        &mut all,
+    );
+    for (_, p) in run_plots(&rec) {
+        texts(&p.items, &mut all);
+    }
+    for (_, label) in TABLE_METRICS.iter().chain(GROUP_TABLE_METRICS) {
+        let chart = BarChart {
+            title: format!("{label} \u{2014} tunnel"),
+            y_label: label.to_string(),
+            x_label: "method".into(),
+            note: "bars: mean over seeds; error bars: 95 % bootstrap CI; n = 20 runs per method"
+                .into(),
+            categories: vec!["mdrrf-ls".into(), "olfati-saber".into()],
+            bars: vec![
+                Bar {
+                    value: Some(1.0),
+                    lo: Some(0.5),
+                    hi: Some(1.5),
+                    n: 20,
+                },
+                Bar::default(),
+            ],
+        };
+        texts(&bar_chart_of(&chart).items, &mut all);
+    }
+    all.push("t = 0.0 / 119.8 s".into());
+    assert!(
+        all.iter().any(|t| t.contains('\u{2014}')),
+        "an em dash is checked"
+    );
+    assert!(all.iter().any(|t| t == "n/a"), "n/a is drawn");
+    for t in &all {
+        for c in t.chars() {
+            assert!(has_glyph(c), "{c:?} in {t:?} has no glyph");
+        }
+    }
+}
+
+/// A bar chart for a paper: labelled axes, a note on what the error bars
+/// are, a 95 % interval drawn from lo to hi, and an undefined value drawn
+/// as "n/a" (no zero-height bar).
+#[test]
+fn bar_chart_labels_axes_describes_error_bars_and_marks_undefined_values() {
+    let chart = BarChart {
+        title: "time to goal \u{2014} tunnel".into(),
+        y_label: "time to goal, all agents (s)".into(),
+        x_label: "method".into(),
+        note: "bars: mean over seeds; error bars: 95 % bootstrap CI; n = 20 runs per method".into(),
+        categories: vec!["frf".into(), "mdrrf-ls".into(), "orca".into()],
+        bars: vec![
+            Bar {
+                value: Some(100.0),
+                lo: Some(90.0),
+                hi: Some(120.0),
+                n: 20,
+            },
+            Bar {
+                value: Some(60.0),
+                lo: Some(58.0),
+                hi: Some(61.0),
+                n: 20,
+            },
+            Bar {
+                value: None,
+                lo: None,
+                hi: None,
+                n: 0,
+            },
+        ],
+    };
+    let svg = bar_chart_of(&chart).to_svg();
+    assert!(svg.contains("time to goal, all agents (s)") && svg.contains(">method<"));
+    assert!(svg.contains("95 % bootstrap CI"));
+    assert_eq!(group(&svg, "bars").unwrap().matches("<rect").count(), 2);
+    assert_eq!(group(&svg, "missing").unwrap().matches(">n/a<").count(), 1);
+    // The n differ (20, 20, 0): each is written under its bar.
+    assert!(svg.contains("orca (n = 0)"), "{svg}");
+    // The interval: asymmetric around the mean, 30 s long against 3 s.
+    let lens: Vec<f32> = group(&svg, "errors")
+        .unwrap()
+        .split("points=\"")
+        .skip(1)
+        .filter_map(|s| {
+            let p: Vec<f32> = s[..s.find('"').unwrap()]
+                .split([' ', ','])
+                .filter_map(|v| v.parse().ok())
+                .collect();
+            (p.len() == 4 && (p[0] - p[2]).abs() < 1e-3).then(|| (p[1] - p[3]).abs())
+        })
+        .collect();
+    assert_eq!(lens.len(), 2, "one vertical error bar per defined mean");
+    assert!(lens[0] > 8.0 * lens[1], "{lens:?}");
+}
+
+/// Scale bars and legends sit in a band under the scene, never over it;
+/// the legend names each group in its colour; each formation has a
+/// heading arrow on its centre.
+#[test]
+fn snapshot_keeps_the_scale_bar_and_legend_under_the_scene() {
+    let (w, mut rec) = (world(), recording());
+    rec.groups = vec![
+        GroupInfo {
+            agents: 0..2,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+        GroupInfo {
+            agents: 2..3,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+    ];
+    for f in &mut rec.frames {
+        let g = f.groups[0].clone();
+        f.groups.push(g);
+    }
+    let mut opts = SnapshotOptions::default();
+    opts.style.names = vec!["east".into(), "north".into()];
+    let (view, _, h) = snapshot_view(&w, &opts);
+    let scene = snapshot(&w, &rec, N_FRAMES - 1, &opts);
+    let svg = scene.to_svg();
+    let footer = group(&svg, "footer").expect("footer");
+    assert!(
+        footer.contains(">east<") && footer.contains(">north<"),
+        "{footer}"
+    );
+    assert!(footer.contains(&format!("{} m", scale_length(&view))));
+    // The scene ends above the footer band.
+    let [_, y, _, vh] = view.rect();
+    let band = footer_height((opts.width as f32 / 900.0).clamp(0.45, 2.5));
+    assert!(
+        y + vh <= h as f32 - band + 1.0,
+        "scene {y}+{vh}, footer at {}",
+        h as f32 - band
+    );
+    // The second group's body in its colour, the first's in the first.
+    let pm = scene.to_pixmap();
+    let last = &rec.frames[N_FRAMES - 1];
+    let c0 = px_color(&pm, view.px(v2(last.agents[0].x - 0.06, last.agents[0].y)));
+    let c2 = px_color(&pm, view.px(v2(last.agents[2].x - 0.06, last.agents[2].y)));
+    assert!(close(c0, palette::GROUPS[0], 6), "{c0:?}");
+    assert!(close(c2, palette::GROUPS[1], 6), "{c2:?}");
+    assert_eq!(
+        group(&svg, "arrows").unwrap().matches("<polygon").count(),
+        2
+    );
+}
+
+/// The GIF's first frame is at t = 0 (the recording's start) and its last
+/// at the end; the bands above and below the scene hold the title and
+/// the scale bar, the scene between them.
+#[test]
+fn gif_starts_at_zero_with_title_and_scale_bar_in_margins() {
+    let (w, rec) = (world(), recording());
+    let opts = GifOptions {
+        title: Some("demo \u{2014} mdrrf-ls \u{2014} seed 1".into()),
+        ..GifOptions::default()
+    };
+    let times = gif_times(&rec, &opts);
+    assert_eq!(times[0], 0.0);
+    assert_eq!(*times.last().unwrap(), rec.frames[N_FRAMES - 1].t);
+    let (gw, gh) = gif_size(&w, &opts);
+    let view = gif_view(&w, &opts);
+    let [_, y, _, vh] = view.rect();
+    assert!(y >= 16.0, "a title band above the scene: {y}");
+    assert!(
+        y + vh <= gh as f32 - 16.0,
+        "a footer band under it: {} of {gh}",
+        y + vh
+    );
+    let mut bytes = Vec::new();
+    write_gif(&w, &rec, &opts, &mut bytes).unwrap();
+    let (_, shown, _, _) = decode_gif(&bytes);
+    let dark = |row: u32| {
+        (0..gw as u32)
+            .filter(|&x| {
+                let i = (row as usize * gw as usize + x as usize) * 4;
+                shown[0][i] < 90 && shown[0][i + 1] < 90
+            })
+            .count()
+    };
+    // Ink (title, time, scale bar) in the bands.
+    let top_ink: usize = (0..y as u32).map(dark).sum();
+    let foot_ink: usize = ((y + vh) as u32 + 2..gh as u32).map(dark).sum();
+    assert!(
+        top_ink > 30 && foot_ink > 20,
+        "top {top_ink}, footer {foot_ink}"
+    );
 }

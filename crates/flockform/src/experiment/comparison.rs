@@ -473,7 +473,14 @@ impl Comparison {
     /// The tables of finished `runs` (every job's record, in job order).
     pub fn result(&self, runs: Vec<RunRecord>, wall_s: f64) -> ComparisonResult {
         let methods = &self.spec.methods;
-        let table = aggregate(methods, &runs);
+        let mut table = aggregate(methods, &runs);
+        let names: Vec<String> = self.scenes[0]
+            .base
+            .groups()
+            .into_iter()
+            .map(|g| g.name)
+            .collect();
+        table.name_groups(&names);
         let paired = paired(methods, &runs);
         let markdown = self.markdown(&runs, &table, &paired, wall_s);
         let tolerant = self.spec.randomize || self.perturbing();
@@ -760,14 +767,8 @@ impl ComparisonResult {
             if stats.iter().all(|s| s.n == 0) {
                 continue;
             }
-            let values: Vec<f64> = stats.iter().map(|s| s.mean.unwrap_or(0.0)).collect();
-            let errors: Vec<f64> = stats.iter().map(|s| s.std.unwrap_or(0.0)).collect();
-            let chart = crate::render::bar_chart(
-                &format!("{label} — {}", self.name),
-                &self.methods,
-                &values,
-                Some(&errors),
-            );
+            let chart =
+                crate::render::bar_chart_of(&bar_chart(&self.name, label, &self.methods, stats));
             for ext in ["svg", "png"] {
                 let name = format!("bar_{key}.{ext}");
                 let path = out.join(&name);
@@ -780,6 +781,39 @@ impl ComparisonResult {
             }
         }
         Ok(names)
+    }
+}
+
+/// The bar chart of one metric of the table: each method's mean with its
+/// 95 % bootstrap interval as the error bar, "n/a" where no run defines
+/// it, the metric's label (with its unit) on the y axis.
+#[cfg(feature = "render")]
+fn bar_chart(
+    scene: &str,
+    label: &str,
+    methods: &[String],
+    stats: &[super::Stat],
+) -> crate::render::BarChart {
+    let ns: Vec<usize> = stats.iter().filter(|s| s.n > 0).map(|s| s.n).collect();
+    let n = match (ns.iter().min(), ns.iter().max()) {
+        (Some(a), Some(b)) if a == b => format!("n = {a} runs per method"),
+        _ => "n per method under its name".to_string(),
+    };
+    crate::render::BarChart {
+        title: format!("{label} \u{2014} {scene}"),
+        y_label: label.to_string(),
+        x_label: "method".into(),
+        note: format!("bars: mean over seeds; error bars: 95 % bootstrap CI; {n}"),
+        categories: methods.to_vec(),
+        bars: stats
+            .iter()
+            .map(|s| crate::render::Bar {
+                value: s.mean,
+                lo: s.ci_lo,
+                hi: s.ci_hi,
+                n: s.n,
+            })
+            .collect(),
     }
 }
 

@@ -440,6 +440,23 @@ fn fmt_num(x: Real) -> String {
 }
 
 impl Table {
+    /// Puts each group's name in its rows' labels: `group g1 (north): …`
+    /// (a name that is just `gK` adds nothing and is left out).
+    pub fn name_groups(&mut self, names: &[String]) {
+        for (key, label, _) in &mut self.rows {
+            let Some((g, _)) = group_key(key) else {
+                continue;
+            };
+            let Some(name) = names.get(g).filter(|n| **n != format!("g{g}")) else {
+                continue;
+            };
+            let prefix = format!("group g{g}:");
+            if let Some(rest) = label.strip_prefix(&prefix) {
+                *label = format!("group g{g} ({name}):{rest}");
+            }
+        }
+    }
+
     /// The table as Markdown: one row per metric, one column per method,
     /// cells `mean [lo, hi] (n)`: the mean, its 95 % bootstrap confidence
     /// interval and the number of runs that define the metric.
@@ -646,6 +663,40 @@ pub fn paired_csv(rows: &[Paired]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn group_rows_are_labelled_with_the_groups_names() {
+        let stat = Stat {
+            mean: None,
+            std: None,
+            n: 0,
+            of: 0,
+            ci_lo: None,
+            ci_hi: None,
+        };
+        let mut t = Table {
+            methods: vec!["frf".into()],
+            rows: vec![
+                (
+                    "arrival_fraction".into(),
+                    "arrival fraction".into(),
+                    vec![stat],
+                ),
+                ("g0.order_mean".into(), "group g0: order".into(), vec![stat]),
+                ("g1.order_mean".into(), "group g1: order".into(), vec![stat]),
+            ],
+        };
+        t.name_groups(&["g0".into(), "north".into()]);
+        let labels: Vec<&str> = t.rows.iter().map(|r| r.1.as_str()).collect();
+        assert_eq!(
+            labels,
+            [
+                "arrival fraction",
+                "group g0: order",
+                "group g1 (north): order"
+            ]
+        );
+    }
 
     #[test]
     fn stat_is_sample_mean_and_std_over_defined_values() {

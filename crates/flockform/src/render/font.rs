@@ -98,6 +98,19 @@ fn glyph(c: char) -> Option<&'static str> {
         '*' => "14 36|16 34|05 45",
         '#' => "13 17|33 37|04 44|06 46",
         '~' => "05 16 34 45",
+        '\u{2013}' => "05 45",                 // – en dash
+        '\u{2014}' => "05 45|06 46",           // — em dash, heavier
+        '\u{b1}' => "05 45|23 27|02 42",       // ±
+        '\u{d7}' => "13 37|17 33",             // ×
+        '\u{b0}' => "17 27 28 18 17",          // °
+        '\u{b5}' => "06 00|03 12 32 43|46 42", // µ
+        '\u{b7}' => "25",                      // ·
+        '\u{2026}' => "02|22|42",              // …
+        '\u{2265}' => "07 45 03|01 41",        // ≥
+        '\u{2264}' => "47 05 43|01 41",        // ≤
+        '\u{b2}' => "17 28 38 47 15 45",       // ²
+        '\u{2212}' => "05 45",                 // − minus
+        '&' => "42 17 18 28 27 03 12 22 45",
         ' ' => "",
         _ => return None,
     })
@@ -120,6 +133,17 @@ pub fn strokes(c: char) -> Vec<Vec<(f32, f32)>> {
         .collect()
 }
 
+/// Whether the font has a glyph for `c` (else it draws a box).
+pub fn has_glyph(c: char) -> bool {
+    glyph(c).is_some()
+}
+
+/// Width of `text` drawn at font size `size`, px (as the raster back end
+/// draws it; SVG viewers' fonts differ a little).
+pub fn text_width(text: &str, size: f32) -> f32 {
+    width_units(text) * size * 0.72 / CAP
+}
+
 /// Width of `text` in grid units.
 pub fn width_units(text: &str) -> f32 {
     let n = text.chars().count() as f32;
@@ -133,7 +157,8 @@ mod tests {
     #[test]
     fn label_characters_are_all_defined() {
         for c in
-            "(a) t = 12.3 s 0123456789 abcdefghijklmnopqrstuvwxyz ABCDEFGHIJKLMNOPQRSTUVWXYZ-+/%:"
+            "(a) t = 12.3 s 0123456789 abcdefghijklmnopqrstuvwxyz ABCDEFGHIJKLMNOPQRSTUVWXYZ-+/%:\
+             –—±×°µ·…≥≤²−&"
                 .chars()
         {
             assert!(glyph(c).is_some(), "missing glyph {c:?}");

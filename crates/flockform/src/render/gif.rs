@@ -6,7 +6,8 @@
 
 use super::scene::{Anchor, Item, Scene, View, palette};
 use super::snapshot::{
-    FrameStyle, dynamic_items, fitted_height, frame_at, region_of, static_items,
+    FrameStyle, dynamic_items, fitted_height, footer, footer_height, frame_at, region_of,
+    static_items,
 };
 use crate::math::Real;
 use crate::sim::record::Recording;
@@ -28,8 +29,12 @@ pub struct GifOptions {
     pub speed: Option<Real>,
     /// Upper bound on the number of frames.
     pub max_frames: usize,
-    /// Drawing style (the label layer draws the time stamp).
+    /// Drawing style (the label layer draws the time stamp; the obstacle
+    /// layer the footer with the scale bar and the group legend).
     pub style: FrameStyle,
+    /// Title in the band above the scene (scenario, method, seed);
+    /// `None` for none.
+    pub title: Option<String>,
 }
 
 impl Default for GifOptions {
@@ -41,6 +46,7 @@ impl Default for GifOptions {
             speed: None,
             max_frames: 300,
             style: FrameStyle::default(),
+            title: None,
         }
     }
 }
@@ -82,15 +88,54 @@ pub fn gif_times_over((t0, t1): (Real, Real), opts: &GifOptions) -> Vec<Real> {
 /// the CLI refuses them).
 pub const GIF_SIDE: (u32, u32) = (16, 4096);
 
-/// Size of the animation, px.
+/// Size of the animation, px: the scene plus the bands above (title,
+/// time) and below it (scale bar, legend).
 pub fn gif_size(world: &World, opts: &GifOptions) -> (u16, u16) {
     let region = region_of(world, &opts.style);
     let w = opts.width.clamp(GIF_SIDE.0, GIF_SIDE.1);
+    let (top, foot) = bands(opts, gif_ui(w as u16));
     let h = opts
         .height
-        .unwrap_or_else(|| fitted_height(region, w, opts.style.margin))
+        .unwrap_or_else(|| fitted_height(region, w, opts.style.margin) + (top + foot) as u32)
         .clamp(GIF_SIDE.0, GIF_SIDE.1);
     (w as u16, h as u16)
+}
+
+/// Where the animation draws the world: the scene between the band above
+/// (title, time) and the band below (scale bar, legend).
+pub fn gif_view(world: &World, opts: &GifOptions) -> View {
+    let (w, h) = gif_size(world, opts);
+    let (top, foot) = bands(opts, gif_ui(w));
+    let scene_h = (h as f32 - top - foot).max(1.0);
+    View::fit(
+        region_of(world, &opts.style),
+        [0.0, top, w as f32, scene_h],
+        opts.style.margin,
+    )
+}
+
+fn gif_ui(w: u16) -> f32 {
+    (w as f32 / 900.0).clamp(0.45, 2.5)
+}
+
+/// Heights of the band above the scene (title and time) and below it
+/// (scale bar and legend), px.
+fn bands(opts: &GifOptions, ui: f32) -> (f32, f32) {
+    let top = if opts.style.layers.label || opts.title.is_some() {
+        label_size(ui) * 1.6
+    } else {
+        0.0
+    };
+    let foot = if opts.style.layers.obstacles {
+        footer_height(ui).max(16.0)
+    } else {
+        0.0
+    };
+    (top.round(), foot)
+}
+
+fn label_size(ui: f32) -> f32 {
+    (14.0 * ui).max(11.0)
 }
 
 /// Writes the animated GIF of the run to `out`; returns the frame count.
@@ -101,6 +146,9 @@ pub fn write_gif<W: Write>(
     out: W,
 ) -> Result<usize, GifError> {
     let mut g = GifStream::new(world, rec, opts, out)?;
+    if let Some(last) = rec.frames.last() {
+        g = g.with_end(last.t);
+    }
     for t in gif_times(rec, opts) {
         g.frame(rec, frame_at(rec, t))?;
     }
@@ -122,6 +170,9 @@ pub struct GifStream<W: Write> {
     delay: u16,
     q: Quantiser,
     frames: usize,
+    /// The run's last time, s, for the stamp `t = … / total s`.
+    end: Option<Real>,
+    top: f32,
 }
 
 impl<W: Write> GifStream<W> {
@@ -134,16 +185,37 @@ impl<W: Write> GifStream<W> {
         out: W,
     ) -> Result<Self, GifError> {
         let (w, h) = gif_size(world, opts);
-        let region = region_of(world, &opts.style);
-        let view = View::fit(region, [0.0, 0.0, w as f32, h as f32], opts.style.margin);
-        let ui = (w as f32 / 900.0).clamp(0.45, 2.5);
+        let ui = gif_ui(w);
+        let (top, foot) = bands(opts, ui);
+        let scene_h = (h as f32 - top - foot).max(1.0);
+        let view = gif_view(world, opts);
         let mut bg = Scene::new(w as u32, h as u32);
         bg.items = vec![Item::Group {
             id: String::new(),
             class: String::new(),
-            clip: Some([0.0, 0.0, w as f32, h as f32]),
+            clip: Some([0.0, top, w as f32, scene_h]),
             items: static_items(world, header, &view, &opts.style.layers, ui),
         }];
+        if let Some(title) = &opts.title {
+            bg.push(Item::text(
+                (8.0, top * 0.7),
+                label_size(ui),
+                Anchor::Start,
+                palette::INK,
+                title.clone(),
+            ));
+        }
+        if foot > 0.0 {
+            let groups = header.group_infos().len();
+            bg.push(footer(
+                &view,
+                [0.0, h as f32 - foot, w as f32, foot],
+                &opts.style.names,
+                groups,
+                false,
+                ui,
+            ));
+        }
         let background = bg.to_pixmap();
         let mut enc = ::gif::Encoder::new(out, w, h, &[])?;
         enc.set_repeat(::gif::Repeat::Infinite)?;
@@ -158,7 +230,16 @@ impl<W: Write> GifStream<W> {
             delay: (100.0 / opts.fps.max(0.1)).round().max(2.0) as u16,
             q: Quantiser::new(),
             frames: 0,
+            end: None,
+            top,
         })
+    }
+
+    /// The stamp of every frame reads `t = … / end s` (the run's last
+    /// time, s).
+    pub fn with_end(mut self, end: Real) -> Self {
+        self.end = Some(end);
+        self
     }
 
     /// Draws frame `fi` of `rec` (with the trails the frames before it in
@@ -166,32 +247,28 @@ impl<W: Write> GifStream<W> {
     pub fn frame(&mut self, rec: &Recording, fi: usize) -> Result<(), GifError> {
         let (w, h) = self.size;
         let (ui, opts) = (self.ui, &self.opts);
-        let clip = Some([0.0, 0.0, w as f32, h as f32]);
+        let foot = bands(opts, ui).1;
+        // Only the scene between the bands: nothing drawn over them.
+        let clip = Some([0.0, self.top, w as f32, h as f32 - self.top - foot]);
         let mut s = Scene::new(w as u32, h as u32);
         let items = dynamic_items(rec, fi, &self.view, &opts.style, ui);
-        s.items = if opts.style.region.is_some() {
-            vec![Item::Group {
-                id: String::new(),
-                class: String::new(),
-                clip,
-                items,
-            }]
-        } else {
-            items
-        };
+        s.items = vec![Item::Group {
+            id: String::new(),
+            class: String::new(),
+            clip,
+            items,
+        }];
         if opts.style.layers.label
             && let Some(f) = rec.frames.get(fi)
         {
-            let size = (14.0 * ui).max(11.0);
-            let txt = format!("t = {:.1} s", f.t);
-            s.push(Item::Rect {
-                r: [4.0, 4.0, size * 0.62 * txt.len() as f32 + 8.0, size * 1.35],
-                style: super::scene::Style::fill(palette::BACKGROUND.fade(0.85)),
-            });
+            let txt = match self.end {
+                Some(end) => format!("t = {:.1} / {end:.1} s", f.t),
+                None => format!("t = {:.1} s", f.t),
+            };
             s.push(Item::text(
-                (8.0, 4.0 + size * 1.05),
-                size,
-                Anchor::Start,
+                (w as f32 - 8.0, self.top * 0.7),
+                label_size(ui),
+                Anchor::End,
                 palette::INK,
                 txt,
             ));

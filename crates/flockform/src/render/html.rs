@@ -10,10 +10,21 @@
 //! canvas draws bodies, trails and headings in a few batched paths and the
 //! static world once, so 1,000 agents replay smoothly.
 //!
+//! The page zooms (wheel, pinch, `+`/`−`), pans (drag), fits the world
+//! (double-click, `0`), follows a group (the list, a click on one of its
+//! robots, `f`), draws a scale bar that follows the zoom in a strip under
+//! the scene, shows `t = … / total s`, and lists its keys under the canvas.
+//! Groups have the pictures' colours (Okabe–Ito) and names, in the legend,
+//! the follow list and the tooltip.
+//!
 //! For tests the page exposes `window.flockform = { setTime(t),
-//! frameIndex(), drawnAgents(), ready }`; opened as `replay.html?t=2.5&test=1`
-//! it shows time `t` and writes `{ready, frame, t, agents, errors}` as JSON
-//! into `<pre id="test-output">`; `?hover=3` shows agent 3's tooltip.
+//! frameIndex(), drawnAgents(), view(), zoomAt(f, x, y), panBy(dx, dy),
+//! follow(g), fit(), ready }`; opened as `replay.html?t=2.5&test=1` it
+//! shows time `t` and writes `{ready, frame, t, agents, view, time_label,
+//! extra, errors}` as JSON into `<pre id="test-output">`; `?hover=3` shows
+//! agent 3's tooltip (its box in `extra.tip`), `?selftest=3` drives the
+//! page with real wheel, drag, double-click, click-on-agent-3, list and
+//! key events and records the view after each (`extra.selftest`).
 
 use super::snapshot::frame_at;
 use crate::math::{Real, Vec2};
@@ -39,6 +50,9 @@ pub struct HtmlOptions {
     /// Most frames × agents the page holds (about 30 bytes each): a longer
     /// or larger run gets a longer interval. Default 300,000 (≈ 9 MB).
     pub max_agent_samples: usize,
+    /// Group names by index, for the legend, the follow list and the
+    /// tooltip (a group without one is `group K`).
+    pub names: Vec<String>,
 }
 
 impl Default for HtmlOptions {
@@ -49,6 +63,7 @@ impl Default for HtmlOptions {
             interval_s: 0.5,
             max_frames: 2400,
             max_agent_samples: 300_000,
+            names: Vec::new(),
         }
     }
 }
@@ -190,9 +205,12 @@ impl ReplayBuilder {
             if i > 0 {
                 d.push(',');
             }
+            let name = super::snapshot::group_name(&opts.names, i);
             d.push_str(&format!(
-                "{{\"a\":[{},{}],\"body\":[",
-                g.agents.start, g.agents.end
+                "{{\"name\":{},\"a\":[{},{}],\"body\":[",
+                Value::from(name.as_str()),
+                g.agents.start,
+                g.agents.end
             ));
             push_fixed(&mut d, g.body.0, 4, "null");
             d.push(',');
@@ -317,7 +335,9 @@ const HEAD: &str = r##"<!DOCTYPE html>
   canvas { background: #fff; box-shadow: 0 1px 3px rgba(0,0,0,.25); display: block; }
   #tip { position: absolute; pointer-events: none; background: rgba(255,255,255,.95); border: 1px solid #888; padding: 4px 7px; font: 12px monospace; white-space: pre; display: none; }
   #legend { padding: 0 12px 10px; font-size: 12px; color: #555; }
-  #legend span { display: inline-block; width: 10px; height: 10px; border: 1px solid #123; margin: 0 4px 0 10px; vertical-align: middle; }
+  #legend .sw { display: inline-block; width: 10px; height: 10px; border: 1px solid #123; border-radius: 50%; margin: 0 4px 0 10px; vertical-align: middle; }
+  #legend .sw.ring { background: #fff; border: 2px solid #dc1e1e; }
+  canvas { touch-action: none; cursor: grab; }
   #test-output { display: none; }
 </style>
 <script>
@@ -347,10 +367,10 @@ const HEAD: &str = r##"<!DOCTYPE html>
   <label><input type="checkbox" id="layer-sensors" checked> sensors</label>
   <label><input type="checkbox" id="layer-refs" checked> reference points</label>
   <label><input type="checkbox" id="layer-nodes" checked> control nodes</label>
+  <label>follow <select id="follow"><option value="-1">none</option></select></label>
 </div>
 <div id="wrap"><canvas id="view" width="800" height="400"></canvas><div id="tip"></div></div>
-<div id="legend">bodies:<span style="background:#286edc"></span>moving<span style="background:#f08c14"></span>outside boundary<span style="background:#1ea046"></span>arrived
-  &nbsp; hover a robot for its state; space = play/pause</div>
+<div id="legend"></div>
 <pre id="test-output"></pre>
 "##;
 

@@ -21,14 +21,20 @@ pub mod snapshot;
 mod stream;
 mod svg;
 
-pub use gif::{GifError, GifOptions, GifStream, gif_size, gif_times, gif_times_over, write_gif};
+pub use font::has_glyph;
+pub use gif::{
+    GifError, GifOptions, GifStream, gif_size, gif_times, gif_times_over, gif_view, write_gif,
+};
 pub use html::{HtmlOptions, ReplayBuilder, replay_data, replay_html, replay_times};
-pub use plots::{LinePlot, RunMetrics, Series, bar_chart, line_plot, run_metrics, run_plots};
+pub use plots::{
+    Bar, BarChart, LinePlot, RunMetrics, Series, bar_chart, bar_chart_of, line_plot, run_metrics,
+    run_plots,
+};
 pub use raster::pixel_rgba;
 pub use scene::{Anchor, Item, Rgba, Scene, Stroke, Style, View, palette};
 pub use snapshot::{
-    FrameStyle, Layers, SheetOptions, SnapshotOptions, even_times, frame_at, panel_caption, sheet,
-    sheet_views, snapshot, snapshot_view,
+    FrameStyle, Layers, SheetOptions, SnapshotOptions, agent_color, even_times, footer_height,
+    frame_at, group_name, panel_caption, scale_length, sheet, sheet_views, snapshot, snapshot_view,
 };
 pub use stream::render_source;
 

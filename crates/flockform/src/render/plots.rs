@@ -119,11 +119,12 @@ pub fn run_metrics(rec: &Recording) -> RunMetrics {
 /// The standard plots of a run: (file stem, figure).
 pub fn run_plots(rec: &Recording) -> Vec<(&'static str, Scene)> {
     let agents = rec.frames.iter().map(|f| f.agents.len()).max().unwrap_or(0);
-    plots_of(&run_metrics(rec), agents)
+    plots_of(&run_metrics(rec), agents, &[])
 }
 
-/// The standard plots of the measures `m` of a run of `agents` agents.
-pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
+/// The standard plots of the measures `m` of a run of `agents` agents,
+/// the area ratio per group named by `names` (`group K` without one).
+pub fn plots_of(m: &RunMetrics, agents: usize, names: &[String]) -> Vec<(&'static str, Scene)> {
     let zip = |y: &[Real]| {
         m.t.iter()
             .copied()
@@ -152,7 +153,7 @@ pub fn plots_of(m: &RunMetrics, agents: usize) -> Vec<(&'static str, Scene)> {
         .iter()
         .enumerate()
         .map(|(g, a)| Series {
-            name: format!("group {g}"),
+            name: super::snapshot::group_name(names, g),
             points: zip(a),
         })
         .collect();
@@ -270,10 +271,64 @@ fn axes_frame(scene: &mut Scene, title: &str, x_label: &str, y_label: &str) -> [
     [l, t, w - l - r, h - t - b]
 }
 
-/// Draws a line plot.
+/// Most lines a plot draws one by one; more become a summary band.
+pub const MAX_LINES: usize = 8;
+
+/// The median and range over `series` at every x any of them has:
+/// (x, median, min, max), in x order.
+pub fn summary_band(series: &[Series]) -> Vec<(Real, Real, Real, Real)> {
+    let mut at: Vec<(Real, Real)> = series
+        .iter()
+        .flat_map(|s| s.points.iter().copied())
+        .filter(|p| p.0.is_finite() && p.1.is_finite())
+        .collect();
+    at.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.total_cmp(&b.1)));
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < at.len() {
+        let j = i + at[i..].iter().take_while(|p| p.0 == at[i].0).count();
+        let ys: Vec<Real> = at[i..j].iter().map(|p| p.1).collect();
+        let n = ys.len();
+        let median = if n % 2 == 1 {
+            ys[n / 2]
+        } else {
+            0.5 * (ys[n / 2 - 1] + ys[n / 2])
+        };
+        out.push((at[i].0, median, ys[0], ys[n - 1]));
+        i = j;
+    }
+    out
+}
+
+/// Width of the legend column right of the data, px (0 for one line).
+fn legend_width(p: &LinePlot) -> f32 {
+    if p.series.len() <= 1 {
+        return 0.0;
+    }
+    let names: Vec<String> = if p.series.len() > MAX_LINES {
+        band_names(p.series.len()).to_vec()
+    } else {
+        p.series.iter().map(|s| s.name.clone()).collect()
+    };
+    let w = names
+        .iter()
+        .map(|n| super::font::text_width(n, 12.0))
+        .fold(0.0, f32::max);
+    (w + 44.0).min(0.4 * p.size.0 as f32)
+}
+
+fn band_names(n: usize) -> [String; 2] {
+    [format!("median of {n} groups"), "range (min to max)".into()]
+}
+
+/// Draws a line plot: one line per series, or for more than
+/// [`MAX_LINES`] a summary band (the median line over the min–max range);
+/// the legend, when there is more than one series, right of the data.
 pub fn line_plot(p: &LinePlot) -> Scene {
     let mut scene = Scene::new(p.size.0, p.size.1);
     let [px, py, pw, ph] = axes_frame(&mut scene, &p.title, &p.x_label, &p.y_label);
+    let lw = legend_width(p);
+    let pw = pw - lw;
     let all = || p.series.iter().flat_map(|s| s.points.iter().copied());
     let (mut x0, mut x1) = all().fold((Real::INFINITY, Real::NEG_INFINITY), |a, q| {
         (a.0.min(q.0), a.1.max(q.0))
@@ -323,18 +378,43 @@ pub fn line_plot(p: &LinePlot) -> Scene {
     y_ticks((y0, y1), (px, pw), &my, &mut grid, &mut ticks);
     scene.push(Item::group("grid", "grid", grid));
     let mut lines = Vec::new();
-    for (i, s) in p.series.iter().enumerate() {
-        let col = palette::SERIES[i % palette::SERIES.len()];
-        let pts: Vec<Px> = s
-            .points
+    let banded = p.series.len() > MAX_LINES;
+    if banded {
+        let band = summary_band(&p.series);
+        let col = palette::SERIES[0];
+        let mut poly: Vec<Px> = band
             .iter()
-            .map(|&(x, y)| (mx(x), my(y.clamp(y0, y1))))
+            .map(|b| (mx(b.0), my(b.3.clamp(y0, y1))))
+            .collect();
+        poly.extend(band.iter().rev().map(|b| (mx(b.0), my(b.2.clamp(y0, y1)))));
+        lines.push(Item::group(
+            "",
+            "range",
+            vec![Item::polygon(poly, Style::fill(col.fade(0.25)))],
+        ));
+        let median = band
+            .iter()
+            .map(|b| (mx(b.0), my(b.1.clamp(y0, y1))))
             .collect();
         lines.push(Item::group(
             "",
-            "series",
-            vec![Item::polyline(pts, Stroke::solid(col, 1.8))],
+            "series median",
+            vec![Item::polyline(median, Stroke::solid(col, 1.8))],
         ));
+    } else {
+        for (i, s) in p.series.iter().enumerate() {
+            let col = palette::SERIES[i % palette::SERIES.len()];
+            let pts: Vec<Px> = s
+                .points
+                .iter()
+                .map(|&(x, y)| (mx(x), my(y.clamp(y0, y1))))
+                .collect();
+            lines.push(Item::group(
+                "",
+                "series",
+                vec![Item::polyline(pts, Stroke::solid(col, 1.8))],
+            ));
+        }
     }
     scene.push(Item::group("series", "series-set", lines));
     let axes = vec![Item::polyline(
@@ -349,34 +429,105 @@ pub fn line_plot(p: &LinePlot) -> Scene {
         "axes",
         axes.into_iter().chain(ticks).collect(),
     ));
-    if p.series.len() > 1 {
+    if banded {
+        let [median, range] = band_names(p.series.len());
+        let (x, y) = (px + pw + 14.0, py + 18.0);
+        let col = palette::SERIES[0];
+        scene.push(Item::group(
+            "legend",
+            "legend",
+            vec![
+                Item::line((x, y), (x + 22.0, y), Stroke::solid(col, 2.5)),
+                Item::text(
+                    (x + 28.0, y + 4.0),
+                    12.0,
+                    Anchor::Start,
+                    palette::INK,
+                    median,
+                ),
+                Item::Rect {
+                    r: [x, y + 12.0, 22.0, 12.0],
+                    style: Style::fill(col.fade(0.25)),
+                },
+                Item::text(
+                    (x + 28.0, y + 22.0),
+                    12.0,
+                    Anchor::Start,
+                    palette::INK,
+                    range,
+                ),
+            ],
+        ));
+    } else if p.series.len() > 1 {
         scene.push(legend(
             p.series.iter().map(|s| s.name.as_str()),
-            px + pw - 130.0,
+            px + pw + 14.0,
             py + 8.0,
+            lw - 14.0,
         ));
     }
     scene
 }
 
-fn legend<'a>(names: impl Iterator<Item = &'a str>, x: f32, y: f32) -> Item {
+/// A legend column at (x, y), `w` px wide: a line of each series' colour
+/// and its name, names cut with "…" to fit.
+fn legend<'a>(names: impl Iterator<Item = &'a str>, x: f32, y: f32, w: f32) -> Item {
     let mut items = Vec::new();
     for (i, n) in names.enumerate() {
         let col = palette::SERIES[i % palette::SERIES.len()];
         let yy = y + 10.0 + i as f32 * 18.0;
         items.push(Item::line((x, yy), (x + 22.0, yy), Stroke::solid(col, 2.5)));
+        let mut text: String = n.to_string();
+        while text.chars().count() > 1 && super::font::text_width(&text, 12.0) > w - 28.0 {
+            text.pop();
+            text.pop();
+            text.push('\u{2026}');
+        }
         items.push(Item::text(
             (x + 28.0, yy + 4.0),
             12.0,
             Anchor::Start,
             palette::INK,
-            n,
+            text,
         ));
     }
     Item::group("legend", "legend", items)
 }
 
-/// A bar chart of one value per category, with optional ± error bars.
+/// One bar of a [`BarChart`].
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct Bar {
+    /// The bar's height (`None`: undefined, drawn as "n/a", no bar).
+    pub value: Option<Real>,
+    /// Lower end of its error bar (`None` with `hi`: no error bar).
+    pub lo: Option<Real>,
+    /// Upper end of its error bar.
+    pub hi: Option<Real>,
+    /// Runs behind the value, written under the bar when the bars' n differ.
+    pub n: usize,
+}
+
+/// A bar chart described for a paper: axis labels (the y label with its
+/// unit), and a note saying what the bars and error bars are.
+#[derive(Clone, Debug, PartialEq, Default)]
+pub struct BarChart {
+    /// Title above the chart.
+    pub title: String,
+    /// Label of the value axis, with its unit ("time to goal (s)").
+    pub y_label: String,
+    /// Label of the category axis ("method").
+    pub x_label: String,
+    /// What the bars and error bars are ("bars: mean; error bars: 95 % CI;
+    /// n = 20"), under the title.
+    pub note: String,
+    /// Category names, one per bar.
+    pub categories: Vec<String>,
+    /// The bars.
+    pub bars: Vec<Bar>,
+}
+
+/// A bar chart of one value per category, with optional symmetric ± error
+/// bars (see [`bar_chart_of`] for labelled axes, intervals and undefined values).
 pub fn bar_chart<S: AsRef<str>>(
     title: &str,
     categories: &[S],
@@ -384,11 +535,54 @@ pub fn bar_chart<S: AsRef<str>>(
     errors: Option<&[Real]>,
 ) -> Scene {
     let n = categories.len().min(values.len());
-    let mut scene = Scene::new((160 + 90 * n as u32).max(420), 400);
-    let [px, py, pw, ph] = axes_frame(&mut scene, title, "", "");
     let err = |i: usize| errors.and_then(|e| e.get(i)).copied().unwrap_or(0.0).abs();
-    let top = (0..n).map(|i| values[i] + err(i)).fold(0.0, Real::max);
-    let bot = (0..n).map(|i| values[i] - err(i)).fold(0.0, Real::min);
+    bar_chart_of(&BarChart {
+        title: title.into(),
+        categories: categories[..n]
+            .iter()
+            .map(|c| c.as_ref().to_string())
+            .collect(),
+        bars: (0..n)
+            .map(|i| Bar {
+                value: Some(values[i]),
+                lo: (err(i) > 0.0).then(|| values[i] - err(i)),
+                hi: (err(i) > 0.0).then(|| values[i] + err(i)),
+                n: 0,
+            })
+            .collect(),
+        ..BarChart::default()
+    })
+}
+
+/// Draws `c`: a bar per category from zero to its value, an error bar from
+/// `lo` to `hi`, "n/a" where the value is undefined; the y axis labelled
+/// `c.y_label`, the categories `c.x_label`, `c.note` under the title.
+pub fn bar_chart_of(c: &BarChart) -> Scene {
+    let n = c.categories.len().min(c.bars.len());
+    let mut scene = Scene::new((160 + 90 * n as u32).max(460), 420);
+    let [px, py, pw, ph] = axes_frame(&mut scene, &c.title, &c.x_label, &c.y_label);
+    let (py, ph) = (py + 14.0, ph - 14.0);
+    if !c.note.is_empty() {
+        scene.push(Item::group(
+            "note",
+            "note",
+            vec![Item::text(
+                (scene.width as f32 * 0.5, 46.0),
+                12.0,
+                Anchor::Middle,
+                palette::INK,
+                c.note.clone(),
+            )],
+        ));
+    }
+    let ends = |b: &Bar| {
+        [b.value, b.lo, b.hi]
+            .into_iter()
+            .flatten()
+            .filter(|v| v.is_finite())
+    };
+    let top = c.bars[..n].iter().flat_map(ends).fold(0.0, Real::max);
+    let bot = c.bars[..n].iter().flat_map(ends).fold(0.0, Real::min);
     let top = if top <= bot {
         bot + 1.0
     } else {
@@ -407,27 +601,47 @@ pub fn bar_chart<S: AsRef<str>>(
     y_ticks((bot, top), (px, pw), &my, &mut grid, &mut axes);
     scene.push(Item::group("grid", "grid", grid));
     let slot = pw / n.max(1) as f32;
+    let ns: Vec<usize> = c.bars[..n].iter().map(|b| b.n).collect();
+    let same_n = ns.windows(2).all(|w| w[0] == w[1]);
     let mut bars = Vec::new();
     let mut errs = Vec::new();
-    for i in 0..n {
+    let mut missing = Vec::new();
+    for (i, b) in c.bars[..n].iter().enumerate() {
         let col: Rgba = palette::SERIES[i % palette::SERIES.len()];
         let cx = px + slot * (i as f32 + 0.5);
         let bw = slot * 0.6;
-        let (ya, yb) = (my(values[i].max(0.0)), my(values[i].min(0.0)));
-        bars.push(Item::Rect {
-            r: [cx - bw * 0.5, ya, bw, (yb - ya).max(0.5)],
-            style: Style::both(col, Stroke::solid(palette::INK, 0.8)),
-        });
+        let mut label = c.categories[i].clone();
+        if !same_n {
+            label = format!("{label} (n = {})", b.n);
+        }
         axes.push(Item::text(
             (cx, py + ph + 19.0),
             12.0,
             Anchor::Middle,
             palette::INK,
-            categories[i].as_ref(),
+            label,
         ));
-        let e = err(i);
-        if e > 0.0 {
-            let (e0, e1) = (my(values[i] - e), my(values[i] + e));
+        let Some(v) = b.value.filter(|v| v.is_finite()) else {
+            missing.push(Item::text(
+                (cx, my(0.0) - 8.0),
+                13.0,
+                Anchor::Middle,
+                palette::INK,
+                "n/a",
+            ));
+            continue;
+        };
+        let (ya, yb) = (my(v.max(0.0)), my(v.min(0.0)));
+        bars.push(Item::Rect {
+            r: [cx - bw * 0.5, ya, bw, (yb - ya).max(0.5)],
+            style: Style::both(col, Stroke::solid(palette::INK, 0.8)),
+        });
+        if let (Some(lo), Some(hi)) = (b.lo, b.hi)
+            && lo.is_finite()
+            && hi.is_finite()
+            && hi > lo
+        {
+            let (e0, e1) = (my(lo), my(hi));
             let st = Stroke::solid(palette::INK, 1.3);
             errs.push(Item::line((cx, e0), (cx, e1), st.clone()));
             errs.push(Item::line((cx - 6.0, e0), (cx + 6.0, e0), st.clone()));
@@ -436,6 +650,7 @@ pub fn bar_chart<S: AsRef<str>>(
     }
     scene.push(Item::group("bars", "bars", bars));
     scene.push(Item::group("errors", "errors", errs));
+    scene.push(Item::group("missing", "missing", missing));
     scene.push(Item::group("axes", "axes", axes));
     scene
 }

@@ -64,29 +64,40 @@ pub mod palette {
     pub const SENSOR_BLOCKED: Rgba = Rgba::rgb(220, 30, 30);
     /// Reference points.
     pub const REF: Rgba = Rgba::rgb(170, 60, 170);
-    /// Body of a moving agent.
-    pub const AGENT: Rgba = Rgba::rgb(40, 110, 220);
-    /// Body of an agent outside its boundary.
-    pub const AGENT_OUTSIDE: Rgba = Rgba::rgb(240, 140, 20);
-    /// Body of an agent that has arrived.
-    pub const AGENT_ARRIVED: Rgba = Rgba::rgb(30, 160, 70);
+    /// Body of a moving agent of the first group (`GROUPS[0]`).
+    pub const AGENT: Rgba = GROUPS[0];
+    /// Ring around an agent outside its boundary.
+    pub const AGENT_OUTSIDE: Rgba = Rgba::rgb(220, 30, 30);
+    /// Opacity of an arrived agent's body (its group's colour, faded).
+    pub const ARRIVED_ALPHA: f32 = 0.4;
+    /// Group colours: the Okabe–Ito palette, safe for the common colour
+    /// vision deficiencies, its yellow darkened to read on white; group
+    /// `k` gets `GROUPS[k % 8]`.
+    pub const GROUPS: [Rgba; 8] = [
+        Rgba::rgb(0, 114, 178),
+        Rgba::rgb(213, 94, 0),
+        Rgba::rgb(0, 158, 115),
+        Rgba::rgb(204, 121, 167),
+        Rgba::rgb(230, 159, 0),
+        Rgba::rgb(86, 180, 233),
+        Rgba::rgb(0, 0, 0),
+        Rgba::rgb(170, 150, 0),
+    ];
     /// Outline and heading tick of bodies.
     pub const AGENT_EDGE: Rgba = Rgba::rgb(10, 20, 50);
-    /// Trails.
-    pub const TRAIL: Rgba = Rgba::rgb(40, 110, 220);
+    /// Trails (of the first group; each group's trail is its colour).
+    pub const TRAIL: Rgba = GROUPS[0];
     /// Text and axes.
     pub const INK: Rgba = Rgba::rgb(20, 20, 20);
     /// Grid lines of plots.
     pub const GRID: Rgba = Rgba::rgb(225, 225, 225);
-    /// Series colours of plots and bars.
-    pub const SERIES: [Rgba; 6] = [
-        Rgba::rgb(40, 110, 220),
-        Rgba::rgb(230, 120, 20),
-        Rgba::rgb(30, 160, 70),
-        Rgba::rgb(200, 40, 40),
-        Rgba::rgb(140, 80, 190),
-        Rgba::rgb(120, 90, 60),
-    ];
+    /// Series colours of plots and bars: the group colours.
+    pub const SERIES: [Rgba; 8] = GROUPS;
+
+    /// Colour of group `g`.
+    pub fn group(g: usize) -> Rgba {
+        GROUPS[g % GROUPS.len()]
+    }
 }
 
 /// Stroke style.

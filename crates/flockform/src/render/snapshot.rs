@@ -26,6 +26,8 @@ pub struct Layers {
     pub refs: bool,
     /// Robot bodies with heading ticks.
     pub agents: bool,
+    /// An arrow on each formation's centre along its heading.
+    pub arrows: bool,
     /// The time label.
     pub label: bool,
 }
@@ -42,6 +44,7 @@ impl Default for Layers {
             sensors: true,
             refs: true,
             agents: true,
+            arrows: true,
             label: true,
         }
     }
@@ -58,6 +61,9 @@ pub struct FrameStyle {
     pub region: Option<Aabb>,
     /// Margin around the region, px.
     pub margin: f32,
+    /// Group names by index, for the legend (a group without one is
+    /// `group K`).
+    pub names: Vec<String>,
 }
 
 impl Default for FrameStyle {
@@ -67,6 +73,7 @@ impl Default for FrameStyle {
             trail_seconds: 4.0,
             region: None,
             margin: 12.0,
+            names: Vec::new(),
         }
     }
 }
@@ -265,15 +272,36 @@ fn cross(p: Px, s: f32, st: &Stroke) -> [Item; 2] {
     ]
 }
 
-/// Colour of an agent body by state.
-pub fn agent_color(arrived: bool, outside: bool) -> Rgba {
-    if outside {
-        palette::AGENT_OUTSIDE
-    } else if arrived {
-        palette::AGENT_ARRIVED
+/// Fill of an agent body of group `g`: the group's colour, faded once the
+/// agent has arrived (an agent outside its boundary gets a red ring).
+pub fn agent_color(g: usize, arrived: bool) -> Rgba {
+    let c = palette::group(g);
+    if arrived {
+        c.fade(palette::ARRIVED_ALPHA)
     } else {
-        palette::AGENT
+        c
     }
+}
+
+/// Name of group `g`: `names[g]`, or `group g` when none is given.
+pub fn group_name(names: &[String], g: usize) -> String {
+    match names.get(g) {
+        Some(n) if !n.is_empty() => n.clone(),
+        _ => format!("group {g}"),
+    }
+}
+
+/// The group of every one of `n` agents of `rec` (0 for an agent no group lists).
+pub fn agent_groups(rec: &Recording, n: usize) -> Vec<usize> {
+    let mut of = vec![0; n];
+    for (g, info) in rec.groups.iter().enumerate() {
+        for id in info.agents.clone() {
+            if let Some(slot) = of.get_mut(id) {
+                *slot = g;
+            }
+        }
+    }
+    of
 }
 
 /// Dynamic items of frame `fi`: trails, boundaries, sensors, nodes,
@@ -290,10 +318,11 @@ pub fn dynamic_items(
     let Some(frame) = rec.frames.get(fi) else {
         return out;
     };
+    let of = agent_groups(rec, frame.agents.len());
     if layers.trails && style.trail_seconds > 0.0 {
         out.push(layer(
             "trails",
-            trail_items(rec, fi, view, style.trail_seconds, ui),
+            trail_items(rec, fi, view, style.trail_seconds, ui, &of),
         ));
     }
     if layers.route {
@@ -313,20 +342,18 @@ pub fn dynamic_items(
     }
     if layers.boundary {
         let mut items = Vec::new();
-        for g in &frame.groups {
+        for (gi, g) in frame.groups.iter().enumerate() {
             if g.boundary.len() < 2 {
                 continue;
             }
+            let col = palette::group(gi);
             let (class, stroke) = match g.boundary_kind {
                 BoundaryKind::None => continue,
-                BoundaryKind::Spline => (
-                    "spline",
-                    Stroke::dotted(palette::BOUNDARY, 2.6 * ui, 5.0 * ui),
-                ),
-                BoundaryKind::LsFit => ("ls-fit", Stroke::solid(palette::BOUNDARY, 1.8 * ui)),
+                BoundaryKind::Spline => ("spline", Stroke::dotted(col, 2.6 * ui, 5.0 * ui)),
+                BoundaryKind::LsFit => ("ls-fit", Stroke::solid(col, 1.8 * ui)),
                 BoundaryKind::Ellipse => (
                     "ellipse",
-                    Stroke::dashed(palette::BOUNDARY, 1.0 * ui, &[6.0 * ui, 4.0 * ui]),
+                    Stroke::dashed(col, 1.0 * ui, &[6.0 * ui, 4.0 * ui]),
                 ),
             };
             let pts = g.boundary.iter().map(|&p| view.px(p)).collect();
@@ -381,14 +408,50 @@ pub fn dynamic_items(
         out.push(layer("refs", items));
     }
     if layers.agents {
-        out.extend(agent_items(rec, frame, view, ui));
+        out.extend(agent_items(rec, frame, view, ui, &of));
+    }
+    if layers.arrows {
+        let items = frame
+            .groups
+            .iter()
+            .enumerate()
+            .map(|(gi, g)| heading_arrow(view.px(g.center), g.heading, gi, ui))
+            .collect();
+        out.push(layer("arrows", items));
     }
     out
 }
 
+/// An arrow from a formation's centre `c` along `heading`, in its group's
+/// colour with a dark outline: where the formation is going.
+fn heading_arrow(c: Px, heading: Real, g: usize, ui: f32) -> Item {
+    let (len, half, head) = (22.0 * ui, 2.2 * ui, 8.0 * ui);
+    let (dx, dy) = (heading.cos() as f32, -(heading.sin() as f32));
+    let (nx, ny) = (-dy, dx);
+    let at = |along: f32, across: f32| {
+        (
+            c.0 + dx * along + nx * across,
+            c.1 + dy * along + ny * across,
+        )
+    };
+    let pts = vec![
+        at(0.0, half),
+        at(len - head, half),
+        at(len - head, 2.6 * half),
+        at(len, 0.0),
+        at(len - head, -2.6 * half),
+        at(len - head, -half),
+        at(0.0, -half),
+    ];
+    Item::polygon(
+        pts,
+        Style::both(palette::group(g), Stroke::solid(palette::INK, 0.9 * ui)),
+    )
+}
+
 /// Body ellipses (group `agents`, one ellipse per agent) and heading ticks
 /// (group `headings`).
-fn agent_items(rec: &Recording, frame: &Frame, view: &View, ui: f32) -> Vec<Item> {
+fn agent_items(rec: &Recording, frame: &Frame, view: &View, ui: f32, of: &[usize]) -> Vec<Item> {
     // Each group's robots at their own size, kept visible at small scales.
     let min = 2.2 * ui;
     let radii = |(a, b): (Real, Real)| {
@@ -409,19 +472,22 @@ fn agent_items(rec: &Recording, frame: &Frame, view: &View, ui: f32) -> Vec<Item
     let mut bodies = Vec::with_capacity(frame.agents.len());
     let mut ticks = Vec::with_capacity(frame.agents.len());
     let edge = Stroke::solid(palette::AGENT_EDGE, 0.9 * ui);
+    let ring = Stroke::solid(palette::AGENT_OUTSIDE, 2.2 * ui);
     for (id, s) in frame.agents.iter().enumerate() {
         let (rx, ry) = sizes
             .iter()
             .find(|(r, _)| r.contains(&id))
             .map_or(default, |g| g.1);
         let c = view.px(Vec2::new(s.x, s.y));
-        let fill = agent_color(s.arrived, s.outside);
+        let g = of.get(id).copied().unwrap_or(0);
+        let fill = agent_color(g, s.arrived);
+        let outline = if s.outside { &ring } else { &edge };
         bodies.push(Item::Ellipse {
             c,
             rx,
             ry,
             rot_deg: -(s.theta.to_degrees() as f32),
-            style: Style::both(fill, edge.clone()),
+            style: Style::both(fill, outline.clone()),
         });
         let h = unit(s.theta);
         let l = rx * 1.7;
@@ -436,7 +502,14 @@ fn agent_items(rec: &Recording, frame: &Frame, view: &View, ui: f32) -> Vec<Item
 
 /// Fading trails: each agent's path over the last `secs`, split into bands
 /// of rising opacity.
-fn trail_items(rec: &Recording, fi: usize, view: &View, secs: Real, ui: f32) -> Vec<Item> {
+fn trail_items(
+    rec: &Recording,
+    fi: usize,
+    view: &View,
+    secs: Real,
+    ui: f32,
+    of: &[usize],
+) -> Vec<Item> {
     const BANDS: usize = 6;
     let now = rec.frames[fi].t;
     let start = rec.frames[..=fi].partition_point(|f| f.t < now - secs);
@@ -471,7 +544,10 @@ fn trail_items(rec: &Recording, fi: usize, view: &View, secs: Real, ui: f32) -> 
             let poly: Vec<Px> = pts[first..last].iter().map(|p| p.1).collect();
             out.push(Item::polyline(
                 poly,
-                Stroke::solid(palette::TRAIL.fade(alpha), 1.4 * ui),
+                Stroke::solid(
+                    palette::group(of.get(id).copied().unwrap_or(0)).fade(alpha),
+                    1.4 * ui,
+                ),
             ));
         }
     }
@@ -489,9 +565,6 @@ pub fn frame_figure(
 ) -> Vec<Item> {
     let mut items = static_items(world, rec, view, &style.layers, ui);
     items.extend(dynamic_items(rec, fi, view, style, ui));
-    if style.layers.obstacles {
-        items.push(scale_bar(view, ui));
-    }
     items
 }
 
@@ -504,69 +577,136 @@ fn title_band(opts: &SheetOptions, panel_width: u32) -> u32 {
     }
 }
 
-/// A scale bar in the figure's lower-left corner: the largest of 0.5, 1, 2,
-/// 5 m that fits a fifth of the figure's width, labelled in metres.
-fn scale_bar(view: &View, ui: f32) -> Item {
-    let [x, y, w, h] = view.rect();
-    let metres = [0.5, 1.0, 2.0, 5.0, 10.0, 20.0]
+/// Height of the band under a figure that holds its scale bar and
+/// legend (never over the scene), px, for the figure scale `ui`.
+pub fn footer_height(ui: f32) -> f32 {
+    (26.0 * ui).round()
+}
+
+/// Length of the scale bar of `view`, m: the largest of 0.1 m … 50 m
+/// that fits a quarter of the scene's width (0.1 m when none does).
+pub fn scale_length(view: &View) -> Real {
+    let w = view.rect()[2];
+    [0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0]
         .into_iter()
         .rev()
-        .find(|&m| view.len(m) <= 0.2 * w)
-        .unwrap_or(0.5);
-    let len = view.len(metres);
-    let (x0, y0) = (x + 14.0 * ui, y + h - 14.0 * ui);
+        .find(|&m| view.len(m) <= 0.25 * w)
+        .unwrap_or(0.1)
+}
+
+/// The footer in the band `band` = (x, y, w, h) under a figure: a scale
+/// bar of `view` at the left ("1 m"), the group legend at the right
+/// (colour and name of each of `groups` groups; with more than eight,
+/// their count, since colours repeat), and what faded bodies and red
+/// rings mean when `states` is set.
+pub fn footer(
+    view: &View,
+    band: [f32; 4],
+    names: &[String],
+    groups: usize,
+    states: bool,
+    ui: f32,
+) -> Item {
+    let [x, y, w, h] = band;
     let ink = palette::INK;
+    let metres = scale_length(view);
+    let len = view.len(metres);
+    let (x0, y0) = (x + 12.0 * ui, y + h * 0.5);
     let tick = 4.0 * ui;
-    let pad = 6.0 * ui;
-    let backing = Item::Rect {
-        r: [
-            x0 - pad,
-            y0 - tick - pad,
-            len + 40.0 * ui + 2.0 * pad,
-            2.0 * (tick + pad),
-        ],
-        style: Style::fill(Rgba::rgb(255, 255, 255).fade(0.85)),
-    };
+    let size = 12.0 * ui;
+    let mut items = vec![
+        Item::line((x0, y0), (x0 + len, y0), Stroke::solid(ink, 2.0 * ui)),
+        Item::line(
+            (x0, y0 - tick),
+            (x0, y0 + tick),
+            Stroke::solid(ink, 1.5 * ui),
+        ),
+        Item::line(
+            (x0 + len, y0 - tick),
+            (x0 + len, y0 + tick),
+            Stroke::solid(ink, 1.5 * ui),
+        ),
+        Item::text(
+            (x0 + len + 5.0 * ui, y0 + 4.0 * ui),
+            size,
+            Anchor::Start,
+            ink,
+            format!("{metres} m"),
+        ),
+    ];
+    let scale = Item::group("scale", "scale", std::mem::take(&mut items));
+    // The legend, right-aligned: entries from the right edge leftwards.
+    let text_w = |t: &str| super::font::text_width(t, size);
+    let mut right = x + w - 10.0 * ui;
+    let left_limit = x0 + len + 5.0 * ui + text_w(&format!("{metres} m")) + 16.0 * ui;
+    let mut entries: Vec<(Option<usize>, String)> = Vec::new();
+    if groups > 8 {
+        entries.push((None, format!("{groups} formations (8 colours, repeating)")));
+    } else if groups > 1 {
+        entries.extend((0..groups).map(|g| (Some(g), group_name(names, g))));
+    }
+    if states {
+        entries.push((None, "faded: arrived, red ring: outside boundary".into()));
+    }
+    for (g, text) in entries.into_iter().rev() {
+        let tw = text_w(&text);
+        let sw = if g.is_some() { 14.0 * ui } else { 0.0 };
+        let start = right - tw - sw;
+        if start < left_limit {
+            break;
+        }
+        if let Some(g) = g {
+            items.push(Item::circle(
+                (start + 5.0 * ui, y0),
+                5.0 * ui,
+                Style::both(palette::group(g), Stroke::solid(ink, 0.8 * ui)),
+            ));
+        }
+        items.push(Item::text(
+            (start + sw, y0 + 4.0 * ui),
+            size,
+            Anchor::Start,
+            ink,
+            text,
+        ));
+        right = start - 16.0 * ui;
+    }
     Item::group(
-        "scale",
-        "scale",
-        vec![
-            backing,
-            Item::line((x0, y0), (x0 + len, y0), Stroke::solid(ink, 2.0 * ui)),
-            Item::line(
-                (x0, y0 - tick),
-                (x0, y0 + tick),
-                Stroke::solid(ink, 1.5 * ui),
-            ),
-            Item::line(
-                (x0 + len, y0 - tick),
-                (x0 + len, y0 + tick),
-                Stroke::solid(ink, 1.5 * ui),
-            ),
-            Item::text(
-                (x0 + len + 4.0 * ui, y0 + 4.0 * ui),
-                11.0 * ui,
-                Anchor::Start,
-                ink,
-                format!("{metres} m"),
-            ),
-        ],
+        "footer",
+        "footer",
+        vec![scale, Item::group("legend", "legend", items)],
     )
 }
 
 /// The view a snapshot of `width` × `height` uses.
 pub fn snapshot_view(world: &World, opts: &SnapshotOptions) -> (View, u32, u32) {
     let region = region_of(world, &opts.style);
-    let h = opts
-        .height
-        .unwrap_or_else(|| fitted_height(region, opts.width, opts.style.margin) + label_band(opts));
+    let foot = snapshot_footer(opts);
+    let h = opts.height.unwrap_or_else(|| {
+        fitted_height(region, opts.width, opts.style.margin) + label_band(opts) + foot as u32
+    });
     let top = label_band(opts) as f32;
     let view = View::fit(
         region,
-        [0.0, top, opts.width as f32, h as f32 - top],
+        [
+            0.0,
+            top,
+            opts.width as f32,
+            (h as f32 - top - foot).max(1.0),
+        ],
         opts.style.margin,
     );
     (view, opts.width, h)
+}
+
+/// Height of a snapshot's footer (scale bar, legend), px: none without
+/// the obstacle layer.
+fn snapshot_footer(opts: &SnapshotOptions) -> f32 {
+    if opts.style.layers.obstacles {
+        footer_height(ui_scale(opts.width as f32))
+    } else {
+        0.0
+    }
 }
 
 fn label_band(opts: &SnapshotOptions) -> u32 {
@@ -588,19 +728,27 @@ pub fn snapshot(world: &World, rec: &Recording, fi: usize, opts: &SnapshotOption
     }
     let fi = fi.min(rec.frames.len() - 1);
     let top = label_band(opts) as f32;
+    let foot = snapshot_footer(opts);
     let items = frame_figure(world, rec, fi, &view, &opts.style, ui);
     scene.push(Item::Group {
         id: "figure".into(),
         class: "figure".into(),
-        clip: Some([0.0, top, w as f32, h as f32 - top]),
+        clip: Some([0.0, top, w as f32, h as f32 - top - foot]),
         items,
     });
+    if foot > 0.0 {
+        let band = [0.0, h as f32 - foot, w as f32, foot];
+        let groups = rec.group_infos().len().max(rec.frames[fi].groups.len());
+        scene.push(footer(&view, band, &opts.style.names, groups, true, ui));
+    }
     if opts.style.layers.label {
         let size = 16.0 * ui;
         let f = &rec.frames[fi];
+        let end = rec.frames.last().map_or(f.t, |l| l.t);
         let txt = format!(
-            "t = {:.1} s   step {}   agents {}",
+            "t = {:.1} / {:.1} s   step {}   agents {}",
             f.t,
+            end,
             f.step,
             f.agents.len()
         );
@@ -671,7 +819,12 @@ pub fn sheet(world: &World, rec: &Recording, opts: &SheetOptions) -> Scene {
     let cols = opts.cols.max(1).min(views.len().max(1));
     let ui = ui_scale(pw as f32 * 1.6);
     let band = title_band(opts, pw);
-    let mut scene = Scene::new(pw * cols as u32, ph * rows as u32 + band);
+    let foot = if opts.style.layers.obstacles {
+        footer_height(ui)
+    } else {
+        0.0
+    };
+    let mut scene = Scene::new(pw * cols as u32, ph * rows as u32 + band + foot as u32);
     if let Some(title) = &opts.title {
         let pos = (pw as f32 * cols as f32 * 0.5, band as f32 * 0.72);
         scene.push(Item::group(
@@ -725,6 +878,22 @@ pub fn sheet(world: &World, rec: &Recording, opts: &SheetOptions) -> Scene {
             clip: None,
             items,
         });
+    }
+    if let (true, Some((view, fi, _))) = (foot > 0.0, views.first()) {
+        let w = scene.width as f32;
+        let y = scene.height as f32 - foot;
+        let groups = rec
+            .group_infos()
+            .len()
+            .max(rec.frames.get(*fi).map_or(0, |f| f.groups.len()));
+        scene.push(footer(
+            view,
+            [0.0, y, w, foot],
+            &opts.style.names,
+            groups,
+            true,
+            ui,
+        ));
     }
     scene
 }

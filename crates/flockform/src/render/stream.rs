@@ -99,6 +99,10 @@ pub fn render_source(
                 source,
             },
         )?;
+        let g = match span {
+            Some((_, end)) => g.with_end(end),
+            None => g,
+        };
         gif = Some((g, path));
         gif_times = Times::new(span.map_or(Vec::new(), |s| gif_times_over(s, &opts.gif)));
     }
@@ -281,7 +285,7 @@ pub fn render_source(
         files.html = Some(path);
     }
     if want.plots {
-        for (stem, scene) in plots_of(&plot, header.agents()) {
+        for (stem, scene) in plots_of(&plot, header.agents(), &opts.snapshot.style.names) {
             let svg = p(&format!("{stem}.svg"));
             let png = p(&format!("{stem}.png"));
             save_svg(&scene, &svg)?;

@@ -203,13 +203,26 @@ fn render_options(
     r.gif.width = opts.gif_width;
     r.pictures = pictures;
     r.html.title = format!("{} — {} — seed {}", sc.name, sc.method_label(), sc.seed);
-    r.sheet.title = Some(format!(
-        "{} - {} - seed {} - {} agents",
+    let title = format!(
+        "{} \u{2014} {} \u{2014} seed {} \u{2014} {} agents",
         sc.name,
         sc.method_label(),
         sc.seed,
         sc.total_agents()
+    );
+    r.sheet.title = Some(title);
+    r.gif.title = Some(format!(
+        "{} \u{2014} {} \u{2014} seed {}",
+        sc.name,
+        sc.method_label(),
+        sc.seed
     ));
+    // Group names for the legends, plots and the replay page.
+    let names: Vec<String> = sc.groups().into_iter().map(|g| g.name).collect();
+    r.snapshot.style.names = names.clone();
+    r.sheet.style.names = names.clone();
+    r.gif.style.names = names.clone();
+    r.html.names = names;
     r
 }
 
