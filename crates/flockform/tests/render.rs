@@ -1058,3 +1058,80 @@ fn gif_starts_at_zero_with_title_and_scale_bar_in_margins() {
         "top {top_ink}, footer {foot_ink}"
     );
 }
+
+/// The area plot names its groups in a legend right of the data; past
+/// eight groups it draws their median over their range instead of a line
+/// each, and the legend says so.
+#[test]
+fn plots_name_groups_and_band_many_of_them() {
+    let t: Vec<Real> = (0..50).map(|k| k as Real).collect();
+    let mut m = RunMetrics {
+        t: t.clone(),
+        inside: vec![3.0; 50],
+        order: vec![1.0; 50],
+        mean_speed: vec![0.1; 50],
+        area: vec![vec![1.0; 50], vec![1.2; 50]],
+    };
+    let names = vec!["east".to_string(), "north".to_string()];
+    let plots = flockform::render::plots::plots_of(&m, 3, &names);
+    let area = plots
+        .iter()
+        .find(|p| p.0 == "plot_area")
+        .unwrap()
+        .1
+        .to_svg();
+    let legend = group(&area, "legend").expect("legend");
+    assert!(
+        legend.contains(">east<") && legend.contains(">north<"),
+        "{legend}"
+    );
+    // Right of the data: every legend item starts past the x axis' end.
+    let axes = group(&area, "axes").unwrap();
+    let pts = &axes[axes.find("points=\"").unwrap() + 8..];
+    let right: f32 = pts[..pts.find('"').unwrap()]
+        .split(' ')
+        .filter_map(|p| p.split(',').next()?.parse().ok())
+        .fold(0.0, f32::max);
+    let first_x: f32 = {
+        let at = legend.find("points=\"").unwrap() + 8;
+        legend[at..].split(',').next().unwrap().parse().unwrap()
+    };
+    assert!(first_x > right, "legend at {first_x}, data ends at {right}");
+    // Twenty groups: a band, not twenty lines.
+    m.area = (0..20)
+        .map(|g| {
+            t.iter()
+                .map(|&x| 1.0 + 0.01 * g as Real + 0.001 * x)
+                .collect()
+        })
+        .collect();
+    let plots = flockform::render::plots::plots_of(&m, 60, &[]);
+    let area = plots
+        .iter()
+        .find(|p| p.0 == "plot_area")
+        .unwrap()
+        .1
+        .to_svg();
+    assert!(area.contains("class=\"range\""), "range band");
+    assert_eq!(
+        area.matches("class=\"series\"").count(),
+        0,
+        "no line per group"
+    );
+    assert!(area.contains("median of 20 groups"));
+    let band = flockform::render::plots::summary_band(&[
+        Series {
+            name: "a".into(),
+            points: vec![(0.0, 1.0), (1.0, 4.0)],
+        },
+        Series {
+            name: "b".into(),
+            points: vec![(0.0, 3.0), (1.0, 2.0)],
+        },
+        Series {
+            name: "c".into(),
+            points: vec![(0.0, 2.0)],
+        },
+    ]);
+    assert_eq!(band, vec![(0.0, 2.0, 1.0, 3.0), (1.0, 3.0, 2.0, 4.0)]);
+}

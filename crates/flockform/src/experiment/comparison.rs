@@ -794,7 +794,7 @@ fn bar_chart(
     methods: &[String],
     stats: &[super::Stat],
 ) -> crate::render::BarChart {
-    let ns: Vec<usize> = stats.iter().filter(|s| s.n > 0).map(|s| s.n).collect();
+    let ns: Vec<usize> = stats.iter().map(|s| s.n).collect();
     let n = match (ns.iter().min(), ns.iter().max()) {
         (Some(a), Some(b)) if a == b => format!("n = {a} runs per method"),
         _ => "n per method under its name".to_string(),

@@ -22,7 +22,8 @@
 //! follow(g), fit(), ready }`; opened as `replay.html?t=2.5&test=1` it
 //! shows time `t` and writes `{ready, frame, t, agents, view, time_label,
 //! extra, errors}` as JSON into `<pre id="test-output">`; `?hover=3` shows
-//! agent 3's tooltip (its box in `extra.tip`), `?selftest=3` drives the
+//! agent 3's tooltip (its box in `extra.tip`), `?zoom=4&follow=1` opens
+//! zoomed in on group 1, `?selftest=3` drives the
 //! page with real wheel, drag, double-click, click-on-agent-3, list and
 //! key events and records the view after each (`extra.selftest`).
 
@@ -47,8 +48,11 @@ pub struct HtmlOptions {
     pub interval_s: Real,
     /// Most frames the page holds. Default 2,400.
     pub max_frames: usize,
-    /// Most frames × agents the page holds (about 30 bytes each): a longer
-    /// or larger run gets a longer interval. Default 300,000 (≈ 9 MB).
+    /// Most frames × agents the page holds: a longer or larger run gets a
+    /// longer interval. Default 300,000. An agent-frame takes about 40
+    /// bytes, plus its share of its formation's outline, nodes, sensors
+    /// and reference points (the 15-agent tunnel: about 130 bytes in all;
+    /// the 1,005-agent swarm's 102 frames: 13.8 MB).
     pub max_agent_samples: usize,
     /// Group names by index, for the legend, the follow list and the
     /// tooltip (a group without one is `group K`).

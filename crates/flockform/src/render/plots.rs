@@ -559,7 +559,12 @@ pub fn bar_chart<S: AsRef<str>>(
 /// `c.y_label`, the categories `c.x_label`, `c.note` under the title.
 pub fn bar_chart_of(c: &BarChart) -> Scene {
     let n = c.categories.len().min(c.bars.len());
-    let mut scene = Scene::new((160 + 90 * n as u32).max(460), 420);
+    // Wide enough for a bar per category and for the title and the note.
+    let text = super::font::text_width(&c.title, 17.0).max(super::font::text_width(&c.note, 12.0));
+    let width = (160 + 90 * n as u32)
+        .max(460)
+        .max((text + 40.0).ceil() as u32);
+    let mut scene = Scene::new(width, 420);
     let [px, py, pw, ph] = axes_frame(&mut scene, &c.title, &c.x_label, &c.y_label);
     let (py, ph) = (py + 14.0, ph - 14.0);
     if !c.note.is_empty() {

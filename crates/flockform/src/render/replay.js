@@ -322,11 +322,11 @@
 
     // Bodies in one path per colour, outlines and heading ticks in one each.
     // Bodies: one path per group colour for moving agents and one for
-    // arrived ones (drawn faded), red rings round those outside their
-    // boundary; outlines and heading ticks in one path each.
+    // arrived ones (drawn faded), each filled and outlined; red rings
+    // round those outside their boundary; heading ticks in one path.
     function drawAgents(u) {
       var a = cur.a, sizes = groups.map(function (g) { return bodySize(u, g.body || D.body); });
-      var K = GC.length, moving = [], arrived = [], all = new Path2D(), ring = new Path2D(), ticks = new Path2D();
+      var K = GC.length, moving = [], arrived = [], ring = new Path2D(), ticks = new Path2D();
       for (var k = 0; k < K; k++) { moving.push(new Path2D()); arrived.push(new Path2D()); }
       var dots = st.crowded, rings = 0;
       for (var id = 0; id < N; id++) {
@@ -346,9 +346,6 @@
         if (fl & 2) {
           ring.moveTo(p[0] + Math.cos(-th) * sz[0], p[1] + Math.sin(-th) * sz[0]);
           ring.ellipse(p[0], p[1], sz[0], sz[1], -th, 0, TAU); rings++;
-        } else {
-          all.moveTo(p[0] + Math.cos(-th) * sz[0], p[1] + Math.sin(-th) * sz[0]);
-          all.ellipse(p[0], p[1], sz[0], sz[1], -th, 0, TAU);
         }
         ticks.moveTo(p[0], p[1]);
         ticks.lineTo(p[0] + Math.cos(th) * sz[0] * 1.7, p[1] - Math.sin(th) * sz[0] * 1.7);
@@ -358,28 +355,33 @@
         ctx.globalAlpha = 0.4; ctx.fill(arrived[k]); ctx.globalAlpha = 1;
       }
       if (!dots) {
-        ctx.strokeStyle = C.edge; ctx.lineWidth = 0.9 * u; ctx.stroke(all);
+        ctx.strokeStyle = C.edge; ctx.lineWidth = 0.9 * u;
+        for (k = 0; k < K; k++) { ctx.stroke(moving[k]); ctx.stroke(arrived[k]); }
         ctx.lineWidth = 1.3 * u; ctx.stroke(ticks);
       }
       if (rings) { ctx.strokeStyle = C.outside; ctx.lineWidth = 2.2 * u; ctx.stroke(ring); }
     }
 
     // An arrow on each formation's centre along its heading.
+    // (One path per colour and one outline path for all: a swarm's 67 arrows in 9 calls.)
     function drawArrows(u) {
-      var len = 22 * u, half = 2.2 * u, head = 8 * u;
+      var len = 22 * u, half = 2.2 * u, head = 8 * u, K = GC.length, fills = [], outline = new Path2D(), k;
+      var pts = [[0, half], [len - head, half], [len - head, 2.6 * half], [len, 0], [len - head, -2.6 * half], [len - head, -half], [0, -half]];
+      for (k = 0; k < K; k++) fills.push(new Path2D());
       for (var gi = 0; gi < cur.g.length; gi++) {
         var g = cur.g[gi];
         if (!g || !g.c) continue;
         var c = px(g.c[0], g.c[1]), dx = Math.cos(g.h), dy = -Math.sin(g.h), nx = -dy, ny = dx;
-        var pts = [[0, half], [len - head, half], [len - head, 2.6 * half], [len, 0], [len - head, -2.6 * half], [len - head, -half], [0, -half]];
-        ctx.beginPath();
-        pts.forEach(function (q, i) {
-          var x = c[0] + dx * q[0] + nx * q[1], y = c[1] + dy * q[0] + ny * q[1];
-          if (i === 0) ctx.moveTo(x, y); else ctx.lineTo(x, y);
-        });
-        ctx.closePath(); ctx.fillStyle = GC[gi % GC.length]; ctx.fill();
-        ctx.strokeStyle = C.ink; ctx.lineWidth = 0.9 * u; ctx.stroke();
+        if (c[0] < -len || c[1] < -len || c[0] > view.w + len || c[1] > view.sh + len) continue;
+        var one = new Path2D();
+        for (var i = 0; i < pts.length; i++) {
+          var x = c[0] + dx * pts[i][0] + nx * pts[i][1], y = c[1] + dy * pts[i][0] + ny * pts[i][1];
+          if (i === 0) one.moveTo(x, y); else one.lineTo(x, y);
+        }
+        one.closePath(); fills[gi % K].addPath(one); outline.addPath(one);
       }
+      for (k = 0; k < K; k++) { ctx.fillStyle = GC[k]; ctx.fill(fills[k]); }
+      ctx.strokeStyle = C.ink; ctx.lineWidth = 0.9 * u; ctx.stroke(outline);
     }
 
     function draw() {
@@ -613,6 +615,9 @@
     document.title = D.title;
     layout();
     fit();
+    // `?zoom=4&follow=1`: open zoomed in, following group 1 (a view to share).
+    if (params.has("zoom")) { view.zoom = Math.max(0.25, Math.min(500, Number(params.get("zoom")) || 1)); view.s = view.s0 * view.zoom; }
+    if (params.has("follow")) setFollow(Number(params.get("follow")));
     if (params.has("bench")) api.drawMs = api.bench(Number(params.get("bench")) || 20);
     setTime(params.has("t") ? parseFloat(params.get("t")) : (F.length ? F[0].t : 0));
     if (params.has("selftest")) extra.selftest = api.selfTest();

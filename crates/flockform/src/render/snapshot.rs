@@ -613,7 +613,7 @@ pub fn footer(
     let len = view.len(metres);
     let (x0, y0) = (x + 12.0 * ui, y + h * 0.5);
     let tick = 4.0 * ui;
-    let size = 12.0 * ui;
+    let size = 13.0 * ui;
     let mut items = vec![
         Item::line((x0, y0), (x0 + len, y0), Stroke::solid(ink, 2.0 * ui)),
         Item::line(
