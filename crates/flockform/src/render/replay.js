@@ -544,7 +544,9 @@
     (function legend() {
       var el = document.getElementById("legend"), html = [];
       function esc(t) { return String(t).replace(/&/g, "&amp;").replace(/</g, "&lt;"); }
-      if (groups.length <= GC.length) {
+      if (groups.length === 1) {
+        html.push('<span class="sw" style="background:' + GC[0] + '"></span>robots');
+      } else if (groups.length <= GC.length) {
         groups.forEach(function (g, gi) { html.push('<span class="sw" style="background:' + GC[gi] + '"></span>' + esc(groupName(gi))); });
       } else {
         html.push(groups.length + " formations (8 colours, repeating; follow one from the list)");
