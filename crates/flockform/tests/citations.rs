@@ -374,7 +374,10 @@ fn history_citations_name_sections_that_exist() {
 #[test]
 fn results_citations_name_sections_that_exist() {
     let sections = headings(&read("docs/RESULTS.md"));
-    assert!(sections.len() >= 5, "docs/RESULTS.md's numbered headings: {sections:?}");
+    assert!(
+        sections.len() >= 5,
+        "docs/RESULTS.md's numbered headings: {sections:?}"
+    );
     let (bad, count) = unresolved(&results(), &sections);
     println!("{count} RESULTS citations checked");
     assert!(bad.is_empty(), "unresolved citations:\n{}", bad.join("\n"));

@@ -264,7 +264,13 @@ impl SweepPlan {
             .chain(&zip)
             .filter(|a| a.name == "scenario")
             .map(|a| a.values[0].0.clone())
-            .chain(cases.iter().flatten().filter(|s| s.name == "scenario").map(|s| s.value.clone()))
+            .chain(
+                cases
+                    .iter()
+                    .flatten()
+                    .filter(|s| s.name == "scenario")
+                    .map(|s| s.value.clone()),
+            )
             .next();
         if base_name.is_none() && map.is_none() {
             base_name = scene_axis.and_then(|v| v.as_str().map(str::to_string));
