@@ -1123,14 +1123,17 @@ fn plots_name_groups_and_band_many_of_them() {
         Series {
             name: "a".into(),
             points: vec![(0.0, 1.0), (1.0, 4.0)],
+            ..Series::default()
         },
         Series {
             name: "b".into(),
             points: vec![(0.0, 3.0), (1.0, 2.0)],
+            ..Series::default()
         },
         Series {
             name: "c".into(),
             points: vec![(0.0, 2.0)],
+            ..Series::default()
         },
     ]);
     assert_eq!(band, vec![(0.0, 2.0, 1.0, 3.0), (1.0, 3.0, 2.0, 4.0)]);
