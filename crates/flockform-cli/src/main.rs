@@ -108,8 +108,10 @@ enum Command {
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         record_every: Option<u64>,
         /// What to write, comma-separated: trajectory, timeseries, events,
-        /// recording, sheet, snapshot, plots, gif, replay, summary, or all
-        /// (the default). summary.json and scenario.toml are always written.
+        /// recording, sheet, snapshot, plots, gif, replay, mcap (run.mcap for
+        /// Foxglove), summary, or all (the default: every one but mcap, which
+        /// is written only when named, e.g. `all,mcap`). summary.json and
+        /// scenario.toml are always written.
         #[arg(
             long,
             value_name = "LIST",

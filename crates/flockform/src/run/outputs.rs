@@ -49,6 +49,9 @@ pub struct OutputEntry {
     pub kind: OutputKind,
     /// One line of help.
     pub doc: &'static str,
+    /// Whether `all` (the CLI's default) includes it; an output that is
+    /// costly for large runs (`mcap`) is written only when named.
+    pub in_all: bool,
 }
 
 fn trajectory(dir: &Path, _: u64) -> Box<dyn RunSink> {
@@ -60,6 +63,10 @@ fn timeseries(dir: &Path, _: u64) -> Box<dyn RunSink> {
 fn events(dir: &Path, _: u64) -> Box<dyn RunSink> {
     Box::new(EventsSink::new(dir))
 }
+#[cfg(feature = "mcap")]
+fn mcap(dir: &Path, _: u64) -> Box<dyn RunSink> {
+    Box::new(super::sinks::mcap::McapSink::new(dir))
+}
 
 /// Every output, in the order the help lists them.
 pub const OUTPUTS: &[OutputEntry] = &[
@@ -67,51 +74,68 @@ pub const OUTPUTS: &[OutputEntry] = &[
         name: "trajectory",
         kind: OutputKind::Sink(trajectory),
         doc: "trajectory.csv: every agent at every step",
+        in_all: true,
     },
     OutputEntry {
         name: "timeseries",
         kind: OutputKind::Sink(timeseries),
         doc: "timeseries.csv: measures per step",
+        in_all: true,
     },
     OutputEntry {
         name: "events",
         kind: OutputKind::Sink(events),
         doc: "events.json: overlap onsets and arrivals",
+        in_all: true,
     },
     OutputEntry {
         name: "recording",
         kind: OutputKind::Recording,
         doc: "recording.jsonl: frames and routes, for pictures and replays",
+        in_all: true,
     },
     OutputEntry {
         name: "sheet",
         kind: OutputKind::Picture(Picture::Sheet),
         doc: "sheet.png/.svg: time-lapse panels",
+        in_all: true,
     },
     OutputEntry {
         name: "snapshot",
         kind: OutputKind::Picture(Picture::Snapshot),
         doc: "snapshot.png/.svg: the last frame",
+        in_all: true,
     },
     OutputEntry {
         name: "plots",
         kind: OutputKind::Picture(Picture::Plots),
         doc: "plot_*.png/.svg: measures over time",
+        in_all: true,
     },
     OutputEntry {
         name: "gif",
         kind: OutputKind::Picture(Picture::Gif),
         doc: "run.gif: the run animated",
+        in_all: true,
     },
     OutputEntry {
         name: "replay",
         kind: OutputKind::Picture(Picture::Replay),
         doc: "replay.html: the replay page",
+        in_all: true,
+    },
+    #[cfg(feature = "mcap")]
+    OutputEntry {
+        name: "mcap",
+        kind: OutputKind::Sink(mcap),
+        doc: "run.mcap: the run for Foxglove (only when named: not in all)",
+        in_all: false,
     },
     OutputEntry {
         name: "summary",
         kind: OutputKind::Always,
         doc: "summary.json (always written)",
+        in_all: true,
     },
 ];
 
@@ -137,10 +161,15 @@ pub struct Outputs {
 }
 
 impl Outputs {
-    /// Every output.
+    /// Every output `all` names (every one but those written only when
+    /// named, `mcap`).
     pub fn all() -> Self {
         Outputs {
-            names: output_names(),
+            names: OUTPUTS
+                .iter()
+                .filter(|e| e.in_all)
+                .map(|e| e.name)
+                .collect(),
         }
     }
 
@@ -149,15 +178,18 @@ impl Outputs {
         Outputs::default()
     }
 
-    /// Parses names (`all` for every one of `allowed`); `allowed` lists
-    /// the names the caller takes, `flag` names the option in the message.
+    /// Parses names (`all` for every one of `allowed` that `all` includes,
+    /// see [`OutputEntry::in_all`]); `allowed` lists the names the caller
+    /// takes, `flag` names the option in the message.
     pub fn parse(names: &[String], allowed: &[&str], flag: &str) -> Result<Outputs, String> {
         let mut o = Outputs::none();
         for raw in names {
             let name = raw.trim();
             if name == "all" {
                 for a in allowed {
-                    o.insert(a);
+                    if OUTPUTS.iter().any(|e| e.name == *a && e.in_all) {
+                        o.insert(a);
+                    }
                 }
                 continue;
             }

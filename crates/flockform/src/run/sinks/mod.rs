@@ -1,9 +1,12 @@
 //! The run folder's files as [`RunSink`](super::RunSink)s, one file each:
 //! `trajectory.csv`, `timeseries.csv`, `events.json`, `recording.jsonl`,
-//! and the pictures drawn from the recording at the end. The
+//! `run.mcap` (feature `mcap`), and the pictures drawn from the recording
+//! at the end. The
 //! [`outputs`](super::outputs) registry makes them by name.
 
 pub mod events;
+#[cfg(feature = "mcap")]
+pub mod mcap;
 #[cfg(feature = "render")]
 pub mod pictures;
 pub mod recording;
