@@ -146,7 +146,10 @@ enum Command {
         draw: output::DrawArgs,
     },
     /// Run several methods on the same scenario and seeds, in parallel, and
-    /// tabulate every metric as mean ± standard deviation.
+    /// tabulate every metric as its mean, the 95 % bootstrap confidence
+    /// interval of the mean over seeds and the number of runs that define it
+    /// (summary.csv/json add the standard deviation), with paired tests
+    /// against the first method.
     Compare {
         /// A scenario file or built-in name.
         scenario: String,

@@ -88,6 +88,11 @@ fn malformed_scenarios_exit_2_with_place_and_hint() {
             Some(8),
         ),
         (
+            "later-obstacle-three-numbers.toml",
+            "invalid length 3, expected 2",
+            Some(16),
+        ),
+        (
             "robot-bad-noise.toml",
             "`robot.a_max`: -0.5 is out of range",
             Some(17),
@@ -1728,8 +1733,9 @@ fn compare_defaults_to_every_registered_method() {
 
 /// `summary.json` is the library's typed `RunSummary`, serialised as
 /// `serde_json::to_string_pretty` writes it, and the same run through the
-/// library's `Runner` (no CLI code) gives the same summary but for the
-/// machine-dependent timings and the folder listing.
+/// library's `Runner` (no CLI code) gives the same summary, rounded as the
+/// file writes numbers, but for the machine-dependent timings and the
+/// folder listing.
 #[test]
 fn summary_json_is_the_typed_run_summary_of_the_library_run() {
     use flockform::run::{RunSummary, Runner};
@@ -1756,5 +1762,7 @@ fn summary_json_is_the_typed_run_summary_of_the_library_run() {
         ..Default::default()
     });
     let lib = Runner::new(&sc).run(&mut []).unwrap().summary;
-    assert_eq!(typed.reproducible(), lib.reproducible());
+    // The file holds the numbers at their precision (output::numbers).
+    assert_eq!(typed.reproducible(), lib.rounded().reproducible());
+    assert_ne!(lib, lib.rounded(), "the run has float noise to round");
 }

@@ -783,13 +783,15 @@ impl ComparisonResult {
     }
 }
 
-/// Pretty JSON of `v`.
+/// Pretty JSON of `v`, numbers at their precision.
 fn pretty<T: serde::Serialize + ?Sized>(v: &T) -> String {
-    serde_json::to_string_pretty(v).unwrap_or_default()
+    crate::output::numbers::to_json_pretty(v).unwrap_or_default()
 }
 
-/// One row per run: method, seed, hash, then every numeric metric.
+/// One row per run: method, seed, hash, then every metric (numbers at
+/// their precision, strings bare: [`csv_cell`]).
 fn runs_csv(runs: &[RunRecord]) -> String {
+    use crate::output::numbers::csv_cell;
     let mut keys: Vec<String> = Vec::new();
     let mut rows = Vec::new();
     for r in runs {
@@ -812,11 +814,7 @@ fn runs_csv(runs: &[RunRecord]) -> String {
     for (r, obj) in rows {
         s.push_str(&format!("{},{},{}", r.method, r.seed, r.state_hash));
         for k in &keys {
-            let cell = match obj.get(k) {
-                Some(serde_json::Value::Null) | None => String::new(),
-                Some(v) if v.is_number() || v.is_boolean() => v.to_string(),
-                Some(v) => format!("\"{}\"", v.to_string().replace('"', "'")),
-            };
+            let cell = obj.get(k).map_or_else(String::new, |v| csv_cell(k, v));
             s.push(',');
             s.push_str(&cell);
         }
@@ -876,6 +874,7 @@ fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
     names: &[String],
     params_of: P,
 ) -> String {
+    use crate::output::numbers::csv_text;
     let plain = runs_csv(runs);
     let mut lines = plain.lines();
     let header = lines.next().unwrap_or_default();
@@ -903,8 +902,8 @@ fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
             .iter()
             .map(|n| format!(",{}", value_of(&r.params, n)))
             .collect();
-        let reason = r.reason.replace('"', "'").replace('\n', " | ");
-        s.push_str(&format!(",{},refused,{vals}{empty},\"{reason}\"\n", r.seed));
+        let reason = csv_text(&r.reason.replace('\n', " | "));
+        s.push_str(&format!(",{},refused,{vals}{empty},{reason}\n", r.seed));
     }
     s
 }

@@ -497,8 +497,12 @@ impl Table {
     }
 }
 
+/// A number at [`SIGNIFICANT_DIGITS`](crate::output::numbers::SIGNIFICANT_DIGITS)
+/// (means, deviations, intervals, p-values), or an empty cell.
 fn cell(x: Option<Real>) -> String {
-    x.map_or(String::new(), |v| v.to_string())
+    x.map_or(String::new(), |v| {
+        crate::output::numbers::round_significant(v).to_string()
+    })
 }
 
 /// One paired comparison: `method` against `reference` on one metric, over

@@ -497,7 +497,9 @@ crate::declare_params! {
     // from the declaration) next to its entry in `METHODS` above.
     #[serde(deny_unknown_fields, default)]
     pub struct MethodSpec {
-        /// Method name: one of [`crate::methods::METHODS`]. Default "mdrrf-ls".
+        /// Method name: one of the registered methods (the JSON Schema's
+        /// enum and `flockform compare --help` list them; an unknown name is
+        /// an error that names them). Default "mdrrf-ls".
         name: String = "mdrrf-ls".into();
         /// Formation speed v_f.
         formation_speed: Option<f64> = None => "per method: 0.11 for mdrrf-ls, 0.07 for mdrrf-cc and frf (the paper's values)",

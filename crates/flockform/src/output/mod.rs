@@ -5,8 +5,11 @@
 //!
 //! Numbers are written at a fixed precision that means something for these
 //! robots (a 5.5 cm body moving under 0.12 m/s) and no finer, with trailing
-//! zeros dropped: see [`Precision`].
+//! zeros dropped: see [`Precision`]. The summaries (`summary.json`,
+//! `events.json`, a comparison's tables) are rounded by the unit of each
+//! key: [`numbers`].
 
+pub mod numbers;
 pub mod recording;
 pub mod trajectory;
 

@@ -69,7 +69,7 @@ crate::declare_params! {
         /// Plan for the robot's limits and noise in the swept rule: with an
         /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
         /// the robot can brake to rest within the free advance
-        /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
+        /// (`planner::braking_speed`); with speed noise (`robot.v_sigma_rel`) keep the
         /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
         /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
         /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent

@@ -2,8 +2,10 @@
 //! and the world geometry plus a sample of the run's frames embedded as
 //! JSON. Opens from `file://`, makes no network requests.
 //!
-//! The page carries frames at its own rate ([`HtmlOptions::interval_s`] of
-//! simulated time), thinned further so that frames × agents stays within
+//! The page carries recorded frames at most every
+//! [`HtmlOptions::interval_s`] of simulated time (a recording's frames are
+//! 1 s apart by default, so the page then holds each of them), thinned
+//! further so that frames × agents stays within
 //! [`HtmlOptions::max_agent_samples`]; it interpolates between them while it
 //! plays. Numbers are rounded to 1 mm and 1 mrad, and boundary outlines
 //! thinned to within 1 mm: finer than a pixel at any window size. The
@@ -30,14 +32,16 @@ pub struct HtmlOptions {
     pub title: String,
     /// Trail length, s.
     pub trail_seconds: Real,
-    /// Simulated time between the page's frames, s (the recording's frames
-    /// nearest below are used; the page interpolates between them).
+    /// Shortest simulated time between the page's frames, s (the
+    /// recording's frames nearest below are used, so frames recorded 1 s
+    /// apart give one a second; the page interpolates between them).
     /// Default 0.5.
     pub interval_s: Real,
     /// Most frames the page holds. Default 2,400.
     pub max_frames: usize,
-    /// Most frames × agents the page holds (about 30 bytes each): a longer
-    /// or larger run gets a longer interval. Default 300,000 (≈ 9 MB).
+    /// Most frames × agents the page holds: a longer or larger run gets a
+    /// longer interval. Default 300,000 (the page's size also grows with
+    /// the groups' outlines: many small formations cost more per agent).
     pub max_agent_samples: usize,
 }
 

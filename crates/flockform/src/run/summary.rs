@@ -210,8 +210,18 @@ impl RunSummary {
         self.arrived == self.agents
     }
 
-    /// The summary as `summary.json` holds it (pretty JSON).
+    /// The summary as `summary.json` holds it: pretty JSON, every number
+    /// at its precision ([`output::numbers`](crate::output::numbers):
+    /// times 1 µs, lengths 0.1 mm, …, others 6 significant digits).
     pub fn to_json(&self) -> serde_json::Result<String> {
-        serde_json::to_string_pretty(self)
+        crate::output::numbers::to_json_pretty(self)
+    }
+
+    /// The summary as `summary.json` reads back: every number rounded as
+    /// [`to_json`](Self::to_json) writes it.
+    pub fn rounded(&self) -> RunSummary {
+        let mut v = serde_json::to_value(self).expect("a RunSummary is JSON");
+        crate::output::numbers::round_json(&mut v);
+        serde_json::from_value(v).expect("a rounded RunSummary reads back")
     }
 }

@@ -397,7 +397,9 @@ fn parse_unchecked(
     base: Option<&Path>,
 ) -> Result<Scenario, ScenarioError> {
     let sc: Scenario = toml::from_str(text).map_err(|e| {
-        let line = e.span().map(|s| locate::line_col(text, s.start));
+        let place = e.span().map(|s| s.start);
+        let place = obstacle_error_place(text, place).or(place);
+        let line = place.map(|s| locate::line_col(text, s));
         let at = e.span().and_then(|s| text.get(s)).unwrap_or("");
         let msg = plain_message(e.message().trim(), at);
         let hint = if msg.contains("unknown field") {
@@ -405,7 +407,7 @@ fn parse_unchecked(
         } else if msg.contains("missing field") {
             "add the field; `flockform scenarios show open-field` shows a complete file".into()
         } else if msg.contains("invalid length") {
-            "points and sizes take exactly two numbers, [x, y]; the place shown is the start of the table holding the value".into()
+            "points and sizes take exactly two numbers, [x, y]".into()
         } else if msg.contains("unknown variant") {
             "use one of the listed names".into()
         } else if msg.contains("invalid value") {
@@ -434,6 +436,50 @@ fn parse_unchecked(
         return Err(located(text, label, problems));
     }
     Ok(sc)
+}
+
+/// Where a schema error inside `[[world.obstacles]]` is: serde reads an
+/// obstacle (tagged by `kind`) through a buffer that forgets places, so the
+/// error itself points at the first obstacle. Each obstacle is read again
+/// alone; the first that fails is the one at fault, and within it the key
+/// the message names (an unknown field), or the point that has not two
+/// numbers, or else the obstacle's own header. `None`: the error's place
+/// `at` is not an obstacle's start, or no obstacle fails alone (the error
+/// is elsewhere, and its own place stands).
+fn obstacle_error_place(text: &str, at: Option<usize>) -> Option<usize> {
+    let doc: toml::Table = toml::from_str(text).ok()?;
+    let obstacles = doc.get("world")?.get("obstacles")?.as_array()?;
+    let starts: Vec<Option<usize>> = (0..obstacles.len())
+        .map(|k| locate::locate(text, &format!("world.obstacles[{k}]")))
+        .collect();
+    if !starts.contains(&at) {
+        return None;
+    }
+    let (i, o, err) = obstacles.iter().enumerate().find_map(|(i, o)| {
+        let err = o.clone().try_into::<ObstacleSpec>().err()?;
+        Some((i, o, err))
+    })?;
+    let path = format!("world.obstacles[{i}]");
+    let table = o.as_table()?;
+    let message = err.message();
+    let not_two = |v: &toml::Value| v.as_array().is_some_and(|a| a.len() != 2);
+    let key = if let Some(name) = message
+        .strip_prefix("unknown field `")
+        .and_then(|r| r.split('`').next())
+    {
+        Some(name.to_string())
+    } else {
+        table.iter().find_map(|(k, v)| {
+            let a = v.as_array()?;
+            if a.iter().all(|x| x.is_float() || x.is_integer()) {
+                return not_two(v).then(|| k.clone());
+            }
+            let j = a.iter().position(not_two)?;
+            Some(format!("{k}[{j}]"))
+        })
+    };
+    let full = key.map_or(path.clone(), |k| format!("{path}.{k}"));
+    locate::locate(text, &full).or_else(|| locate::locate(text, &path))
 }
 
 /// Problems of scenario text `label` with their lines and columns.

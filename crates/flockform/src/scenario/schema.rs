@@ -58,7 +58,7 @@ crate::declare_params! {
         /// Goal pose and goal circles (required without `[[groups]]`, like `start`).
         [serde(default, skip_serializing_if = "Option::is_none")]
         goal: Option<GoalSpec> = None;
-        /// Nominal formation shape (default size: the agent-density rule, [`FormationSpec::size`]).
+        /// Nominal formation shape (default size: the agent-density rule, README "Group size").
         [serde(default)]
         formation: FormationSpec = FormationSpec::default();
         /// Start jitter.
@@ -78,7 +78,7 @@ crate::declare_params! {
         [serde(default)]
         guidance: GuidanceParams = GuidanceParams::default();
         /// Several formations in one world (`[[groups]]`, at most
-        /// [`MAX_GROUPS`]). Absent: the top-level `agents`, `start`, `goal`,
+        /// 10,000, `MAX_GROUPS`). Absent: the top-level `agents`, `start`, `goal`,
         /// … describe the one group. Present: each entry is a group with its
         /// own `start` and `goal`; its `agents`, `formation`, `jitter`,
         /// `robot`, `planner`, `method` and `guidance` default to the top-level
@@ -237,7 +237,7 @@ pub struct WorldSpec {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub max: Option<[f64; 2]>,
     /// A ROS `map_server` YAML file (with the PGM or PNG image it names),
-    /// relative to the scenario file; see [`crate::world::map`]. Default: none.
+    /// relative to the scenario file (README "Your own maps"). Default: none.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub map: Option<String>,
     /// What the map's unknown cells are: `"occupied"` (default) or `"free"`.

@@ -121,8 +121,185 @@ pub fn parameters_markdown() -> String {
 /// (cross-field rules, geometry, routes). Printed by `flockform schema`
 /// and kept in `docs/scenario.schema.json`.
 pub fn json_schema_text() -> String {
-    let schema = schemars::schema_for!(Scenario);
+    let mut schema = schemars::schema_for!(Scenario).to_value();
+    polish(&mut schema);
     let mut text = serde_json::to_string_pretty(&schema).unwrap_or_default();
     text.push('\n');
     text
+}
+
+/// What schemars makes, made better for editors (which report the first
+/// failing keyword: a `oneOf` or `anyOf` that fails hides which key was
+/// wrong):
+///
+/// - an optional table (`anyOf` the table and `null`; TOML has no null)
+///   is the table itself;
+/// - a choice of strings (`oneOf` of `const`s) is one `enum`, its
+///   variants' descriptions joined into the field's;
+/// - an obstacle is an object whose `kind` selects its fields by
+///   `if`/`then`, so a misspelt key is named for the kind written, and its
+///   numbers carry the ranges of their declarations (`ObstacleFields`);
+/// - `method.name` is an `enum` of the registry's names;
+/// - descriptions are plain text: no rustdoc links, lines joined.
+fn polish(schema: &mut serde_json::Value) {
+    use serde_json::{Value, json};
+    walk(schema, &mut |v| {
+        let Some(obj) = v.as_object_mut() else {
+            return;
+        };
+        if let Some(Value::Array(alts)) = obj.get("anyOf")
+            && alts.len() == 2
+            && alts[1] == json!({"type": "null"})
+        {
+            let table = alts[0].clone();
+            obj.remove("anyOf");
+            if let Value::Object(t) = table {
+                obj.extend(t);
+            }
+        }
+        let strings: Option<Vec<(String, String)>> = match obj.get("oneOf") {
+            Some(Value::Array(alts)) => alts
+                .iter()
+                .map(|a| {
+                    let c = a.get("const")?.as_str()?.to_string();
+                    let d = a.get("description").and_then(Value::as_str);
+                    Some((c, d.unwrap_or_default().to_string()))
+                })
+                .collect(),
+            _ => None,
+        };
+        if let Some(strings) = strings {
+            obj.remove("oneOf");
+            obj.insert("type".into(), json!("string"));
+            obj.insert(
+                "enum".into(),
+                strings.iter().map(|(c, _)| json!(c)).collect(),
+            );
+            let doc: Vec<String> = strings
+                .iter()
+                .map(|(c, d)| format!("\"{c}\": {}", d.trim_end_matches('.')))
+                .collect();
+            let head = obj.get("description").and_then(Value::as_str);
+            let text = match head {
+                Some(h) => format!("{h} {}.", doc.join("; ")),
+                None => format!("{}.", doc.join("; ")),
+            };
+            obj.insert("description".into(), json!(text));
+        }
+    });
+    if let Some(obstacle) = schema.pointer_mut("/$defs/ObstacleSpec") {
+        obstacle_by_kind(obstacle);
+    }
+    if let Some(name) = schema.pointer_mut("/$defs/MethodSpec/properties/name") {
+        name["enum"] = json!(crate::methods::method_names());
+    }
+    walk(schema, &mut |v| {
+        if let Some(Value::String(d)) = v.get_mut("description") {
+            *d = plain_text(d);
+        }
+    });
+}
+
+/// Calls `f` on `v` and every value inside it, outermost first.
+fn walk(v: &mut serde_json::Value, f: &mut dyn FnMut(&mut serde_json::Value)) {
+    f(v);
+    match v {
+        serde_json::Value::Object(m) => m.values_mut().for_each(|x| walk(x, f)),
+        serde_json::Value::Array(a) => a.iter_mut().for_each(|x| walk(x, f)),
+        _ => {}
+    }
+}
+
+/// The obstacle's `oneOf` of tagged variants as `if kind = K then
+/// (K's fields)`, each number with its declared range.
+fn obstacle_by_kind(obstacle: &mut serde_json::Value) {
+    use serde_json::{Value, json};
+    let Some(Value::Array(variants)) = obstacle.get("oneOf").cloned() else {
+        return;
+    };
+    let mut kinds = Vec::new();
+    let mut rules = Vec::new();
+    for mut v in variants {
+        let Some(kind) = v.pointer("/properties/kind/const").cloned() else {
+            continue;
+        };
+        let min_points = match kind.as_str() {
+            Some("polygon") => 3,
+            _ => 2,
+        };
+        if let Some(Value::Object(props)) = v.get_mut("properties") {
+            for (key, field) in props.iter_mut() {
+                if key == "points" {
+                    field["minItems"] = json!(min_points);
+                }
+                if let Some(p) = ObstacleFields::PARAMS.iter().find(|p| p.name == key)
+                    && let Some(range) = &p.range
+                {
+                    let mut s = schemars::Schema::try_from(field.clone()).unwrap_or_default();
+                    crate::params::schema_range(&mut s, range);
+                    *field = s.to_value();
+                    let doc = format!(
+                        "{} Unit: {}. Default {}; range {}.",
+                        p.doc_text(),
+                        p.unit,
+                        p.default_shown(),
+                        range.text()
+                    );
+                    field["description"] = json!(doc);
+                }
+            }
+        }
+        let description = v.get("description").cloned();
+        if let Some(o) = v.as_object_mut() {
+            o.remove("description");
+        }
+        rules.push(json!({
+            "if": {"properties": {"kind": {"const": kind}}, "required": ["kind"]},
+            "then": v,
+        }));
+        let mut k = json!({"const": kind});
+        if let Some(d) = description {
+            k["description"] = d;
+        }
+        kinds.push(k);
+    }
+    let names: Vec<Value> = kinds.iter().map(|k| k["const"].clone()).collect();
+    let doc: Vec<String> = kinds
+        .iter()
+        .map(|k| {
+            format!(
+                "{}: {}",
+                k["const"],
+                k["description"].as_str().unwrap_or_default()
+            )
+        })
+        .collect();
+    let head = obstacle["description"]
+        .as_str()
+        .unwrap_or_default()
+        .to_string();
+    *obstacle = json!({
+        "description": format!("{head} {}", doc.join(" ")),
+        "type": "object",
+        "properties": {"kind": {"type": "string", "enum": names}},
+        "required": ["kind"],
+        "allOf": rules,
+    });
+}
+
+/// A doc comment as plain text: rustdoc links `[`x`]` as `x`, single line
+/// breaks as spaces (paragraphs kept).
+fn plain_text(doc: &str) -> String {
+    let mut s = doc.replace("[`", "`").replace("`]", "`");
+    s = s
+        .split("\n\n")
+        .map(|para| {
+            para.split('\n')
+                .map(str::trim)
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect::<Vec<_>>()
+        .join("\n\n");
+    s
 }

@@ -1,5 +1,6 @@
 //! `events.json`: every event of the run (overlap onsets, arrivals), as a
-//! pretty JSON array, written at the end.
+//! pretty JSON array, written at the end (times at 1 µs,
+//! [`output::numbers`](crate::output::numbers)).
 
 use crate::run::{RunSink, RunSummary, SinkError};
 use crate::sim::{Event, Simulation};
@@ -37,7 +38,7 @@ impl RunSink for EventsSink {
         _: &Simulation,
         _: &RunSummary,
     ) -> Result<Vec<(Option<&'static str>, PathBuf)>, SinkError> {
-        let text = serde_json::to_string_pretty(&self.events)
+        let text = crate::output::numbers::to_json_pretty(&self.events)
             .map_err(|e| SinkError::io("writing", &self.path)(e.into()))?;
         std::fs::write(&self.path, text).map_err(SinkError::io("writing", &self.path))?;
         Ok(vec![(None, self.path.clone())])
