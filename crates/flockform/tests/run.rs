@@ -146,9 +146,13 @@ fn the_summary_equals_the_record_run_one_gives_and_is_reproducible() {
     assert_eq!(serial.reproducible(), summary.reproducible());
     assert_ne!(summary.timings.wall_time_s, 0.0);
     assert_eq!(summary.reproducible().timings.wall_time_s, 0.0);
-    // The summary reads back from its JSON.
+    // The summary reads back from its JSON, numbers at their precision
+    // (output::numbers), and writes the same JSON again.
     let back: RunSummary = serde_json::from_str(&summary.to_json().unwrap()).unwrap();
-    assert_eq!(back, summary);
+    assert_eq!(back, summary.rounded());
+    assert_eq!(back.rounded(), back);
+    assert_eq!(back.to_json().unwrap(), summary.to_json().unwrap());
+    assert_eq!(back.state_hash, summary.state_hash);
 }
 
 #[test]
