@@ -364,7 +364,8 @@ impl RunSink for McapSink {
             ("state_hash".to_string(), summary.state_hash.clone()),
         ]);
         let end = nanos(summary.sim_time_s);
-        let text = serde_json::to_string_pretty(summary)
+        let text = summary
+            .to_json()
             .map_err(|e| SinkError::io("writing", &self.path)(e.into()))?;
         let path = self.path.clone();
         let io = |e: ::mcap::McapError| SinkError::io("writing", &path)(std::io::Error::other(e));
