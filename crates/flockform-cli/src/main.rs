@@ -126,8 +126,10 @@ enum Command {
         #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
         record_every: Option<u64>,
         /// What to write, comma-separated: trajectory, timeseries, events,
-        /// recording, sheet, snapshot, plots, gif, replay, summary, or all
-        /// (the default). summary.json and scenario.toml are always written.
+        /// recording, sheet, snapshot, plots, gif, replay, mcap (run.mcap for
+        /// Foxglove), summary, or all (the default: every one but mcap, which
+        /// is written only when named, e.g. `all,mcap`). summary.json and
+        /// scenario.toml are always written.
         #[arg(
             long,
             value_name = "LIST",
@@ -162,7 +164,10 @@ enum Command {
         draw: output::DrawArgs,
     },
     /// Run several methods on the same scenario and seeds, in parallel, and
-    /// tabulate every metric as mean ± standard deviation.
+    /// tabulate every metric as its mean, the 95 % bootstrap confidence
+    /// interval of the mean over seeds and the number of runs that define it
+    /// (summary.csv/json add the standard deviation), with paired tests
+    /// against the first method.
     Compare {
         /// A scenario file or built-in name.
         scenario: String,

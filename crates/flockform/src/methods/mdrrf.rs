@@ -583,7 +583,7 @@ impl Mdrrf {
         // the speed cap below would freeze the formation for good (measured:
         // MDRRF-CC stalled in the U-gap on 20 of 20 seeds). So the turn rate
         // is limited to leave at least `front_slow_min·v_f` of forward speed
-        // (our addition to ALGORITHM §3; see docs/RESULTS.md).
+        // (our addition to ALGORITHM §3; see docs/HISTORY.md).
         let v_floor = p.front_slow_min * self.v_f;
         let psi_lim = ((0.95 * self.v_a - v_floor) / rho.max(1e-9)).max(0.0);
         let psi_rate =

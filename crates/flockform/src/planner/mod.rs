@@ -43,7 +43,7 @@ crate::declare_params! {
         settle_radius: Real = 0.005, unit "m", ge 0, le 0.1;
         /// While sensing an obstacle, drop the part of the goal direction that
         /// opposes the latched tangent. Default true (measured in
-        /// docs/RESULTS.md: with route guidance in the U-gap, MDRRF-CC arrivals
+        /// docs/HISTORY.md: with route guidance in the U-gap, MDRRF-CC arrivals
         /// 0.80 → 0.97; agents caught in the cup's pocket get out).
         drop_opposing_goal: bool = true;
         /// The rule that keeps an agent from driving into what it senses:
@@ -58,21 +58,21 @@ crate::declare_params! {
         /// Whether the swept rule limits speed only by what is solid (walls and
         /// other robots), not by the LS boundary sensed as a virtual obstacle.
         /// The virtual boundary still steers the agent through the obstacle
-        /// estimate. Default true (measured in docs/RESULTS.md: with `false`,
+        /// estimate. Default true (measured in docs/HISTORY.md: with `false`,
         /// MDRRF-LS agents pinned between a neighbour and the boundary near the
         /// goal stall for good).
         swept_solid_only: bool = true;
         /// Keep turning the same way while the heading error is beyond ±3π/4,
         /// so a saturated turn cannot chatter across ±π. Default true (our
-        /// addition; measured in docs/RESULTS.md).
+        /// addition; measured in docs/HISTORY.md).
         turn_hysteresis: bool = true;
         /// Plan for the robot's limits and noise in the swept rule: with an
         /// acceleration limit (`robot.a_max` > 0) keep to the speed from which
         /// the robot can brake to rest within the free advance
-        /// ([`braking_speed`]); with speed noise (`robot.v_sigma_rel`) keep the
+        /// (`planner::braking_speed`); with speed noise (`robot.v_sigma_rel`) keep the
         /// cap 3σ_v lower; with range noise (`robot.range_sigma`) take every
         /// hit 3σ_r nearer than read. No effect on the ideal robot. Default true (measured in
-        /// docs/RESULTS.md: without it, MDRRF-LS in the U-gap has agent–agent
+        /// docs/HISTORY.md: without it, MDRRF-LS in the U-gap has agent–agent
         /// collisions).
         robot_aware: bool = true;
     }

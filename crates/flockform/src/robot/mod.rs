@@ -50,7 +50,7 @@ crate::declare_params! {
         /// the commanded speed): the set-point is v·(1 + σ_v·n), before the
         /// acceleration limit. Relative, as wheel-speed errors are, so a robot
         /// told to creep or stop is not pushed past what its safety rule allows
-        /// (an additive 5 mm/s caused agent–agent collisions, docs/RESULTS.md).
+        /// (an additive 5 mm/s caused agent–agent collisions, docs/HISTORY.md).
         v_sigma_rel: Real = 0.0, unit "1", ge 0, le 0.5;
         /// Actuation noise on the turn rate σ_ω: added to the command
         /// before the acceleration limit (not to a full stop, v = ω = 0, which
