@@ -314,7 +314,21 @@ pub(crate) fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
     &FLAG
 }
 
+/// Blocks SIGXFSZ in this thread and every thread started after it, so a
+/// write past a file-size limit (`ulimit -f`) fails with EFBIG, reported
+/// as a write error with exit 2, instead of killing the process.
+fn survive_file_size_limits() {
+    #[cfg(unix)]
+    {
+        use nix::sys::signal::{SigSet, Signal};
+        let mut set = SigSet::empty();
+        set.add(Signal::SIGXFSZ);
+        let _ = set.thread_block();
+    }
+}
+
 fn main() -> ExitCode {
+    survive_file_size_limits();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -483,6 +497,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 start,
                 goal,
             };
+            let input = scenario
+                .as_deref()
+                .map(PathBuf::from)
+                .filter(|p| p.is_file());
             let source = match map {
                 Some(map) => {
                     let (Some(start), Some(goal)) = (start, goal) else {
@@ -510,7 +528,11 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 outputs.remove("gif");
             }
             let draw = match outputs.any_picture() {
-                true => draw.options()?,
+                true => {
+                    let d = draw.options()?;
+                    d.check_within(sc.time_limit).map_err(BadInput)?;
+                    d
+                }
                 false => Default::default(),
             };
             set_threads(threads)?;
@@ -527,7 +549,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 ..RunOptions::default()
             }
             .record_every_for(&sc);
-            output::run(&sc, &plan, &out, every, &outputs, &draw)
+            let inputs: Vec<&Path> = input.iter().map(PathBuf::as_path).collect();
+            output::run(&sc, &plan, &out, every, &outputs, &draw, &inputs)
         }
         Command::Render {
             run_dir,

@@ -45,7 +45,8 @@ pub fn run_outputs(names: &[String]) -> anyhow::Result<Outputs> {
 
 /// Runs `sc` into the folder `out` with `outputs`, frames every `every`
 /// steps, pictures drawn as `draw` says; prints what happened. Nothing of
-/// a failed run is left in `out` (its earlier run's files are gone).
+/// a failed run is left in `out`, and an earlier run there stays as it
+/// was; `inputs` (the scenario file) are never overwritten.
 pub fn run(
     sc: &Scenario,
     plan: &Plan,
@@ -53,8 +54,9 @@ pub fn run(
     every: u64,
     outputs: &Outputs,
     draw: &DrawOptions,
+    inputs: &[&Path],
 ) -> anyhow::Result<()> {
-    let folder = RunFolder::begin(out).map_err(folder_error)?;
+    let folder = RunFolder::begin_guarded(out, inputs).map_err(folder_error)?;
     let made = (|| -> anyhow::Result<RunOutcome> {
         folder
             .write("scenario.toml", &sc.to_toml())
@@ -181,8 +183,8 @@ pub fn picture_outputs(names: &[String]) -> anyhow::Result<Outputs> {
 /// `render DIR`: draws the pictures `outputs` names from a run folder.
 pub fn render(dir: &Path, outputs: &Outputs, draw: &DrawOptions) -> anyhow::Result<()> {
     let clock = std::time::Instant::now();
-    let files = flockform::run::draw::draw_folder(dir, draw, outputs.pictures(), None)
-        .map_err(sink_error)?;
+    let files =
+        flockform::run::draw::render_folder(dir, draw, outputs.pictures()).map_err(sink_error)?;
     print_drawn(
         &flockform::run::draw::labelled(&files),
         clock.elapsed().as_secs_f64(),

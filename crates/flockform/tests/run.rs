@@ -255,18 +255,81 @@ fn the_outputs_registry_makes_the_files_it_names_into_a_whole_folder() {
         bad.contains("`movie` is not an output") && bad.contains("trajectory"),
         "{bad}"
     );
-    // A new run in the folder removes the earlier run's files, and an
-    // abandoned one leaves no summary.
+    // A new run in the folder keeps the earlier run until it is moved in:
+    // an abandoned one leaves the earlier run as it was.
     std::fs::write(out.join("notes.txt"), "mine").unwrap();
+    let before = std::fs::read(out.join("summary.json")).unwrap();
     let folder = RunFolder::begin(&out).unwrap();
-    assert!(!out.join("summary.json").exists());
-    assert!(!out.join("trajectory.csv").exists());
+    assert!(out.join("trajectory.csv").exists());
+    folder.abandon();
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    assert!(out.join("trajectory.csv").exists() && out.join("events.json").exists());
+    assert!(!out.join(flockform::run::STAGE_DIR).exists());
+    // A committed one replaces it, removing only the earlier run's files.
+    let folder = RunFolder::begin(&out).unwrap();
+    folder.write("scenario.toml", &sc.to_toml()).unwrap();
+    let written = folder.commit(&outcome.summary).unwrap();
+    assert_eq!(written.files, ["scenario.toml", "summary.json"]);
+    assert!(!out.join("trajectory.csv").exists() && !out.join("events.json").exists());
     assert!(
         out.join("notes.txt").exists(),
         "files we did not write stay"
     );
-    folder.abandon();
-    assert!(!out.join(flockform::run::STAGE_DIR).exists());
+}
+
+/// A re-run that fails (here: refused at the start because another command
+/// holds the folder, then abandoned) never destroys the finished run in the
+/// folder, and a folder another command wrote is refused, not overwritten.
+#[test]
+fn a_failed_rerun_keeps_the_finished_run_and_foreign_folders_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let sc = scene("open-field", None);
+    let folder = RunFolder::begin(&out).unwrap();
+    folder.write("scenario.toml", &sc.to_toml()).unwrap();
+    let outcome = Runner::new(&sc)
+        .options(RunOptions {
+            max_steps: Some(20),
+            ..Default::default()
+        })
+        .run(&mut [])
+        .unwrap();
+    // While it is being written, a second writer is refused by the lock.
+    let held = RunFolder::begin(&out).unwrap_err().to_string();
+    assert!(held.contains("another flockform command"), "{held}");
+    folder.commit(&outcome.summary).unwrap();
+    let before = std::fs::read(out.join("summary.json")).unwrap();
+    // An input file the run would overwrite is refused.
+    let input = out.join("scenario.toml");
+    let err = RunFolder::begin_guarded(&out, &[input.as_path()])
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("would overwrite this input file"), "{err}");
+    assert_eq!(std::fs::read(out.join("summary.json")).unwrap(), before);
+    // A comparison's folder, and a summary.json that is not a run's.
+    let cmp = dir.path().join("cmp");
+    std::fs::create_dir(&cmp).unwrap();
+    std::fs::write(cmp.join("journal.jsonl"), "{}\n").unwrap();
+    let err = RunFolder::begin(&cmp).unwrap_err().to_string();
+    assert!(err.contains("holds a comparison"), "{err}");
+    let other = dir.path().join("other");
+    std::fs::create_dir(&other).unwrap();
+    std::fs::write(other.join("summary.json"), "{\"rows\": []}").unwrap();
+    let err = RunFolder::begin(&other).unwrap_err().to_string();
+    assert!(
+        err.contains("not the summary.json of a flockform run"),
+        "{err}"
+    );
+    // An earlier summary listing a folder, "", "." or a path: those are
+    // skipped, never removed or followed.
+    std::fs::create_dir(out.join("keep")).unwrap();
+    let mut v: serde_json::Value = serde_json::from_slice(&before).unwrap();
+    v["files"] = serde_json::json!(["keep", "", ".", "../x", "summary.json"]);
+    std::fs::write(out.join("summary.json"), v.to_string()).unwrap();
+    let folder = RunFolder::begin(&out).unwrap();
+    folder.write("scenario.toml", &sc.to_toml()).unwrap();
+    folder.commit(&outcome.summary).unwrap();
+    assert!(out.join("keep").is_dir());
 }
 
 #[test]

@@ -161,6 +161,13 @@ pub enum CompareError {
     },
 }
 
+fn folder_error(e: crate::run::FolderError) -> CompareError {
+    match e {
+        crate::run::FolderError::Bad(m) => CompareError::Bad(m),
+        crate::run::FolderError::Io { what, source } => CompareError::Io { what, source },
+    }
+}
+
 fn io(what: String) -> impl FnOnce(std::io::Error) -> CompareError {
     move |source| CompareError::Io { what, source }
 }
@@ -399,12 +406,19 @@ impl Comparison {
         stop: &AtomicBool,
         progress: &dyn CompareProgress,
     ) -> Result<ComparisonResult, CompareError> {
-        crate::run::create_out_dir(out).map_err(|e| match e {
-            crate::run::FolderError::Bad(m) => CompareError::Bad(m),
-            crate::run::FolderError::Io { what, source } => CompareError::Io { what, source },
-        })?;
+        crate::run::create_out_dir(out).map_err(folder_error)?;
+        // One command at a time in the folder (released on return).
+        let _lock = crate::run::FolderLock::acquire(out).map_err(folder_error)?;
+        if crate::run::folder::is_run_summary(&out.join("summary.json")) {
+            return Err(CompareError::Bad(format!(
+                "{}: the folder holds a run (its summary.json); a comparison would overwrite it\n  hint: give --out another folder",
+                out.display()
+            )));
+        }
         let journal_path = out.join(JOURNAL);
-        let (journal, kept) = Journal::open(&journal_path, &self.key()).map_err(|e| match e {
+        let accept = |r: &RunRecord| self.accepts(r);
+        let opened = Journal::open_checked(&journal_path, &self.key(), &accept);
+        let (journal, kept) = opened.map_err(|e| match e {
             JournalError::Io { .. } => CompareError::JournalIo(e),
             source => CompareError::Journal {
                 path: journal_path.clone(),
@@ -468,6 +482,36 @@ impl Comparison {
         let result = self.result(runs, wall_s);
         result.write(out)?;
         Ok(result)
+    }
+
+    /// Why `r` (a journal's record) is not a run of this comparison: a
+    /// method or seed it does not have, or another scene's agent count or
+    /// length.
+    fn accepts(&self, r: &RunRecord) -> Result<(), String> {
+        if !self.spec.methods.contains(&r.method) {
+            return Err(format!(
+                "a run of method `{}`, which this comparison does not have (another comparison's line?)",
+                r.method
+            ));
+        }
+        let Some(scene) = self.scenes.iter().find(|s| s.seed == r.seed) else {
+            return Err(format!(
+                "a run on seed {}, which this comparison does not run (another comparison's line?)",
+                r.seed
+            ));
+        };
+        let m = self.spec.methods.iter().position(|m| *m == r.method);
+        let sc = &scene.runs[m.unwrap_or(0)].0;
+        let most_steps = (sc.time_limit / sc.dt).ceil() + 1.0;
+        if r.metrics.agents != sc.total_agents() || r.metrics.steps as f64 > most_steps {
+            return Err(format!(
+                "a run of {} agents over {} steps, not this comparison's scene ({} agents, at most {most_steps} steps): another comparison's line?",
+                r.metrics.agents,
+                r.metrics.steps,
+                sc.total_agents()
+            ));
+        }
+        Ok(())
     }
 
     /// The tables of finished `runs` (every job's record, in job order).
@@ -770,12 +814,16 @@ impl ComparisonResult {
             );
             for ext in ["svg", "png"] {
                 let name = format!("bar_{key}.{ext}");
-                let path = out.join(&name);
-                let saved = match ext {
-                    "svg" => crate::render::save_svg(&chart, &path),
-                    _ => crate::render::save_png(&chart, &path),
+                let bytes = match ext {
+                    "svg" => chart.to_svg().into_bytes(),
+                    _ => chart
+                        .to_png()
+                        .map_err(|e| crate::render::RenderError::Png {
+                            path: out.join(&name),
+                            message: e.to_string(),
+                        })?,
                 };
-                saved?;
+                write_whole_bytes(&out.join(&name), &bytes)?;
                 names.push((name, String::new()));
             }
         }
@@ -911,11 +959,24 @@ fn runs_csv_scenes<P: Fn(u64) -> Vec<(String, String)>>(
 
 /// Writes a file whole or not at all: into `NAME.tmp`, then renamed.
 fn write_whole(path: &Path, text: &str) -> Result<(), CompareError> {
+    write_whole_bytes(path, text.as_bytes())
+}
+
+/// Writes `path` whole: to a temporary name, then renamed.
+fn write_whole_bytes(path: &Path, text: &[u8]) -> Result<(), CompareError> {
     let mut tmp = path.as_os_str().to_owned();
     tmp.push(".tmp");
     let tmp = PathBuf::from(tmp);
-    std::fs::write(&tmp, text).map_err(io(format!("writing {}", tmp.display())))?;
-    std::fs::rename(&tmp, path).map_err(io(format!("writing {}", path.display())))
+    // A failed write (a full disk) leaves no temporary file behind.
+    let written = std::fs::write(&tmp, text)
+        .map_err(io(format!("writing {}", tmp.display())))
+        .and_then(|()| {
+            std::fs::rename(&tmp, path).map_err(io(format!("writing {}", path.display())))
+        });
+    if written.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    written
 }
 
 fn remove_if_present(path: &Path) -> Result<(), CompareError> {

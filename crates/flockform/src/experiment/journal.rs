@@ -30,7 +30,7 @@ const FORMAT: u32 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum JournalError {
     /// Reading or writing failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: reading or writing the journal failed")]
     Io {
         /// The journal file.
         path: PathBuf,
@@ -47,6 +47,33 @@ pub enum JournalError {
         found: String,
         /// This comparison's key.
         wanted: String,
+    },
+    /// Written in another journal format (another flockform version).
+    #[error("{path}: a journal in format {found}; this flockform reads format {FORMAT}")]
+    OtherVersion {
+        /// The journal file.
+        path: PathBuf,
+        /// Its format version.
+        found: u32,
+    },
+    /// Not a regular file (a folder, a device, a link to one).
+    #[error("{path}: not a journal file ({what})")]
+    NotAFile {
+        /// The journal's path.
+        path: PathBuf,
+        /// What it is instead.
+        what: &'static str,
+    },
+    /// A line is a run this comparison does not have (another comparison's
+    /// line copied in), or a second, different record of a run.
+    #[error("{path}:{line}: {why}")]
+    Foreign {
+        /// The journal file.
+        path: PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What does not fit.
+        why: String,
     },
     /// The file is not a journal.
     #[error("{path}:{line}: not a flockform journal line")]
@@ -72,10 +99,36 @@ impl Journal {
     /// cut from the file; any other unreadable line is an error, as is a
     /// journal of another comparison.
     pub fn open(path: &Path, key: &str) -> Result<(Journal, Vec<RunRecord>), JournalError> {
+        Journal::open_checked(path, key, &|_| Ok(()))
+    }
+
+    /// [`Journal::open`], also checking each record: `accept` says why a
+    /// record is not one of this comparison's runs (an unknown method or
+    /// seed, another agent count: a line copied from another comparison),
+    /// and a second record of the same (method, seed) that differs from
+    /// the first is refused too (an identical repeat is dropped).
+    pub fn open_checked(
+        path: &Path,
+        key: &str,
+        accept: &dyn Fn(&RunRecord) -> Result<(), String>,
+    ) -> Result<(Journal, Vec<RunRecord>), JournalError> {
         let io_err = |source| JournalError::Io {
             path: path.to_path_buf(),
             source,
         };
+        if let Ok(meta) = std::fs::metadata(path)
+            && !meta.is_file()
+        {
+            return Err(JournalError::NotAFile {
+                path: path.to_path_buf(),
+                what: if meta.is_dir() {
+                    "a folder"
+                } else {
+                    "a device or other special file"
+                },
+            });
+        }
+        let mut seen: std::collections::HashMap<(String, u64), usize> = Default::default();
         let mut records = Vec::new();
         let mut keep = 0usize; // bytes of whole lines
         let header = Header {
@@ -95,7 +148,13 @@ impl Journal {
                     };
                     if line_no == 1 {
                         let h: Header = serde_json::from_slice(line).map_err(|_| corrupt())?;
-                        if h.key != key || h.flockform_journal != FORMAT {
+                        if h.flockform_journal != FORMAT {
+                            return Err(JournalError::OtherVersion {
+                                path: path.to_path_buf(),
+                                found: h.flockform_journal,
+                            });
+                        }
+                        if h.key != key {
                             return Err(JournalError::OtherComparison {
                                 path: path.to_path_buf(),
                                 found: h.key,
@@ -103,7 +162,26 @@ impl Journal {
                             });
                         }
                     } else {
-                        records.push(serde_json::from_slice(line).map_err(|_| corrupt())?);
+                        let r: RunRecord = serde_json::from_slice(line).map_err(|_| corrupt())?;
+                        let foreign = |why: String| JournalError::Foreign {
+                            path: path.to_path_buf(),
+                            line: line_no,
+                            why,
+                        };
+                        accept(&r).map_err(foreign)?;
+                        match seen.get(&(r.method.clone(), r.seed)) {
+                            Some(&i) if records[i] == r => {}
+                            Some(_) => {
+                                return Err(foreign(format!(
+                                    "a second, different record of {} on seed {}: the journal was edited or mixed",
+                                    r.method, r.seed
+                                )));
+                            }
+                            None => {
+                                seen.insert((r.method.clone(), r.seed), records.len());
+                                records.push(r);
+                            }
+                        }
                     }
                     start += n + 1;
                     keep = start;
@@ -194,7 +272,8 @@ mod tests {
         );
         j.append(&a).unwrap();
         drop(j);
-        assert_eq!(Journal::open(&path, "k1").unwrap().1.len(), 3);
+        // An identical repeat of a record is the same run, kept once.
+        assert_eq!(Journal::open(&path, "k1").unwrap().1.len(), 2);
         // Another comparison's key, and a damaged line, are errors.
         assert!(matches!(
             Journal::open(&path, "k2"),
@@ -208,5 +287,60 @@ mod tests {
             Journal::open(&path, "k1"),
             Err(JournalError::Corrupt { line: 4, .. })
         ));
+    }
+
+    #[test]
+    fn a_foreign_line_a_conflicting_duplicate_another_version_and_a_folder_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let (a, b) = (record(1), record(2));
+        {
+            let (j, _) = Journal::open(&path, "k1").unwrap();
+            j.append(&a).unwrap();
+            j.append(&a).unwrap();
+        }
+        let only_seed_1 = |r: &RunRecord| match r.seed {
+            1 => Ok(()),
+            s => Err(format!("seed {s} is not this comparison's")),
+        };
+        // An identical repeat is one run.
+        let (_, kept) = Journal::open_checked(&path, "k1", &only_seed_1).unwrap();
+        assert_eq!(kept, vec![a.clone()]);
+        // A line of another comparison (seed 2) is refused, with its line.
+        let whole = std::fs::read(&path).unwrap();
+        let mut mixed = whole.clone();
+        mixed.extend_from_slice(&serde_json::to_vec(&b).unwrap());
+        mixed.push(b'\n');
+        std::fs::write(&path, &mixed).unwrap();
+        let err = Journal::open_checked(&path, "k1", &only_seed_1).unwrap_err();
+        assert!(
+            matches!(err, JournalError::Foreign { line: 4, .. }),
+            "{err}"
+        );
+        assert!(err.to_string().contains("seed 2"), "{err}");
+        // A second, different record of the same run.
+        let mut other = a.clone();
+        other.state_hash = "0".into();
+        let mut twice = whole.clone();
+        twice.extend_from_slice(&serde_json::to_vec(&other).unwrap());
+        twice.push(b'\n');
+        std::fs::write(&path, &twice).unwrap();
+        let err = Journal::open_checked(&path, "k1", &only_seed_1).unwrap_err();
+        assert!(
+            err.to_string().contains("a second, different record"),
+            "{err}"
+        );
+        // Another format version says so (not "another comparison").
+        std::fs::write(&path, "{\"flockform_journal\":2,\"key\":\"k1\"}\n").unwrap();
+        let err = Journal::open(&path, "k1").unwrap_err().to_string();
+        assert!(
+            err.contains("format 2") && !err.contains("another comparison"),
+            "{err}"
+        );
+        // A folder in the journal's place.
+        let folder = dir.path().join("dir.jsonl");
+        std::fs::create_dir(&folder).unwrap();
+        let err = Journal::open(&folder, "k1").unwrap_err().to_string();
+        assert!(err.contains("not a journal file (a folder)"), "{err}");
     }
 }

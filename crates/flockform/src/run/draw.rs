@@ -84,6 +84,21 @@ impl DrawOptions {
         }
         Ok(())
     }
+
+    /// Checks [`DrawOptions::times`] against a run's time limit, s, before
+    /// it runs (a time after it could never be drawn).
+    pub fn check_within(&self, time_limit: f64) -> Result<(), String> {
+        match self
+            .times
+            .as_ref()
+            .and_then(|ts| ts.iter().find(|t| **t > time_limit))
+        {
+            Some(t) => Err(format!(
+                "--times: {t} s is after the scenario's time limit ({time_limit} s), so the run never reaches it\n  hint: give times between 0 and {time_limit} (or raise `time_limit` in the scenario)"
+            )),
+            None => Ok(()),
+        }
+    }
 }
 
 /// Draws `pictures` as `opts` says into `dir`, a run folder (or its
@@ -94,6 +109,80 @@ impl DrawOptions {
 #[cfg(feature = "render")]
 pub fn draw_folder(
     dir: &Path,
+    opts: &DrawOptions,
+    pictures: Pictures,
+    recording: Option<&Path>,
+) -> Result<RenderedFiles, SinkError> {
+    draw_into(dir, dir, opts, pictures, recording)
+}
+
+/// The folder inside a run folder that [`render_folder`] draws into before
+/// its pictures are moved in.
+#[cfg(feature = "render")]
+pub const RENDER_STAGE_DIR: &str = ".render.partial";
+
+/// `flockform render DIR`: [`draw_folder`] on a finished run folder, safely:
+/// the folder is locked ([`FolderLock`](crate::run::FolderLock)), the
+/// pictures are drawn into [`RENDER_STAGE_DIR`] and each moved in (a
+/// rename) only when all of them were drawn, so a failure (bad recording,
+/// full disk) leaves the earlier pictures as they were.
+#[cfg(feature = "render")]
+pub fn render_folder(
+    dir: &Path,
+    opts: &DrawOptions,
+    pictures: Pictures,
+) -> Result<RenderedFiles, SinkError> {
+    let folder = |e: crate::run::FolderError| match e {
+        crate::run::FolderError::Bad(m) => SinkError::Bad(m),
+        other => SinkError::Bad(format!(
+            "{}: {other}\n  hint: render needs a run folder you can write",
+            dir.display()
+        )),
+    };
+    opts.check().map_err(SinkError::Bad)?;
+    if !dir.is_dir() {
+        return Err(SinkError::Bad(format!(
+            "{}: cannot read: not a folder\n  hint: give a folder written by `flockform run` (with the recording among its --outputs)",
+            dir.display()
+        )));
+    }
+    let _lock = crate::run::FolderLock::acquire(dir).map_err(folder)?;
+    let stage = dir.join(RENDER_STAGE_DIR);
+    crate::run::folder::clear_stage(&stage).map_err(folder)?;
+    std::fs::create_dir(&stage).map_err(SinkError::io("creating", &stage))?;
+    let drawn = draw_into(dir, &stage, opts, pictures, None);
+    let moved = drawn.and_then(|mut files| {
+        for p in paths_mut(&mut files) {
+            let to = dir.join(p.file_name().unwrap_or_default());
+            std::fs::rename(&*p, &to).map_err(SinkError::io("moving in", &to))?;
+            *p = to;
+        }
+        Ok(files)
+    });
+    let _ = crate::run::folder::clear_stage(&stage);
+    moved
+}
+
+/// Every path of `files`, to change.
+#[cfg(feature = "render")]
+fn paths_mut(files: &mut RenderedFiles) -> impl Iterator<Item = &mut std::path::PathBuf> {
+    [
+        &mut files.snapshot_svg,
+        &mut files.snapshot_png,
+        &mut files.sheet_svg,
+        &mut files.sheet_png,
+        &mut files.gif,
+        &mut files.html,
+    ]
+    .into_iter()
+    .flatten()
+    .chain(files.plots.iter_mut())
+}
+
+#[cfg(feature = "render")]
+fn draw_into(
+    dir: &Path,
+    out: &Path,
     opts: &DrawOptions,
     pictures: Pictures,
     recording: Option<&Path>,
@@ -177,7 +266,7 @@ pub fn draw_folder(
     Ok(crate::render::render_source(
         &world,
         src,
-        dir,
+        out,
         &render_options(&sc, opts, pictures),
     )?)
 }

@@ -29,7 +29,8 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
-mod folder;
+pub(crate) mod folder;
+mod lock;
 pub mod outputs;
 pub mod sinks;
 mod summary;
@@ -37,6 +38,7 @@ mod summary;
 pub mod draw;
 
 pub use folder::{FolderError, RunFolder, STAGE_DIR, TEMP_RECORDING, create_out_dir};
+pub use lock::{FolderLock, LOCK_FILE};
 pub use outputs::{OUTPUTS, OutputEntry, Outputs};
 pub use summary::{GroupSummary, GuidanceSummary, RouteSummary, RunSummary, Timings};
 
