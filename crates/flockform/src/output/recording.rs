@@ -479,6 +479,10 @@ struct Reader<R: BufRead> {
     line: String,
     lineno: u64,
     agents: usize,
+    /// Groups in the header.
+    groups: usize,
+    /// The header's step length, s.
+    dt: Real,
 }
 
 impl<R: BufRead> Reader<R> {
@@ -573,7 +577,19 @@ impl<R: BufRead> Reader<R> {
         if h.groups.iter().any(|g| g.agents.end > h.agents) {
             return Err(self.format("a group lists agents beyond the agent count".into()));
         }
+        if let Some(g) = h
+            .groups
+            .iter()
+            .find(|g| g.agents.start > g.agents.end || !size_ok(g.body) || !size_ok(g.sensing))
+        {
+            return Err(self.format(format!(
+                "a group with agents {}..{}, body {:?}, sensing {:?}: agents must be a range, sizes positive lengths under 100 m",
+                g.agents.start, g.agents.end, g.body, g.sensing
+            )));
+        }
         self.agents = h.agents;
+        self.groups = h.groups.len();
+        self.dt = h.dt;
         Ok(Recording {
             dt: h.dt,
             every: h.every,
@@ -600,6 +616,7 @@ impl<R: BufRead> Reader<R> {
             return Ok(Some(Parsed::End(e.frames)));
         }
         if let Some(r) = l.route {
+            check_route(&r, self.groups).map_err(|m| self.format(m))?;
             return Ok(Some(Parsed::Route(RouteSample {
                 t: r.t,
                 group: r.g,
@@ -628,6 +645,7 @@ impl<R: BufRead> Reader<R> {
                 &c[..5]
             )));
         }
+        check_frame_numbers(t, step, self.dt, &a, &g, self.groups).map_err(|m| self.format(m))?;
         let agents = a
             .chunks_exact(6)
             .map(|c| {
@@ -669,6 +687,95 @@ impl<R: BufRead> Reader<R> {
 /// Largest coordinate a recording may hold, m (twice the scenario limit:
 /// robots stay inside their world).
 const MAX_RECORDED: Real = 2.0 * crate::math::MAX_COORD;
+
+/// Latest time a recording may hold, s (the longest time limit a scenario
+/// may set).
+const MAX_RECORDED_T: Real = 1e6;
+
+/// Whether `v` is a flat list of points (even length), each number null
+/// (what the writer writes for NaN) or finite within ±[`MAX_RECORDED`].
+fn points_ok(v: &[Option<Real>]) -> bool {
+    v.len() % 2 == 0 && v.iter().flatten().all(|x| x.abs() <= MAX_RECORDED)
+}
+
+/// Checks a route line: a known group, a time within the run's range and
+/// at least two finite points in range (a route runs from the formation to
+/// its goal).
+fn check_route(r: &RouteLine, groups: usize) -> Result<(), String> {
+    if r.g >= groups.max(1) {
+        return Err(format!(
+            "a route for group {}, but the header has {groups} groups",
+            r.g
+        ));
+    }
+    if !(r.t.is_finite() && (0.0..=MAX_RECORDED_T).contains(&r.t)) {
+        return Err(format!(
+            "a route at t = {} s: times must be in [0, {MAX_RECORDED_T}] s",
+            r.t
+        ));
+    }
+    if r.p.len() < 4 || r.p.len() % 2 != 0 || r.p.iter().any(|x| x.is_none()) || !points_ok(&r.p) {
+        return Err(format!(
+            "a route of {} numbers: a route is at least two points as flat [x,y,x,y,…], finite and within ±{MAX_RECORDED} m",
+            r.p.len()
+        ));
+    }
+    Ok(())
+}
+
+/// Checks a frame's numbers beyond the agents' positions: its time (in
+/// range and the step's, t = s·dt), agent flags (0–3), one state per
+/// header group, and every group's points (flat, in range).
+fn check_frame_numbers(
+    t: Real,
+    step: u64,
+    dt: Real,
+    a: &[Option<Real>],
+    g: &[GroupLine],
+    groups: usize,
+) -> Result<(), String> {
+    if !(t.is_finite() && (0.0..=MAX_RECORDED_T).contains(&t)) {
+        return Err(format!(
+            "a frame at t = {t} s: times must be in [0, {MAX_RECORDED_T}] s"
+        ));
+    }
+    let at = step as Real * dt;
+    if (t - at).abs() > 1e-3 + 1e-9 * at {
+        return Err(format!(
+            "a frame at t = {t} s on step {step}: with dt = {dt} s step {step} is t = {at} s"
+        ));
+    }
+    if let Some((k, f)) = a
+        .chunks_exact(6)
+        .map(|c| num(c[5]))
+        .enumerate()
+        .find(|(_, f)| !(f.fract() == 0.0 && (0.0..=3.0).contains(f)))
+    {
+        return Err(format!(
+            "agent {k} at t = {t} s has flags {f}: flags are 0–3 (1 arrived, 2 outside its boundary)"
+        ));
+    }
+    if groups > 0 && g.len() != groups {
+        return Err(format!(
+            "a frame at t = {t} s with {} group states; the header has {groups} groups",
+            g.len()
+        ));
+    }
+    for (k, gl) in g.iter().enumerate() {
+        let centre_ok = gl.c.len() == 2 && gl.c.iter().all(|x| x.is_some()) && points_ok(&gl.c);
+        let lists_ok = [&gl.n, &gl.se, &gl.b, &gl.r].iter().all(|v| points_ok(v));
+        let scalars_ok = [gl.h, gl.ar]
+            .iter()
+            .flatten()
+            .all(|x| x.abs() <= MAX_RECORDED);
+        if !(centre_ok && lists_ok && scalars_ok && gl.sb.iter().all(|&b| b <= 1)) {
+            return Err(format!(
+                "group {k} at t = {t} s: a centre of two finite numbers, point lists as flat [x,y,…] within ±{MAX_RECORDED} m, sensors blocked 0 or 1"
+            ));
+        }
+    }
+    Ok(())
+}
 
 /// A recording file read in passes: [`open`](Self::open) reads it through
 /// once, checking every line and keeping the header, the routes, the frame
@@ -748,6 +855,8 @@ impl RecordingFile {
             line: String::new(),
             lineno: 0,
             agents: 0,
+            groups: 0,
+            dt: 1.0,
         })
     }
 
