@@ -408,6 +408,27 @@ fn map_yaml_problems_name_the_place_and_the_fix() {
             "not valid YAML",
         ),
         ("- just\n- a list\n", "", "not a YAML mapping"),
+        // Issue 29: the right cause and place.
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: [0, 0, .nan]\n",
+            "key `origin`",
+            "finite numbers",
+        ),
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: [0, 0, .inf]\n",
+            "key `origin`",
+            "finite numbers",
+        ),
+        (
+            "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\nnegate: 0\n\n\n\nresolution: 0.1\n",
+            "line 8, key `resolution`",
+            "written twice (first on line 2)",
+        ),
+        (
+            "name = \"pillar\"\n[world]\nmap = \"m.yaml\"\n",
+            "line 1",
+            "looks like a TOML file",
+        ),
     ];
     for (text, place, needle) in cases {
         let y = write(d.path(), "bad.yaml", text.as_bytes());
@@ -416,6 +437,43 @@ fn map_yaml_problems_name_the_place_and_the_fix() {
         assert!(e.message.contains(needle), "{text}: {}", e.message);
         assert!(!e.hint.is_empty(), "{text}");
         assert_eq!(e.file, y);
+    }
+}
+
+/// A byte-order mark is skipped (it was read as a second document), and a
+/// deeply nested extra key is refused at once, before parsing (it took
+/// quadratic time: 100k levels ran 27 s).
+#[test]
+fn a_bom_is_skipped_and_deep_nesting_is_refused_before_parsing() {
+    let d = tempfile::tempdir().unwrap();
+    write(d.path(), "m.pgm", &p5(2, 1, 255, &[0, 255]));
+    let good = "image: m.pgm\nresolution: 0.05\norigin: [0, 0, 0]\n";
+    let y = write(d.path(), "bom.yaml", format!("\u{feff}{good}").as_bytes());
+    assert_eq!(read_meta(&y).unwrap().resolution, 0.05);
+    for (name, extra) in [
+        ("brackets", format!("extra: {}", "[".repeat(200_000))),
+        (
+            "indentation",
+            (0..100)
+                .map(|i| format!("{}k{i}:\n", " ".repeat(i)))
+                .collect::<String>(),
+        ),
+    ] {
+        let y = write(d.path(), "deep.yaml", format!("{good}{extra}").as_bytes());
+        let t0 = std::time::Instant::now();
+        let e = read_meta(&y).expect_err(name);
+        assert!(e.message.contains("levels deep"), "{name}: {}", e.message);
+        let line = if name == "brackets" {
+            "line 4"
+        } else {
+            "line 36"
+        };
+        assert!(e.place.contains(line), "{name}: {}", e.place);
+        assert!(
+            t0.elapsed().as_secs_f64() < 1.0,
+            "{name}: {:?}",
+            t0.elapsed()
+        );
     }
 }
 

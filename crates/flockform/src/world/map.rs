@@ -478,6 +478,96 @@ fn key_line(text: &str, key: &str) -> Option<usize> {
         .map(|i| i + 1)
 }
 
+/// Deepest nesting of brackets (or indentation levels) a map YAML file
+/// may have: a map_server file nests one level (`origin: [x, y, yaw]`);
+/// the bound keeps parsing linear in the file's size.
+const MAX_YAML_DEPTH: usize = 32;
+
+/// The first line that reads as TOML (`key = value` or a `[table]`
+/// header), which a map_server YAML file never has.
+fn toml_like_line(text: &str) -> Option<usize> {
+    text.lines()
+        .position(|l| {
+            let l = l.trim();
+            let header = l.starts_with('[')
+                && l.ends_with(']')
+                && l[1..l.len() - 1]
+                    .trim_matches(['[', ']'])
+                    .chars()
+                    .all(|c| c.is_alphanumeric() || "_.-".contains(c))
+                && l.len() > 2;
+            let assign = l.split_once('=').is_some_and(|(k, _)| {
+                let k = k.trim();
+                !k.is_empty()
+                    && !l.contains(':')
+                    && k.chars()
+                        .all(|c| c.is_alphanumeric() || "_.-\"".contains(c))
+            });
+            header || assign
+        })
+        .map(|i| i + 1)
+}
+
+/// The first line where brackets nest (or indentation steps in) more than
+/// [`MAX_YAML_DEPTH`] levels, and how deep; quoted text and comments
+/// ignored.
+fn too_deep(text: &str) -> Option<(usize, usize)> {
+    let mut depth = 0usize;
+    let mut indents: Vec<usize> = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let indent = line.len() - line.trim_start_matches(' ').len();
+        if !line.trim().is_empty() && !line.trim_start().starts_with('#') && depth == 0 {
+            while indents.last().is_some_and(|&d| d >= indent) {
+                indents.pop();
+            }
+            indents.push(indent);
+            if indents.len() > MAX_YAML_DEPTH {
+                return Some((i + 1, indents.len()));
+            }
+        }
+        let mut quote: Option<char> = None;
+        for c in line.chars() {
+            match (quote, c) {
+                (Some(q), c) if c == q => quote = None,
+                (Some(_), _) => {}
+                (None, '"' | '\'') => quote = Some(c),
+                (None, '#') => break,
+                (None, '[' | '{') => {
+                    depth += 1;
+                    if depth > MAX_YAML_DEPTH {
+                        return Some((i + 1, depth));
+                    }
+                }
+                (None, ']' | '}') => depth = depth.saturating_sub(1),
+                _ => {}
+            }
+        }
+    }
+    None
+}
+
+/// The line and name of the first top-level key written twice, and the
+/// line of its first writing.
+fn duplicate_key_line(text: &str) -> Option<(usize, String, usize)> {
+    let mut seen = std::collections::BTreeMap::new();
+    for (i, line) in text.lines().enumerate() {
+        if line.starts_with([' ', '\t', '#', '-']) {
+            continue;
+        }
+        if let Some((k, _)) = line.split_once(':') {
+            let k = k.trim().trim_matches(['"', '\'']).to_string();
+            if k.is_empty() {
+                continue;
+            }
+            if let Some(&first) = seen.get(&k) {
+                return Some((i + 1, k, first));
+            }
+            seen.insert(k, i + 1);
+        }
+    }
+    None
+}
+
 /// Reads and checks a map YAML file (not its image).
 pub fn read_meta(yaml: &Path) -> Result<MapMeta, MapError> {
     let bytes = read_bytes(yaml, MAX_YAML_BYTES, "map YAML file")?;
@@ -495,11 +585,38 @@ pub fn read_meta(yaml: &Path) -> Result<MapMeta, MapError> {
             example,
         )
     })?;
+    // A byte-order mark is not part of the text (ROS's parser skips it).
+    let text = text.strip_prefix('\u{feff}').unwrap_or(&text).to_string();
+    if let Some(line) = toml_like_line(&text) {
+        return Err(err(
+            format!("line {line}"),
+            "looks like a TOML file (a scenario?), not a map_server YAML file".into(),
+            "give --map (or `world.map`) the map's YAML file, which names its image; run a scenario file as `flockform run FILE.toml`",
+        ));
+    }
+    if let Some((line, depth)) = too_deep(&text) {
+        return Err(err(
+            format!("line {line}"),
+            format!("nests brackets or indentation {depth} levels deep (at most {MAX_YAML_DEPTH})"),
+            example,
+        ));
+    }
     let doc: serde_norway::Value = serde_norway::from_str(&text).map_err(|e| {
-        let place = e.location().map_or(String::new(), |l| {
-            format!("line {}, column {}", l.line(), l.column())
-        });
-        err(place, format!("is not valid YAML: {e}"), example)
+        let message = e.to_string();
+        match duplicate_key_line(&text) {
+            Some((line, key, first)) if message.contains("duplicate") => err(
+                format!("line {line}, key `{key}`"),
+                format!("`{key}` is written twice (first on line {first})"),
+                "keep one of the two lines",
+            ),
+            _ => err(
+                e.location().map_or(String::new(), |l| {
+                    format!("line {}, column {}", l.line(), l.column())
+                }),
+                format!("is not valid YAML: {message}"),
+                example,
+            ),
+        }
     })?;
     let serde_norway::Value::Mapping(map) = doc else {
         return Err(err(
@@ -559,6 +676,18 @@ pub fn read_meta(yaml: &Path) -> Result<MapMeta, MapError> {
             if s.len() == 3 && s.iter().all(|v| v.as_f64().is_some_and(|x| x.is_finite())) =>
         {
             [0, 1, 2].map(|i| s[i].as_f64().unwrap_or(0.0))
+        }
+        Some(serde_norway::Value::Sequence(s))
+            if s.len() == 3 && s.iter().all(|v| v.as_f64().is_some()) =>
+        {
+            return Err(err(
+                place("origin"),
+                format!(
+                    "`origin` [x, y, yaw] must be finite numbers, got {}",
+                    show(&serde_norway::Value::Sequence(s.clone()))
+                ),
+                "write the map's lower-left corner in metres and its yaw in radians, not .nan or .inf, e.g. `origin: [-10.0, -5.0, 0.0]`",
+            ));
         }
         Some(v) => {
             return Err(err(
