@@ -337,6 +337,7 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let rendering = matches!(cli.command, Command::Render { .. });
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -346,7 +347,7 @@ fn main() -> ExitCode {
             } else if let Some(i) = e.downcast_ref::<Interrupted>() {
                 eprintln!("{i}");
                 ExitCode::from(130)
-            } else if let Some(hint) = fixable_io(&e) {
+            } else if let Some(hint) = fixable_io(&e, rendering) {
                 eprintln!("error: {e:#}\n  hint: {hint}");
                 ExitCode::from(2)
             } else if e
@@ -364,10 +365,22 @@ fn main() -> ExitCode {
 
 /// The fix for an I/O failure the user can fix (a full disk, a folder they
 /// cannot write, a path through a file): those are exit 2, like bad input.
-fn fixable_io(e: &anyhow::Error) -> Option<&'static str> {
-    use std::io::ErrorKind as K;
+/// `rendering`: the command is `render`, which writes into the run folder
+/// it is given (it has no `--out`).
+fn fixable_io(e: &anyhow::Error, rendering: bool) -> Option<String> {
     let io = e.chain().find_map(|c| c.downcast_ref::<std::io::Error>())?;
-    Some(match io.kind() {
+    let hint = fixable_hint(io.kind())?;
+    Some(match rendering {
+        true => hint
+            .replace("give --out a folder", "render a run folder")
+            .replace("give --out another path", "give render another run folder"),
+        false => hint.to_string(),
+    })
+}
+
+fn fixable_hint(kind: std::io::ErrorKind) -> Option<&'static str> {
+    use std::io::ErrorKind as K;
+    Some(match kind {
         K::StorageFull => {
             "the disk is full: free some space, or give --out a folder on another disk"
         }
@@ -401,6 +414,29 @@ fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
             .num_threads(t)
             .build_global()
             .context("setting up worker threads")?;
+    }
+    Ok(())
+}
+
+/// Refuses `--outputs` naming what `--no-gif` or `--no-render` drops
+/// (`--outputs gif --no-gif` would draw nothing and say nothing).
+fn refuse_contradictions(outputs: &[String], no_gif: bool, no_render: bool) -> anyhow::Result<()> {
+    let pictures = flockform::run::outputs::picture_names();
+    let named = |n: &str| outputs.iter().any(|o| o.trim() == n);
+    if no_gif && named("gif") {
+        return Err(BadInput(
+            "--outputs names gif and --no-gif drops it
+  hint: give one of the two"
+                .into(),
+        )
+        .into());
+    }
+    if no_render && let Some(p) = pictures.iter().find(|p| named(p)) {
+        return Err(BadInput(format!(
+            "--outputs names the picture {p} and --no-render drops every picture
+  hint: give one of the two"
+        ))
+        .into());
     }
     Ok(())
 }
@@ -520,6 +556,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let scenario::Prepared {
                 scenario: sc, plan, ..
             } = prepared(&source, &o)?;
+            refuse_contradictions(&outputs, draw.no_gif, no_render && !render)?;
             let mut outputs = output::run_outputs(&outputs)?;
             if no_render && !render {
                 outputs.remove_pictures();
@@ -557,6 +594,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             outputs,
             draw,
         } => {
+            refuse_contradictions(&outputs, draw.no_gif, false)?;
             let mut pictures = output::picture_outputs(&outputs)?;
             if draw.no_gif {
                 pictures.remove("gif");

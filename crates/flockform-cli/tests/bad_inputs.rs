@@ -622,6 +622,182 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
     );
     t.add("render-out-file", &["render", &afile], &["cannot read"]);
 
+    // --- Issue 29: the second adversarial round.
+    let route_at = lines
+        .iter()
+        .position(|l| l.starts_with("{\"route\""))
+        .expect("the corridor plans a route");
+    for (name, p) in [
+        ("empty", "[]"),
+        ("one-point", "[1.0,2.0]"),
+        ("odd", "[1.0,2.0,3.0]"),
+    ] {
+        variant(
+            &mut t,
+            &format!("route-{name}"),
+            &|l| {
+                let k = l[route_at].find("\"p\":").unwrap() + 4;
+                let end = k + l[route_at][k..].find(']').unwrap() + 1;
+                l[route_at].replace_range(k..end, p);
+            },
+            &["recording.jsonl:", "route", "two points"],
+        );
+    }
+    variant(
+        &mut t,
+        "late-frame",
+        &|l| {
+            let end = l[frame_at].find(',').unwrap();
+            l[frame_at].replace_range(5..end, "1e15");
+        },
+        &["recording.jsonl:", "t = 1000000000000000"],
+    );
+    t.append(
+        "w-sens-nine",
+        "[method.mdrrf.morph]\nw_sens = [4.0, 3.0, 2.0, 1.0, 0.0, 1.0, 2.0, 3.0, 9.0]",
+        &["w_sens", "has 9 numbers", "exactly 8"],
+    );
+    let crossing = std::fs::read_to_string(repo().join("scenarios/crossing.toml")).unwrap();
+    let same_goal = crossing.replacen(
+        "goal = { position = [0.0, 7.0], heading_deg = 90.0 }",
+        "goal = { position = [7.0, 0.0], heading_deg = 0.0 }",
+        1,
+    );
+    assert_ne!(same_goal, crossing);
+    let f = t.file("same-goal.toml", &same_goal);
+    t.add(
+        "groups-same-goal",
+        &["validate", &f],
+        &["groups[1].goal.position", "could never all arrive"],
+    );
+    let compare_into = |out: &str| {
+        [
+            "compare",
+            "corridor",
+            "--methods",
+            "frf",
+            "--seeds",
+            "1",
+            "--out",
+            out,
+        ]
+        .map(String::from)
+    };
+    let on_map = |map: &str| {
+        [
+            "run", "--map", map, "--start", "2.5,2.5", "--goal", "14.2,5.0",
+        ]
+        .map(String::from)
+    };
+    let input = format!("{rec}/scenario.toml");
+    let (wrap, late) = (out(&t, "wrap"), out(&t, "late"));
+    let mut first_seed = compare_into(&wrap).to_vec();
+    first_seed[5] = "2".into(); // --seeds 2
+    first_seed.extend(["--first-seed", "18446744073709551615"].map(String::from));
+    let mut speeds = compare_into(&wrap).to_vec();
+    speeds.extend(["--speeds", "1e9,1e9"].map(String::from));
+    let cmp = out(&t, "a-comparison");
+    std::fs::create_dir(&cmp).unwrap();
+    std::fs::write(Path::new(&cmp).join("table.md"), "# mine\n").unwrap();
+    let jdir = out(&t, "journal-folder");
+    std::fs::create_dir_all(Path::new(&jdir).join("journal.jsonl")).unwrap();
+    let jv2 = out(&t, "journal-v2");
+    std::fs::create_dir(&jv2).unwrap();
+    std::fs::write(
+        Path::new(&jv2).join("journal.jsonl"),
+        "{\"flockform_journal\":2,\"key\":\"x\"}\n",
+    )
+    .unwrap();
+    let corridor_file = t.file("as-map.toml", &t.corridor.clone());
+    let rooms_text = std::fs::read_to_string(repo().join("scenarios/maps/rooms.yaml")).unwrap();
+    let image = repo().join("scenarios/maps/rooms.png");
+    let rooms_text = rooms_text.replacen(
+        "image: rooms.png",
+        &format!("image: {}", image.display()),
+        1,
+    );
+    let deep = t.file(
+        "deep.yaml",
+        &format!("{rooms_text}extra: {}\n", "[".repeat(200_000)),
+    );
+    let nan_yaw = t.file(
+        "nan-yaw.yaml",
+        &rooms_text.replacen("origin: [0.0, 0.0, 0.0]", "origin: [0.0, 0.0, .nan]", 1),
+    );
+    let words = |a: &[&str]| a.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let cases: Vec<(&str, Vec<String>, &[&'static str])> = vec![
+        (
+            "gif-and-no-gif",
+            words(&["run", "corridor", "--outputs", "gif", "--no-gif"]),
+            &["--outputs names gif", "--no-gif"],
+        ),
+        (
+            "sheet-and-no-render",
+            words(&["run", "corridor", "--outputs", "sheet", "--no-render"]),
+            &["--no-render", "sheet"],
+        ),
+        (
+            "render-gif-and-no-gif",
+            words(&["render", &rec, "--outputs", "gif", "--no-gif"]),
+            &["--no-gif"],
+        ),
+        (
+            "first-seed-wraps",
+            first_seed,
+            &["--first-seed", "wrap to 0", "at most 18446744073709551614"],
+        ),
+        ("speeds-too-fast", speeds, &["--speeds", "(0, 10] m/s"]),
+        (
+            "times-past-the-limit",
+            words(&["run", "corridor", "--times", "0,99999", "--out", &late]),
+            &["--times", "time limit", "never reaches it"],
+        ),
+        (
+            "run-overwrites-its-input",
+            words(&["run", &input, "--outputs", "summary", "--out", &rec]),
+            &["would overwrite this input file", "scenario.toml"],
+        ),
+        (
+            "compare-into-a-run",
+            compare_into(&rec).to_vec(),
+            &["holds a run", "summary.json"],
+        ),
+        (
+            "run-into-a-comparison",
+            words(&["run", "corridor", "--outputs", "summary", "--out", &cmp]),
+            &["holds a comparison", "table.md"],
+        ),
+        (
+            "journal-is-a-folder",
+            compare_into(&jdir).to_vec(),
+            &["journal.jsonl", "not a journal file (a folder)", "hint"],
+        ),
+        (
+            "journal-version-2",
+            compare_into(&jv2).to_vec(),
+            &["format 2", "reads format 1"],
+        ),
+        (
+            "map-given-a-toml",
+            on_map(&corridor_file).to_vec(),
+            &["looks like a TOML file", "--map"],
+        ),
+        (
+            "map-deep-nesting",
+            on_map(&deep).to_vec(),
+            &["levels deep", "deep.yaml"],
+        ),
+        (
+            "map-nan-yaw",
+            on_map(&nan_yaw).to_vec(),
+            &["origin", "finite"],
+        ),
+    ];
+    for (name, args, needles) in cases {
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        t.add(name, &args, needles);
+    }
+
     assert!(t.cases.len() >= 60, "{} cases", t.cases.len());
     let mut failures = Vec::new();
     let mut slowest = (0.0, String::new());

@@ -42,6 +42,10 @@ pub enum Speeds {
     Pair(f64, f64),
 }
 
+/// Fastest speed `--speeds` may give, m/s (the range of `[method]
+/// formation_speed` and `agent_speed`).
+const MAX_SPEED: f64 = 10.0;
+
 impl std::str::FromStr for Speeds {
     type Err = String;
     /// `method`, `matched`, or `VF,VA` in m/s.
@@ -51,12 +55,17 @@ impl std::str::FromStr for Speeds {
             "matched" => Ok(Speeds::Matched),
             t => {
                 let parts: Vec<&str> = t.split(',').map(str::trim).collect();
-                let num = |x: &str| x.parse::<f64>().ok().filter(|v| v.is_finite() && *v > 0.0);
+                // The range of `[method] formation_speed`/`agent_speed`.
+                let num = |x: &str| {
+                    x.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite() && *v > 0.0 && *v <= MAX_SPEED)
+                };
                 match parts.as_slice() {
                     [a, b] => match (num(a), num(b)) {
                         (Some(vf), Some(va)) => Ok(Speeds::Pair(vf, va)),
                         _ => Err(format!(
-                            "`{t}` is not two positive speeds\n  hint: write VF,VA in m/s, e.g. 0.07,0.075"
+                            "`{t}` is not two speeds in (0, {MAX_SPEED}] m/s\n  hint: write VF,VA in m/s, e.g. 0.07,0.075"
                         )),
                     },
                     _ => Err(format!(
@@ -244,6 +253,15 @@ impl Comparison {
     ) -> Result<Comparison, CompareError> {
         check_spec(&spec)?;
         let bad = CompareError::Bad;
+        if spec.seeds > 0 && spec.first_seed.checked_add(spec.seeds - 1).is_none() {
+            return Err(bad(format!(
+                "--first-seed {} with --seeds {}: the last seed would pass {} and wrap to 0\n  hint: give a first seed of at most {}",
+                spec.first_seed,
+                spec.seeds,
+                u64::MAX,
+                u64::MAX - (spec.seeds - 1)
+            )));
+        }
         let arg = spec.scenario.as_str();
         let all_seeds: Vec<u64> = (0..spec.seeds)
             .map(|k| spec.first_seed.wrapping_add(k))

@@ -275,6 +275,9 @@ pub fn load_perturbed(
 /// a list of them.
 const PAIR_KEYS: &[&str] = &["min", "max", "position", "center", "size"];
 const PAIR_LIST_KEYS: &[&str] = &["points", "waypoints"];
+/// Other keys of fixed-length arrays, with their length (serde would drop
+/// extra numbers silently too).
+const FIXED_LEN_KEYS: &[(&str, usize)] = &[("w_sens", 8)];
 
 /// Points and sizes with more than two numbers (serde reads the first two
 /// and would drop the rest silently): one problem per such array.
@@ -301,6 +304,17 @@ fn pair_lengths(text: &str) -> Vec<Problem> {
                 out.push(bad(path.to_string(), a.len()));
             }
             toml::Value::Array(_) if PAIR_KEYS.contains(&key) => {}
+            toml::Value::Array(a)
+                if let Some((_, n)) = FIXED_LEN_KEYS.iter().find(|(k, _)| *k == key)
+                    && a.len() != *n =>
+            {
+                out.push(Problem {
+                    path: path.to_string(),
+                    line: None,
+                    message: format!("has {} numbers; `{key}` is exactly {n}", a.len()),
+                    hint: format!("write {n} numbers, one per sensor, node 0 (front) first"),
+                });
+            }
             toml::Value::Array(a) if PAIR_LIST_KEYS.contains(&key) => {
                 for (i, q) in a.iter().enumerate() {
                     if let toml::Value::Array(q) = q

@@ -83,7 +83,10 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
     // Components of each clearance raster, computed once it is needed.
     let mut labels: Vec<(Arc<ClearanceGrid>, Vec<u32>)> = Vec::new();
     let mut out = Vec::new();
-    for g in &groups {
+    // First, serially: each group's raster (shared between groups of one
+    // robot size) and whether it needs a route search at all.
+    let mut searches: Vec<(usize, Arc<ClearanceGrid>)> = Vec::new();
+    for (gi, g) in groups.iter().enumerate() {
         guides.push(None);
         let grid = g.clearance_grid(world, &mut grids);
         let start = vec(g.start.position);
@@ -111,7 +114,22 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
                 continue;
             }
         }
-        let found = g.route_guide(grid, start, goal);
+        searches.push((gi, grid));
+    }
+    // Then the searches, in parallel (each reads only its raster; results
+    // in group order whatever the thread count), and their outcomes in
+    // group order.
+    use rayon::prelude::*;
+    let found: Vec<_> = searches
+        .par_iter()
+        .map(|(gi, grid)| {
+            let g = &groups[*gi];
+            g.route_guide(grid.clone(), vec(g.start.position), vec(g.goal.position))
+        })
+        .collect();
+    for ((gi, _), found) in searches.iter().zip(found) {
+        let g = &groups[*gi];
+        let (start, goal) = (vec(g.start.position), vec(g.goal.position));
         // Without route guidance a narrow way is the reactive method's to
         // find (or not), but a start or goal walled in is never reachable.
         if g.guidance.mode != GuidanceMode::Route {
@@ -131,7 +149,7 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
             continue;
         }
         match found {
-            Ok(guide) => *guides.last_mut().expect("pushed above") = Some(guide),
+            Ok(guide) => guides[*gi] = Some(guide),
             Err(e) => out.push(route_problem(g, &e)),
         }
     }

@@ -167,7 +167,8 @@ fn validate_geometry(sc: &Scenario) -> (Vec<Problem>, Option<World>) {
     }
     c.1.clear();
     if c.0.is_empty() && groups.len() > 1 {
-        starts_apart(&mut c, &groups);
+        layouts_apart(&mut c, &groups, Ends::Start);
+        layouts_apart(&mut c, &groups, Ends::Goal);
     }
     (c.0, world)
 }
@@ -721,14 +722,30 @@ fn on_free_cells(c: &mut Checker, sc: &Scenario, g: &ResolvedGroup, map: &Occupa
     }
 }
 
-/// Groups whose nominal start layouts overlap: one problem per pair found
-/// (agents of different groups may not start on each other).
-fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
+/// Which layout of every group [`layouts_apart`] checks.
+#[derive(Clone, Copy, PartialEq)]
+enum Ends {
+    Start,
+    Goal,
+}
+
+/// Groups whose nominal start (or goal) layouts overlap: one problem per
+/// pair found (agents of different groups may not start on each other, and
+/// goals on each other's could never all be reached).
+fn layouts_apart(c: &mut Checker, groups: &[ResolvedGroup], ends: Ends) {
     let mut pts: Vec<(Vec2, usize, Real)> = Vec::new();
     for g in groups {
         let (a_f, b_f) = g.size();
-        let start = pose_of(&g.start.position, g.start.heading_deg);
-        let r = g.robot.body_reach() + g.jitter.position;
+        let (start, r) = match ends {
+            Ends::Start => (
+                pose_of(&g.start.position, g.start.heading_deg),
+                g.robot.body_reach() + g.jitter.position,
+            ),
+            Ends::Goal => (
+                pose_of(&g.goal.position, g.goal.heading_deg),
+                g.robot.body_reach(),
+            ),
+        };
         pts.extend(
             nominal_layout(g.agents, a_f, b_f)
                 .into_iter()
@@ -752,11 +769,20 @@ fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
         bins.insert(p, (g, r));
     }
     for (a, b) in clash {
-        c.push(
-            format!("groups[{b}].start.position"),
-            format!("groups {a} and {b} would start on each other's agents"),
-            "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
-        );
+        match ends {
+            Ends::Start => c.push(
+                format!("groups[{b}].start.position"),
+                format!("groups {a} and {b} would start on each other's agents"),
+                "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
+            ),
+            Ends::Goal => c.push(
+                format!("groups[{b}].goal.position"),
+                format!(
+                    "groups {a} and {b} have goals on each other's agents' goals: their agents could never all arrive"
+                ),
+                "move the goals apart by at least the formations' sizes (a_f, b_f)",
+            ),
+        }
     }
 }
 
