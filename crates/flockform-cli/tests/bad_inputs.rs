@@ -665,6 +665,15 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
     );
     assert_ne!(same_goal, crossing);
     let f = t.file("same-goal.toml", &same_goal);
+    let default_clash = crossing
+        .replacen("name = \"east\"", "name = \"g1\"", 1)
+        .replacen("name = \"north\"", "", 1);
+    let clash_file = t.file("default-name-clash.toml", &default_clash);
+    t.add(
+        "group-named-like-a-default",
+        &["validate", &clash_file],
+        &["`groups[0].name`", "the default name of groups[1]"],
+    );
     t.add(
         "groups-same-goal",
         &["validate", &f],

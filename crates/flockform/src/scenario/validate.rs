@@ -242,10 +242,22 @@ fn check_groups(c: &mut Checker, sc: &Scenario, groups: &[ResolvedGroup]) {
                 "use 1–40 ASCII letters, digits, `-` or `_`",
             );
         }
-        if groups[..g.index].iter().any(|h| h.name == g.name) {
+        if let Some(h) = groups[..g.index].iter().find(|h| h.name == g.name) {
+            // Placed at a name that is written: a default name (`gK`, of a
+            // group without `name`) has no place in the file.
+            let written = |k: usize| !sc.groups[k].name.is_empty();
+            let (at, other) = match (written(g.index), written(h.index)) {
+                (false, true) => (h.index, g.index),
+                _ => (g.index, h.index),
+            };
+            let why = if written(other) {
+                String::new()
+            } else {
+                format!(" (the default name of groups[{other}], which has no `name`)")
+            };
             c.push(
-                format!("groups[{}].name", g.index),
-                format!("two groups are called `{}`", g.name),
+                format!("groups[{at}].name"),
+                format!("two groups are called `{}`{why}", g.name),
                 "give every group its own name",
             );
         }
