@@ -553,6 +553,8 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     perturb,
                 },
             };
+            // Before preparing: route planning runs on the worker pool.
+            set_threads(threads)?;
             let scenario::Prepared {
                 scenario: sc, plan, ..
             } = prepared(&source, &o)?;
@@ -572,7 +574,6 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 }
                 false => Default::default(),
             };
-            set_threads(threads)?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!(
                     "out/{}-{}-seed{}",
