@@ -30,7 +30,7 @@ use flockform::guidance::GuidanceMode;
 use flockform::robot::RobotPreset;
 use flockform::run::RunOptions;
 use flockform::scenario::{self, Overrides, ScenarioError, Source};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 /// `compare`'s default methods: every method of this build, comma-separated
@@ -369,7 +369,21 @@ pub(crate) fn interrupt_flag() -> &'static std::sync::atomic::AtomicBool {
     &FLAG
 }
 
+/// Blocks SIGXFSZ in this thread and every thread started after it, so a
+/// write past a file-size limit (`ulimit -f`) fails with EFBIG, reported
+/// as a write error with exit 2, instead of killing the process.
+fn survive_file_size_limits() {
+    #[cfg(unix)]
+    {
+        use nix::sys::signal::{SigSet, Signal};
+        let mut set = SigSet::empty();
+        set.add(Signal::SIGXFSZ);
+        let _ = set.thread_block();
+    }
+}
+
 fn main() -> ExitCode {
+    survive_file_size_limits();
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -378,6 +392,7 @@ fn main() -> ExitCode {
             return ExitCode::from(code);
         }
     };
+    let rendering = matches!(cli.command, Command::Render { .. });
     match dispatch(cli) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -387,7 +402,7 @@ fn main() -> ExitCode {
             } else if let Some(i) = e.downcast_ref::<Interrupted>() {
                 eprintln!("{i}");
                 ExitCode::from(130)
-            } else if let Some(hint) = fixable_io(&e) {
+            } else if let Some(hint) = fixable_io(&e, rendering) {
                 eprintln!("error: {e:#}\n  hint: {hint}");
                 ExitCode::from(2)
             } else if e
@@ -405,10 +420,22 @@ fn main() -> ExitCode {
 
 /// The fix for an I/O failure the user can fix (a full disk, a folder they
 /// cannot write, a path through a file): those are exit 2, like bad input.
-fn fixable_io(e: &anyhow::Error) -> Option<&'static str> {
-    use std::io::ErrorKind as K;
+/// `rendering`: the command is `render`, which writes into the run folder
+/// it is given (it has no `--out`).
+fn fixable_io(e: &anyhow::Error, rendering: bool) -> Option<String> {
     let io = e.chain().find_map(|c| c.downcast_ref::<std::io::Error>())?;
-    Some(match io.kind() {
+    let hint = fixable_hint(io.kind())?;
+    Some(match rendering {
+        true => hint
+            .replace("give --out a folder", "render a run folder")
+            .replace("give --out another path", "give render another run folder"),
+        false => hint.to_string(),
+    })
+}
+
+fn fixable_hint(kind: std::io::ErrorKind) -> Option<&'static str> {
+    use std::io::ErrorKind as K;
+    Some(match kind {
         K::StorageFull => {
             "the disk is full: free some space, or give --out a folder on another disk"
         }
@@ -442,6 +469,29 @@ fn set_threads(threads: Option<usize>) -> anyhow::Result<()> {
             .num_threads(t)
             .build_global()
             .context("setting up worker threads")?;
+    }
+    Ok(())
+}
+
+/// Refuses `--outputs` naming what `--no-gif` or `--no-render` drops
+/// (`--outputs gif --no-gif` would draw nothing and say nothing).
+fn refuse_contradictions(outputs: &[String], no_gif: bool, no_render: bool) -> anyhow::Result<()> {
+    let pictures = flockform::run::outputs::picture_names();
+    let named = |n: &str| outputs.iter().any(|o| o.trim() == n);
+    if no_gif && named("gif") {
+        return Err(BadInput(
+            "--outputs names gif and --no-gif drops it
+  hint: give one of the two"
+                .into(),
+        )
+        .into());
+    }
+    if no_render && let Some(p) = pictures.iter().find(|p| named(p)) {
+        return Err(BadInput(format!(
+            "--outputs names the picture {p} and --no-render drops every picture
+  hint: give one of the two"
+        ))
+        .into());
     }
     Ok(())
 }
@@ -538,6 +588,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 start,
                 goal,
             };
+            let input = scenario
+                .as_deref()
+                .map(PathBuf::from)
+                .filter(|p| p.is_file());
             let source = match map {
                 Some(map) => {
                     let (Some(start), Some(goal)) = (start, goal) else {
@@ -554,9 +608,12 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                     perturb,
                 },
             };
+            // Before preparing: route planning runs on the worker pool.
+            set_threads(threads)?;
             let scenario::Prepared {
                 scenario: sc, plan, ..
             } = prepared(&source, &o)?;
+            refuse_contradictions(&outputs, draw.no_gif, no_render && !render)?;
             let mut outputs = output::run_outputs(&outputs)?;
             if no_render && !render {
                 outputs.remove_pictures();
@@ -565,10 +622,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 outputs.remove("gif");
             }
             let draw = match outputs.any_picture() {
-                true => draw.options()?,
+                true => {
+                    let d = draw.options()?;
+                    d.check_within(sc.time_limit).map_err(BadInput)?;
+                    d
+                }
                 false => Default::default(),
             };
-            set_threads(threads)?;
             let out = out.unwrap_or_else(|| {
                 PathBuf::from(format!(
                     "out/{}-{}-seed{}",
@@ -582,13 +642,15 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 ..RunOptions::default()
             }
             .record_every_for(&sc);
-            output::run(&sc, &plan, &out, every, &outputs, &draw)
+            let inputs: Vec<&Path> = input.iter().map(PathBuf::as_path).collect();
+            output::run(&sc, &plan, &out, every, &outputs, &draw, &inputs)
         }
         Command::Render {
             run_dir,
             outputs,
             draw,
         } => {
+            refuse_contradictions(&outputs, draw.no_gif, false)?;
             let mut pictures = output::picture_outputs(&outputs)?;
             if draw.no_gif {
                 pictures.remove("gif");

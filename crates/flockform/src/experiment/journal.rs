@@ -30,7 +30,7 @@ const FORMAT: u32 = 1;
 #[derive(Debug, thiserror::Error)]
 pub enum JournalError {
     /// Reading or writing failed.
-    #[error("{path}: {source}")]
+    #[error("{path}: reading or writing the journal failed")]
     Io {
         /// The journal file.
         path: PathBuf,
@@ -48,6 +48,33 @@ pub enum JournalError {
         /// This comparison's key.
         wanted: String,
     },
+    /// Written in another journal format (another flockform version).
+    #[error("{path}: a journal in format {found}; this flockform reads format {FORMAT}")]
+    OtherVersion {
+        /// The journal file.
+        path: PathBuf,
+        /// Its format version.
+        found: u32,
+    },
+    /// Not a regular file (a folder, a device, a link to one).
+    #[error("{path}: not a journal file ({what})")]
+    NotAFile {
+        /// The journal's path.
+        path: PathBuf,
+        /// What it is instead.
+        what: &'static str,
+    },
+    /// A line is a run this comparison does not have (another comparison's
+    /// line copied in), or a second, different record of a run.
+    #[error("{path}:{line}: {why}")]
+    Foreign {
+        /// The journal file.
+        path: PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What does not fit.
+        why: String,
+    },
     /// The file is not a journal.
     #[error("{path}:{line}: not a flockform journal line")]
     Corrupt {
@@ -58,14 +85,54 @@ pub enum JournalError {
     },
 }
 
-/// The rows of a journal's bytes for `key` and the length of its whole
-/// lines (a last line without its newline is not counted).
-fn parse_rows<R: serde::de::DeserializeOwned>(
+/// An open journal, appending records (shareable between worker threads).
+#[derive(Debug)]
+pub struct Journal {
+    path: PathBuf,
+    file: Mutex<File>,
+}
+
+/// A journal's row: a record with an identity (a second, different row of
+/// one identity is refused).
+pub trait Row: serde::de::DeserializeOwned + PartialEq {
+    /// What the row is of, in words (`frf on seed 3`).
+    fn id(&self) -> String;
+}
+
+impl Row for RunRecord {
+    fn id(&self) -> String {
+        format!("{} on seed {}", self.method, self.seed)
+    }
+}
+
+/// A journal path that exists must be a file.
+fn check_file(path: &Path) -> Result<(), JournalError> {
+    if let Ok(meta) = std::fs::metadata(path)
+        && !meta.is_file()
+    {
+        return Err(JournalError::NotAFile {
+            path: path.to_path_buf(),
+            what: if meta.is_dir() {
+                "a folder"
+            } else {
+                "a device or other special file"
+            },
+        });
+    }
+    Ok(())
+}
+
+/// The rows of a journal's bytes for `key`, each checked by `accept`, and
+/// the length of its whole lines (a last line without its newline is not
+/// counted).
+fn parse_rows<R: Row>(
     bytes: &[u8],
     path: &Path,
     key: &str,
+    accept: &dyn Fn(&R) -> Result<(), String>,
 ) -> Result<(Vec<R>, usize), JournalError> {
-    let mut records = Vec::new();
+    let mut seen: std::collections::HashMap<String, usize> = Default::default();
+    let mut records: Vec<R> = Vec::new();
     let mut keep = 0usize;
     let mut line_no = 0;
     let mut start = 0;
@@ -78,7 +145,13 @@ fn parse_rows<R: serde::de::DeserializeOwned>(
         };
         if line_no == 1 {
             let h: Header = serde_json::from_slice(line).map_err(|_| corrupt())?;
-            if h.key != key || h.flockform_journal != FORMAT {
+            if h.flockform_journal != FORMAT {
+                return Err(JournalError::OtherVersion {
+                    path: path.to_path_buf(),
+                    found: h.flockform_journal,
+                });
+            }
+            if h.key != key {
                 return Err(JournalError::OtherComparison {
                     path: path.to_path_buf(),
                     found: h.key,
@@ -86,7 +159,26 @@ fn parse_rows<R: serde::de::DeserializeOwned>(
                 });
             }
         } else {
-            records.push(serde_json::from_slice(line).map_err(|_| corrupt())?);
+            let r: R = serde_json::from_slice(line).map_err(|_| corrupt())?;
+            let foreign = |why: String| JournalError::Foreign {
+                path: path.to_path_buf(),
+                line: line_no,
+                why,
+            };
+            accept(&r).map_err(foreign)?;
+            match seen.get(&r.id()) {
+                Some(&i) if records[i] == r => {}
+                Some(_) => {
+                    return Err(foreign(format!(
+                        "a second, different record of {}: the journal was edited or mixed",
+                        r.id()
+                    )));
+                }
+                None => {
+                    seen.insert(r.id(), records.len());
+                    records.push(r);
+                }
+            }
         }
         start += n + 1;
         keep = start;
@@ -96,22 +188,13 @@ fn parse_rows<R: serde::de::DeserializeOwned>(
 
 /// The rows of the journal at `path` for `key`, read only (a last line
 /// cut short is left out, and left in the file).
-pub fn read_rows<R: serde::de::DeserializeOwned>(
-    path: &Path,
-    key: &str,
-) -> Result<Vec<R>, JournalError> {
+pub fn read_rows<R: Row>(path: &Path, key: &str) -> Result<Vec<R>, JournalError> {
+    check_file(path)?;
     let bytes = std::fs::read(path).map_err(|source| JournalError::Io {
         path: path.to_path_buf(),
         source,
     })?;
-    Ok(parse_rows(&bytes, path, key)?.0)
-}
-
-/// An open journal, appending records (shareable between worker threads).
-#[derive(Debug)]
-pub struct Journal {
-    path: PathBuf,
-    file: Mutex<File>,
+    Ok(parse_rows(&bytes, path, key, &|_| Ok(()))?.0)
 }
 
 impl Journal {
@@ -121,26 +204,32 @@ impl Journal {
     /// cut from the file; any other unreadable line is an error, as is a
     /// journal of another comparison.
     pub fn open(path: &Path, key: &str) -> Result<(Journal, Vec<RunRecord>), JournalError> {
-        Self::open_rows(path, key)
+        Journal::open_checked(path, key, &|_| Ok(()))
     }
 
-    /// [`Journal::open`] for journals of other rows (a sweep's).
-    pub fn open_rows<R: serde::de::DeserializeOwned>(
+    /// [`Journal::open`], also checking each record: `accept` says why a
+    /// record is not one of this comparison's runs (an unknown method or
+    /// seed, another agent count: a line copied from another comparison),
+    /// and a second record of the same (method, seed) that differs from
+    /// the first is refused too (an identical repeat is dropped).
+    pub fn open_checked<R: Row>(
         path: &Path,
         key: &str,
+        accept: &dyn Fn(&R) -> Result<(), String>,
     ) -> Result<(Journal, Vec<R>), JournalError> {
         let io_err = |source| JournalError::Io {
             path: path.to_path_buf(),
             source,
         };
-        let (records, keep) = match std::fs::read(path) {
-            Ok(bytes) => parse_rows(&bytes, path, key)?,
-            Err(e) if e.kind() == io::ErrorKind::NotFound => (Vec::new(), 0),
-            Err(e) => return Err(io_err(e)),
-        };
+        check_file(path)?;
         let header = Header {
             flockform_journal: FORMAT,
             key: key.to_string(),
+        };
+        let (records, keep) = match std::fs::read(path) {
+            Ok(bytes) => parse_rows(&bytes, path, key, accept)?,
+            Err(e) if e.kind() == io::ErrorKind::NotFound => (Vec::new(), 0),
+            Err(e) => return Err(io_err(e)),
         };
         let mut file = OpenOptions::new()
             .create(true)
@@ -165,6 +254,20 @@ impl Journal {
         ))
     }
 
+    /// [`Journal::open`] for journals of other rows (a sweep's).
+    pub fn open_rows<R: Row>(path: &Path, key: &str) -> Result<(Journal, Vec<R>), JournalError> {
+        Journal::open_checked(path, key, &|_| Ok(()))
+    }
+
+    /// The first line of a journal for `key`, newline included.
+    pub fn header_line(key: &str) -> String {
+        let h = Header {
+            flockform_journal: FORMAT,
+            key: key.to_string(),
+        };
+        serde_json::to_string(&h).unwrap_or_default() + "\n"
+    }
+
     /// Appends one finished run as one line, written by one call (a kill
     /// leaves at most this line cut short).
     pub fn append(&self, r: &RunRecord) -> Result<(), JournalError> {
@@ -182,15 +285,6 @@ impl Journal {
         let mut f = self.file.lock().unwrap_or_else(|p| p.into_inner());
         f.write_all(&line).map_err(io_err)?;
         f.flush().map_err(io_err)
-    }
-
-    /// The first line of a journal for `key`, newline included.
-    pub fn header_line(key: &str) -> String {
-        let h = Header {
-            flockform_journal: FORMAT,
-            key: key.to_string(),
-        };
-        serde_json::to_string(&h).unwrap_or_default() + "\n"
     }
 
     /// The journal's path.
@@ -238,7 +332,8 @@ mod tests {
         );
         j.append(&a).unwrap();
         drop(j);
-        assert_eq!(Journal::open(&path, "k1").unwrap().1.len(), 3);
+        // An identical repeat of a record is the same run, kept once.
+        assert_eq!(Journal::open(&path, "k1").unwrap().1.len(), 2);
         // Another comparison's key, and a damaged line, are errors.
         assert!(matches!(
             Journal::open(&path, "k2"),
@@ -252,5 +347,60 @@ mod tests {
             Journal::open(&path, "k1"),
             Err(JournalError::Corrupt { line: 4, .. })
         ));
+    }
+
+    #[test]
+    fn a_foreign_line_a_conflicting_duplicate_another_version_and_a_folder_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let (a, b) = (record(1), record(2));
+        {
+            let (j, _) = Journal::open(&path, "k1").unwrap();
+            j.append(&a).unwrap();
+            j.append(&a).unwrap();
+        }
+        let only_seed_1 = |r: &RunRecord| match r.seed {
+            1 => Ok(()),
+            s => Err(format!("seed {s} is not this comparison's")),
+        };
+        // An identical repeat is one run.
+        let (_, kept) = Journal::open_checked(&path, "k1", &only_seed_1).unwrap();
+        assert_eq!(kept, vec![a.clone()]);
+        // A line of another comparison (seed 2) is refused, with its line.
+        let whole = std::fs::read(&path).unwrap();
+        let mut mixed = whole.clone();
+        mixed.extend_from_slice(&serde_json::to_vec(&b).unwrap());
+        mixed.push(b'\n');
+        std::fs::write(&path, &mixed).unwrap();
+        let err = Journal::open_checked(&path, "k1", &only_seed_1).unwrap_err();
+        assert!(
+            matches!(err, JournalError::Foreign { line: 4, .. }),
+            "{err}"
+        );
+        assert!(err.to_string().contains("seed 2"), "{err}");
+        // A second, different record of the same run.
+        let mut other = a.clone();
+        other.state_hash = "0".into();
+        let mut twice = whole.clone();
+        twice.extend_from_slice(&serde_json::to_vec(&other).unwrap());
+        twice.push(b'\n');
+        std::fs::write(&path, &twice).unwrap();
+        let err = Journal::open_checked(&path, "k1", &only_seed_1).unwrap_err();
+        assert!(
+            err.to_string().contains("a second, different record"),
+            "{err}"
+        );
+        // Another format version says so (not "another comparison").
+        std::fs::write(&path, "{\"flockform_journal\":2,\"key\":\"k1\"}\n").unwrap();
+        let err = Journal::open(&path, "k1").unwrap_err().to_string();
+        assert!(
+            err.contains("format 2") && !err.contains("another comparison"),
+            "{err}"
+        );
+        // A folder in the journal's place.
+        let folder = dir.path().join("dir.jsonl");
+        std::fs::create_dir(&folder).unwrap();
+        let err = Journal::open(&folder, "k1").unwrap_err().to_string();
+        assert!(err.contains("not a journal file (a folder)"), "{err}");
     }
 }

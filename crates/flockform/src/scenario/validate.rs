@@ -167,7 +167,8 @@ fn validate_geometry(sc: &Scenario) -> (Vec<Problem>, Option<World>) {
     }
     c.1.clear();
     if c.0.is_empty() && groups.len() > 1 {
-        starts_apart(&mut c, &groups);
+        layouts_apart(&mut c, &groups, Ends::Start);
+        layouts_apart(&mut c, &groups, Ends::Goal);
     }
     (c.0, world)
 }
@@ -241,10 +242,22 @@ fn check_groups(c: &mut Checker, sc: &Scenario, groups: &[ResolvedGroup]) {
                 "use 1–40 ASCII letters, digits, `-` or `_`",
             );
         }
-        if groups[..g.index].iter().any(|h| h.name == g.name) {
+        if let Some(h) = groups[..g.index].iter().find(|h| h.name == g.name) {
+            // Placed at a name that is written: a default name (`gK`, of a
+            // group without `name`) has no place in the file.
+            let written = |k: usize| !sc.groups[k].name.is_empty();
+            let (at, other) = match (written(g.index), written(h.index)) {
+                (false, true) => (h.index, g.index),
+                _ => (g.index, h.index),
+            };
+            let why = if written(other) {
+                String::new()
+            } else {
+                format!(" (the default name of groups[{other}], which has no `name`)")
+            };
             c.push(
-                format!("groups[{}].name", g.index),
-                format!("two groups are called `{}`", g.name),
+                format!("groups[{at}].name"),
+                format!("two groups are called `{}`{why}", g.name),
                 "give every group its own name",
             );
         }
@@ -721,14 +734,30 @@ fn on_free_cells(c: &mut Checker, sc: &Scenario, g: &ResolvedGroup, map: &Occupa
     }
 }
 
-/// Groups whose nominal start layouts overlap: one problem per pair found
-/// (agents of different groups may not start on each other).
-fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
+/// Which layout of every group [`layouts_apart`] checks.
+#[derive(Clone, Copy, PartialEq)]
+enum Ends {
+    Start,
+    Goal,
+}
+
+/// Groups whose nominal start (or goal) layouts overlap: one problem per
+/// pair found (agents of different groups may not start on each other, and
+/// goals on each other's could never all be reached).
+fn layouts_apart(c: &mut Checker, groups: &[ResolvedGroup], ends: Ends) {
     let mut pts: Vec<(Vec2, usize, Real)> = Vec::new();
     for g in groups {
         let (a_f, b_f) = g.size();
-        let start = pose_of(&g.start.position, g.start.heading_deg);
-        let r = g.robot.body_reach() + g.jitter.position;
+        let (start, r) = match ends {
+            Ends::Start => (
+                pose_of(&g.start.position, g.start.heading_deg),
+                g.robot.body_reach() + g.jitter.position,
+            ),
+            Ends::Goal => (
+                pose_of(&g.goal.position, g.goal.heading_deg),
+                g.robot.body_reach(),
+            ),
+        };
         pts.extend(
             nominal_layout(g.agents, a_f, b_f)
                 .into_iter()
@@ -752,11 +781,20 @@ fn starts_apart(c: &mut Checker, groups: &[ResolvedGroup]) {
         bins.insert(p, (g, r));
     }
     for (a, b) in clash {
-        c.push(
-            format!("groups[{b}].start.position"),
-            format!("groups {a} and {b} would start on each other's agents"),
-            "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
-        );
+        match ends {
+            Ends::Start => c.push(
+                format!("groups[{b}].start.position"),
+                format!("groups {a} and {b} would start on each other's agents"),
+                "move the starts apart by at least the formations' sizes (a_f, b_f) plus the start jitter",
+            ),
+            Ends::Goal => c.push(
+                format!("groups[{b}].goal.position"),
+                format!(
+                    "groups {a} and {b} have goals on each other's agents' goals: their agents could never all arrive"
+                ),
+                "move the goals apart by at least the formations' sizes (a_f, b_f)",
+            ),
+        }
     }
 }
 

@@ -74,11 +74,7 @@ pub fn merge(
         for r in rows {
             match have.get(&r.run_id) {
                 Some((old, from)) => {
-                    let same = SweepRow {
-                        timings: old.timings,
-                        ..r.clone()
-                    } == *old;
-                    if !same {
+                    if r != *old {
                         return Err(bad(format!(
                             "run {} is in {} and {} with different results\n  hint: the folders come from different builds or plans; merge one set of shards",
                             r.run_id,
@@ -135,6 +131,7 @@ pub fn merge(
         crate::run::FolderError::Bad(m) => SweepError::Bad(m),
         crate::run::FolderError::Io { what, source } => SweepError::Io { what, source },
     })?;
+    let _lock = crate::run::FolderLock::acquire(out).map_err(super::folder_err)?;
     write_whole(&out.join("plan.toml"), &text)?;
     let meta = serde_json::json!({
         "flockform_version": env!("CARGO_PKG_VERSION"),

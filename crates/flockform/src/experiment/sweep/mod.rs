@@ -121,7 +121,7 @@ pub enum Status {
 }
 
 /// One row of `runs.jsonl` / `runs.csv`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, Serialize, Deserialize)]
 pub struct SweepRow {
     /// [`SweepJob::run_id`].
     pub run_id: String,
@@ -160,6 +160,24 @@ pub struct RowTimings {
     pub step_p95_ms: Option<f64>,
     /// Longest step, ms.
     pub step_max_ms: Option<f64>,
+}
+
+impl crate::experiment::journal::Row for SweepRow {
+    fn id(&self) -> String {
+        format!("run {}", self.run_id)
+    }
+}
+
+/// Rows are equal when they differ only in their timings (a run made
+/// twice, on two machines).
+impl PartialEq for SweepRow {
+    fn eq(&self, other: &Self) -> bool {
+        let same = |r: &SweepRow| SweepRow {
+            timings: RowTimings::default(),
+            ..r.clone()
+        };
+        serde_json::to_value(same(self)).ok() == serde_json::to_value(same(other)).ok()
+    }
 }
 
 impl RowTimings {
@@ -414,6 +432,8 @@ impl Sweep {
             crate::run::FolderError::Bad(m) => SweepError::Bad(m),
             crate::run::FolderError::Io { what, source } => SweepError::Io { what, source },
         })?;
+        // One sweep at a time in a folder (another process: refused, named).
+        let _lock = crate::run::FolderLock::acquire(out).map_err(folder_err)?;
         let path = out.join(ROWS);
         let (journal, kept) =
             Journal::open_rows::<SweepRow>(&path, &self.key).map_err(|e| SweepError::Journal {
@@ -565,7 +585,6 @@ impl Sweep {
     }
 }
 
-#[cfg(feature = "render")]
 fn folder_err(e: crate::run::FolderError) -> SweepError {
     match e {
         crate::run::FolderError::Bad(m) => SweepError::Bad(m),
