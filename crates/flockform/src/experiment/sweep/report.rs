@@ -274,7 +274,7 @@ pub(super) fn write_folder(
     let mut summary = sum.join(",") + "\n";
     let mut md = heading(plan, rows);
     for metric in &plan.metrics {
-        md.push_str(&format!("\n### {}\n\n|", metric_label(metric)));
+        md.push_str(&format!("\n#### {}\n\n|", metric_label(metric)));
         for a in &axes {
             md.push_str(&format!(" {a} |"));
         }
@@ -333,6 +333,7 @@ fn heading(plan: &SweepPlan, rows: &[SweepRow]) -> String {
         .file_stem()
         .map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
     let base = match &plan.base {
+        _ if plan.axis_names().iter().any(|a| a == "scenario") => "several scenes".to_string(),
         super::Base::Named { written, .. } => written.clone(),
         super::Base::Map { written, .. } => format!("map {written}"),
     };
@@ -351,7 +352,7 @@ fn heading(plan: &SweepPlan, rows: &[SweepRow]) -> String {
         )
     };
     format!(
-        "## Sweep {name}: {base}\n\n{} runs ({} cells × {} methods × {} seeds, {}–{}); {refused} refused.\n{fixed}",
+        "### Sweep {name}: {base}\n\n{} runs ({} cells × {} methods × {} seeds, {}–{}); {refused} refused.\n{fixed}",
         rows.len(),
         plan.cells().len(),
         plan.methods.len(),
