@@ -14,6 +14,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 /// Whether a run failed: refused, not every agent home, or a collision.
+#[cfg(feature = "render")]
 pub(super) fn failed(r: &SweepRow) -> bool {
     match (&r.status, &r.metrics) {
         (Status::Ok, Some(m)) => {
@@ -363,6 +364,7 @@ fn heading(plan: &SweepPlan, rows: &[SweepRow]) -> String {
 }
 
 /// A file-name part of `s`.
+#[cfg(feature = "render")]
 fn slug(s: &str) -> String {
     s.chars()
         .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
