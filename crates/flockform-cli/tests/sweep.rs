@@ -416,3 +416,44 @@ fn compare_records_what_it_ran_and_refuses_a_repeated_param() {
         .collect();
     assert_eq!(from_compare, from_sweep, "arrival fraction per method");
 }
+
+#[test]
+fn a_map_plan_resolves_the_map_against_the_plan_from_any_folder() {
+    let d = tempfile::tempdir().unwrap();
+    let maps = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/maps");
+    for f in ["hall.yaml", "hall.pgm"] {
+        std::fs::copy(maps.join(f), d.path().join(f)).unwrap();
+    }
+    let plan = "map = \"hall.yaml\"\nstart = [-6.0, 0.0, 0.0]\ngoal = [6.0, 0.0]\nmethods = [\"mdrrf-ls\"]\nseeds = 1\nagents = 6\n[grid]\n\"planner.t_h\" = [1.0, 2.0]\n";
+    std::fs::write(d.path().join("plan.toml"), plan).unwrap();
+    let elsewhere = tempfile::tempdir().unwrap();
+    let plan_path = d.path().join("plan.toml");
+    let out = d.path().join("o");
+    ok(
+        elsewhere.path(),
+        &[
+            "sweep",
+            plan_path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(csv_sans_timings(&out).len(), 3);
+    assert!(read(out.join("plan.toml")).contains("map = \"hall.yaml\""));
+    // Another goal is another sweep: refused in the same folder.
+    std::fs::write(
+        &plan_path,
+        plan.replace("goal = [6.0, 0.0]", "goal = [5.0, 0.0]"),
+    )
+    .unwrap();
+    let o = run(
+        elsewhere.path(),
+        &[
+            "sweep",
+            plan_path.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2));
+}
