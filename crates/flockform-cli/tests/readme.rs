@@ -14,7 +14,7 @@
 //! else fails the test, naming the line, so the README cannot show a
 //! command nobody checks. Commands run through `sh -c` (so `> file`
 //! works) with the binary first on `PATH`, in a folder holding a link to
-//! the repository's `scenarios/`. To stay quick, they are cut down:
+//! the repository's `scenarios/` and `examples/`. To stay quick, they are cut down:
 //! `--seeds N` becomes `--seeds 2` (a `sweep` without it gets it), `--steps N` at most 40, and a bare
 //! `flockform bench` (the fixed workloads, up to 100,000 agents) times
 //! only the tunnel workload for 40 steps. Runs are whole.
@@ -192,7 +192,9 @@ fn every_readme_example_runs_in_order() {
     std::fs::create_dir_all(&bin_dir).unwrap();
     std::fs::create_dir_all(&work).unwrap();
     std::os::unix::fs::symlink(env!("CARGO_BIN_EXE_flockform"), bin_dir.join("flockform")).unwrap();
-    std::os::unix::fs::symlink(repo().join("scenarios"), work.join("scenarios")).unwrap();
+    for shared in ["scenarios", "examples"] {
+        std::os::unix::fs::symlink(repo().join(shared), work.join(shared)).unwrap();
+    }
     let path = format!(
         "{}:{}",
         bin_dir.display(),
