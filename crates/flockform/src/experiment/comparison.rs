@@ -193,11 +193,7 @@ impl CompareSpec {
         t.insert("scenario".into(), self.scenario.clone().into());
         t.insert(
             "methods".into(),
-            self.methods
-                .iter()
-                .map(|m| toml::Value::from(m.as_str()))
-                .collect::<Vec<_>>()
-                .into(),
+            super::sweep::plan::string_array(&self.methods),
         );
         let mut seeds = toml::Table::new();
         seeds.insert("first".into(), toml::Value::Integer(self.first_seed as i64));

@@ -284,12 +284,7 @@ impl SweepPlan {
                 ));
             }
             (Some(s), None) => {
-                let file = resolve(&s);
-                let arg = if Path::new(&file).exists() || s.ends_with(".toml") || s.contains('/') {
-                    file
-                } else {
-                    s.clone()
-                };
+                let arg = resolve_in(folder, &s);
                 Base::Named { written: s, arg }
             }
             (None, Some(m)) => match (start, goal) {
@@ -383,17 +378,7 @@ impl SweepPlan {
     /// A scene named in the plan: a file relative to the plan's folder when
     /// there is one (or it looks like a path), else a built-in's name.
     pub fn resolve_scene(&self, written: &str) -> String {
-        let folder = self.path.parent().unwrap_or(Path::new(""));
-        let file = if Path::new(written).is_absolute() {
-            PathBuf::from(written)
-        } else {
-            folder.join(written)
-        };
-        if file.exists() || written.ends_with(".toml") || written.contains('/') {
-            file.to_string_lossy().into_owned()
-        } else {
-            written.to_string()
-        }
+        resolve_in(self.path.parent().unwrap_or(Path::new("")), written)
     }
 
     /// Every cell, in order: cases outermost, then the grid (last axis
@@ -484,14 +469,7 @@ impl SweepPlan {
                 t.insert("goal".into(), pose_value(goal));
             }
         }
-        t.insert(
-            "methods".into(),
-            self.methods
-                .iter()
-                .map(|m| toml::Value::from(m.as_str()))
-                .collect::<Vec<_>>()
-                .into(),
-        );
+        t.insert("methods".into(), string_array(&self.methods));
         t.insert(
             "seeds".into(),
             self.seeds
@@ -567,6 +545,29 @@ impl SweepPlan {
             toml::to_string(&t).unwrap_or_default()
         )
     }
+}
+
+/// [`SweepPlan::resolve_scene`] for a plan in `folder`.
+fn resolve_in(folder: &Path, written: &str) -> String {
+    let file = if Path::new(written).is_absolute() {
+        PathBuf::from(written)
+    } else {
+        folder.join(written)
+    };
+    if file.exists() || written.ends_with(".toml") || written.contains('/') {
+        file.to_string_lossy().into_owned()
+    } else {
+        written.to_string()
+    }
+}
+
+/// Strings as a TOML array.
+pub fn string_array(items: &[String]) -> toml::Value {
+    items
+        .iter()
+        .map(|m| toml::Value::from(m.as_str()))
+        .collect::<Vec<_>>()
+        .into()
 }
 
 fn pose_value(p: &([f64; 2], Option<f64>)) -> toml::Value {
