@@ -33,6 +33,7 @@ pub(crate) mod folder;
 mod lock;
 pub mod outputs;
 pub mod sinks;
+mod stepper;
 mod summary;
 
 pub mod draw;
@@ -40,12 +41,13 @@ pub mod draw;
 pub use folder::{FolderError, RunFolder, STAGE_DIR, TEMP_RECORDING, create_out_dir};
 pub use lock::{FolderLock, LOCK_FILE};
 pub use outputs::{OUTPUTS, OutputEntry, Outputs};
+pub use stepper::{Stepper, StepperCheckpoint};
 pub use summary::{GroupSummary, GuidanceSummary, RouteSummary, RunSummary, Timings};
 
 use crate::metrics::{MetricsCollector, SeriesRow};
 use crate::scenario::{Plan, Scenario, ScenarioError};
 use crate::sim::record::Frame;
-use crate::sim::{Event, Simulation, StopReason};
+use crate::sim::{Event, Simulation};
 use std::path::PathBuf;
 
 /// Simulated time between recorded frames when
@@ -277,7 +279,6 @@ impl<'a> Runner<'a> {
     /// Runs, streaming to `sinks` in order; returns the summary and the
     /// sinks' reports. The first sink error stops the run and is returned.
     pub fn run(mut self, sinks: &mut [Box<dyn RunSink + '_>]) -> Result<RunOutcome, RunError> {
-        let wall = std::time::Instant::now();
         let mut sim = match self.plan {
             Some(plan) => self.sc.build_planned(plan)?,
             None => self.sc.build()?,
@@ -289,7 +290,6 @@ impl<'a> Runner<'a> {
         let total = self.max_steps();
         let budget = self.options.max_steps;
         let frames = sinks.iter().any(|s| s.wants_frames());
-        let mut collector = MetricsCollector::default();
         let mut stream = Stream {
             sinks,
             frames,
@@ -300,44 +300,38 @@ impl<'a> Runner<'a> {
         for s in stream.sinks.iter_mut() {
             s.begin(&sim)?;
         }
-        let reason = loop {
-            collector.observe(&sim);
-            stream.observed(&sim, &mut collector)?;
+        // The stepper observes the initial state and every state after a
+        // step; the sinks get each observed state.
+        let mut st = Stepper::from_sim(self.sc.clone(), sim, true);
+        loop {
+            stream.observed(&st.sim, &mut st.collector)?;
             if let Some(f) = self.progress.as_mut()
-                && sim.steps() % self.progress_every == 0
+                && st.sim.steps() % self.progress_every == 0
             {
-                f(sim.steps(), total);
+                f(st.sim.steps(), total);
             }
-            if let Some(r) = sim.stop_reason() {
-                break r;
+            if budget.is_some_and(|b| st.sim.steps() >= b) && !st.done() {
+                break;
             }
-            if budget.is_some_and(|b| sim.steps() >= b) {
-                break StopReason::StepBudget;
+            if !st.advance() {
+                break;
             }
-            sim.step();
-        };
+        }
         if let Some(f) = self.progress.as_mut() {
-            f(sim.steps(), total);
+            f(st.sim.steps(), total);
         }
         // The last state is always a frame.
-        if stream.frames && stream.last_frame != Some(sim.steps()) {
-            let frame = sim.frame();
+        if stream.frames && stream.last_frame != Some(st.sim.steps()) {
+            let frame = st.sim.frame();
             for s in stream.sinks.iter_mut() {
-                s.frame(&sim, &frame)?;
+                s.frame(&st.sim, &frame)?;
             }
         }
-        let metrics = collector.finish(&sim);
+        let mut collector = std::mem::take(&mut st.collector);
+        let summary = st.summary_with(&mut collector);
         // `finish` may add the last observation's row.
-        stream.rows(&mut collector, sim.groups().len())?;
-        let summary = RunSummary::new(
-            self.sc,
-            &sim,
-            reason,
-            metrics,
-            collector.arrival_times().to_vec(),
-            collector.lost_agents().to_vec(),
-            wall,
-        );
+        stream.rows(&mut collector, st.sim.groups().len())?;
+        let sim = st.sim;
         let mut reports = Vec::with_capacity(stream.sinks.len());
         for s in stream.sinks.iter_mut() {
             let clock = std::time::Instant::now();

@@ -1064,6 +1064,62 @@ impl Simulation {
         Ok(())
     }
 
+    /// The most rays of any group's robot (the width of
+    /// [`range_readings`](Self::range_readings)).
+    pub fn max_rays(&self) -> usize {
+        self.fans.iter().map(|f| f.beta.len()).max().unwrap_or(0)
+    }
+
+    /// Every agent's range readings now, m: `out` gets
+    /// [`max_rays`](Self::max_rays) values per agent, by id, in the order
+    /// of its robot's rays (body-frame angle β_k, ALGORITHM §2), NaN past
+    /// a robot's own ray count. Each is what the agent's planner would read
+    /// against the current poses: walls, other robots and (MDRRF-LS, for
+    /// an agent inside it) the boundary of the group's last plan as a
+    /// virtual obstacle, with the robot's range noise of the coming step;
+    /// a free ray reads its reach r_E(β_k). Computed serially on request;
+    /// the simulation is not changed.
+    pub fn range_readings(&self, out: &mut Vec<Real>) {
+        let width = self.max_rays();
+        out.clear();
+        out.resize(self.state.poses.len() * width, Real::NAN);
+        let bodies = Bodies {
+            robots: &self.robots,
+            group_of: &self.group_of,
+            reach: self.body_reach,
+        };
+        let mut s = SenseScratch::default();
+        let (seed, step) = (self.cfg.noise_seed, self.state.step);
+        for i in 0..self.state.poses.len() {
+            let gi = self.group_of[i] as usize;
+            let g = &self.state.groups[gi];
+            let fan = &self.fans[gi];
+            let shaping = g.method.shaping();
+            let (poses, rot) = (&self.state.poses, &self.rot);
+            sense_agent(
+                &self.world,
+                &self.index,
+                poses,
+                rot,
+                bodies,
+                fan,
+                i,
+                shaping,
+                &mut s,
+            );
+            if g.robot.range_noisy() && !s.all_free {
+                add_range_noise(
+                    &g.robot,
+                    fan,
+                    (seed, step, i as u64),
+                    &mut s.dist,
+                    &mut s.solid,
+                );
+            }
+            out[i * width..i * width + s.dist.len()].copy_from_slice(&s.dist);
+        }
+    }
+
     /// A stable hash of every agent's pose bits (golden tests, run ids).
     pub fn state_hash(&self) -> u64 {
         let mut h = Fnv1a::default();

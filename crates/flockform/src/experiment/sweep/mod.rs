@@ -32,8 +32,8 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 
 /// The journal of a sweep folder (one row per finished run).
 pub const ROWS: &str = "runs.jsonl";
@@ -418,6 +418,9 @@ impl Sweep {
     /// it finishes, then writes the folder's files (aggregates over the
     /// shard's rows). `command` is recorded in `meta.json`. A set `stop`
     /// ends it with [`SweepError::Interrupted`] once runs under way finish.
+    /// The same as [`Sweep::open`], each of [`SweepFolder::todo`] run with
+    /// [`Sweep::run_job`] in parallel and [`SweepFolder::record`]ed, then
+    /// [`SweepFolder::finish`].
     pub fn run_in(
         &self,
         out: &Path,
@@ -427,13 +430,62 @@ impl Sweep {
         stop: &AtomicBool,
         progress: &dyn SweepProgress,
     ) -> Result<Vec<SweepRow>, SweepError> {
+        let folder = self.open(out, shard)?;
+        let todo = folder.todo();
+        progress.running(todo.len() as u64, folder.kept(), folder.mine.len());
+        let failure: Mutex<Option<SweepError>> = Mutex::new(None);
+        todo.par_iter().for_each(|job| {
+            if stop.load(Ordering::Relaxed) {
+                return;
+            }
+            let row = self.run_job(job);
+            progress.finished(&row);
+            if let Err(e) = folder.record(row) {
+                let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
+                f.get_or_insert(e);
+                stop.store(true, Ordering::Relaxed);
+            }
+        });
+        progress.done();
+        if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
+            return Err(e);
+        }
+        folder.finish(pictures, command)
+    }
+
+    /// Opens `out` for `shard`'s runs: the folder made and locked (one
+    /// sweep at a time; another process is refused, named), its journal
+    /// read (a journal of another plan is refused) and `plan.toml` written.
+    /// The caller runs [`SweepFolder::todo`] anywhere (here, in worker
+    /// processes, on a cluster: [`Sweep::run_job`] of the same plan gives
+    /// the same row), hands each row to [`SweepFolder::record`] as it
+    /// comes, and ends with [`SweepFolder::finish`].
+    pub fn open(&self, out: &Path, shard: Shard) -> Result<SweepFolder<'_>, SweepError> {
+        self.open_as(SweepRef::Borrowed(self), out, shard)
+    }
+
+    /// [`Sweep::open`] for a caller that keeps the sweep in an [`Arc`]
+    /// (the folder holds it: no borrow to outlive).
+    pub fn open_shared(
+        self: &Arc<Self>,
+        out: &Path,
+        shard: Shard,
+    ) -> Result<SweepFolder<'static>, SweepError> {
+        self.open_as(SweepRef::Shared(Arc::clone(self)), out, shard)
+    }
+
+    fn open_as<'s>(
+        &self,
+        sweep: SweepRef<'s>,
+        out: &Path,
+        shard: Shard,
+    ) -> Result<SweepFolder<'s>, SweepError> {
         let started = now_utc();
         crate::run::create_out_dir(out).map_err(|e| match e {
             crate::run::FolderError::Bad(m) => SweepError::Bad(m),
             crate::run::FolderError::Io { what, source } => SweepError::Io { what, source },
         })?;
-        // One sweep at a time in a folder (another process: refused, named).
-        let _lock = crate::run::FolderLock::acquire(out).map_err(folder_err)?;
+        let lock = crate::run::FolderLock::acquire(out).map_err(folder_err)?;
         let path = out.join(ROWS);
         let (journal, kept) =
             Journal::open_rows::<SweepRow>(&path, &self.key).map_err(|e| SweepError::Journal {
@@ -442,91 +494,32 @@ impl Sweep {
             })?;
         report::remove(&out.join("table.md"))?;
         write_whole(&out.join("plan.toml"), &self.plan.resolved_toml(&self.key))?;
-        let mine = self.shard_jobs(shard);
-        let mut have: BTreeMap<String, SweepRow> =
+        let mine: Vec<SweepJob> = self.shard_jobs(shard).into_iter().cloned().collect();
+        let have: BTreeMap<String, SweepRow> =
             kept.into_iter().map(|r| (r.run_id.clone(), r)).collect();
-        let todo: Vec<&SweepJob> = mine
+        let todo: Vec<SweepJob> = mine
             .iter()
             .filter(|j| !have.contains_key(&j.run_id))
-            .copied()
-            .collect();
-        let axes = self.plan.axis_names();
-        let csv = Mutex::new(report::LiveCsv::start(
-            &out.join("runs.csv"),
-            &axes,
-            have.values(),
-        )?);
-        progress.running(todo.len() as u64, mine.len() - todo.len(), mine.len());
-        let failure: Mutex<Option<SweepError>> = Mutex::new(None);
-        let fail = |e: SweepError| {
-            let mut f = failure.lock().unwrap_or_else(|p| p.into_inner());
-            f.get_or_insert(e);
-            stop.store(true, Ordering::Relaxed);
-        };
-        let fresh: Vec<SweepRow> = todo
-            .par_iter()
-            .filter_map(|job| {
-                if stop.load(Ordering::Relaxed) {
-                    return None;
-                }
-                let row = self.run_job(job);
-                if let Err(e) = journal.append_row(&row) {
-                    fail(SweepError::Journal {
-                        path: path.clone(),
-                        source: e,
-                    });
-                    return None;
-                }
-                if let Err(e) = csv.lock().unwrap_or_else(|p| p.into_inner()).append(&row) {
-                    fail(e);
-                }
-                progress.finished(&row);
-                Some(row)
-            })
-            .collect();
-        progress.done();
-        if let Some(e) = failure.into_inner().unwrap_or_else(|p| p.into_inner()) {
-            return Err(e);
-        }
-        for r in fresh {
-            have.insert(r.run_id.clone(), r);
-        }
-        let rows: Vec<SweepRow> = mine
-            .iter()
-            .filter_map(|j| have.get(&j.run_id).cloned())
-            .collect();
-        if rows.len() < mine.len() {
-            return Err(SweepError::Interrupted {
-                done: rows.len(),
-                total: mine.len(),
-                journal: path,
-            });
-        }
-        drop(journal);
-        let extra: Vec<SweepRow> = have
-            .values()
-            .filter(|r| !mine.iter().any(|j| j.run_id == r.run_id))
             .cloned()
             .collect();
-        if pictures == Pictures::Failed {
-            self.draw_failed(out, &rows)?;
-        }
-        let meta = serde_json::json!({
-            "flockform_version": env!("CARGO_PKG_VERSION"),
-            "command": command,
-            "started_utc": started,
-            "finished_utc": now_utc(),
-            "shard": shard.to_string(),
-            "key": self.key,
-            "runs_in_plan": self.jobs.len(),
-            "runs_in_shard": mine.len(),
-            "runs_this_session": todo.len(),
-            "threads": rayon::current_num_threads(),
-        });
-        report::write_folder(out, &self.plan, &self.key, &rows, &extra, &meta)?;
-        Ok(rows)
+        let csv = report::LiveCsv::start(
+            &out.join("runs.csv"),
+            &self.plan.axis_names(),
+            have.values(),
+        )?;
+        Ok(SweepFolder {
+            sweep,
+            out: out.to_path_buf(),
+            shard,
+            started,
+            _lock: lock,
+            journal,
+            path,
+            mine,
+            todo,
+            live: Mutex::new((have, csv)),
+        })
     }
-
     /// Each failed run of `rows` made again (bit-identical) with its sheet
     /// into `out/runs/RUN_ID/`.
     #[cfg(feature = "render")]
@@ -582,6 +575,128 @@ impl Sweep {
         Err(SweepError::Bad(
             "--pictures needs pictures, and this build has none\n  hint: build with the `render` feature".into(),
         ))
+    }
+}
+
+/// The sweep a [`SweepFolder`] belongs to: borrowed, or shared.
+enum SweepRef<'s> {
+    Borrowed(&'s Sweep),
+    Shared(Arc<Sweep>),
+}
+
+impl std::ops::Deref for SweepRef<'_> {
+    type Target = Sweep;
+    fn deref(&self) -> &Sweep {
+        match self {
+            SweepRef::Borrowed(s) => s,
+            SweepRef::Shared(s) => s,
+        }
+    }
+}
+
+/// A sweep folder open for one shard's runs ([`Sweep::open`]): locked
+/// until it is finished or dropped.
+pub struct SweepFolder<'s> {
+    sweep: SweepRef<'s>,
+    out: PathBuf,
+    shard: Shard,
+    started: String,
+    _lock: crate::run::FolderLock,
+    journal: Journal,
+    path: PathBuf,
+    mine: Vec<SweepJob>,
+    todo: Vec<SweepJob>,
+    /// The rows so far by run id, and the live `runs.csv`.
+    live: Mutex<(BTreeMap<String, SweepRow>, report::LiveCsv)>,
+}
+
+impl SweepFolder<'_> {
+    /// The shard's runs the folder does not hold yet, in plan order.
+    pub fn todo(&self) -> &[SweepJob] {
+        &self.todo
+    }
+
+    /// How many of the shard's runs the folder already held.
+    pub fn kept(&self) -> usize {
+        self.mine.len() - self.todo.len()
+    }
+
+    /// Appends a finished run's row to `runs.jsonl` and `runs.csv`. A row
+    /// that is not one of the shard's runs, or one already recorded, is
+    /// refused ([`SweepError::Bad`]).
+    pub fn record(&self, row: SweepRow) -> Result<(), SweepError> {
+        if !self.mine.iter().any(|j| j.run_id == row.run_id) {
+            return Err(SweepError::Bad(format!(
+                "run {} is not a run of this sweep's shard {}\n  hint: rows come from Sweep::run_job of the same plan",
+                row.run_id, self.shard
+            )));
+        }
+        let mut live = self.live.lock().unwrap_or_else(|p| p.into_inner());
+        if live.0.contains_key(&row.run_id) {
+            return Err(SweepError::Bad(format!(
+                "run {} was recorded already",
+                row.run_id
+            )));
+        }
+        self.journal
+            .append_row(&row)
+            .map_err(|e| SweepError::Journal {
+                path: self.path.clone(),
+                source: e,
+            })?;
+        live.1.append(&row)?;
+        live.0.insert(row.run_id.clone(), row);
+        Ok(())
+    }
+
+    /// Writes the folder's files once every run of the shard is recorded
+    /// (aggregates over the shard's rows; `meta.json` with `command`), and
+    /// draws the failed runs' pictures when asked; the shard's rows in
+    /// plan order. Runs missing: [`SweepError::Interrupted`] (the journal
+    /// keeps what was recorded).
+    pub fn finish(
+        self,
+        pictures: Pictures,
+        command: &[String],
+    ) -> Result<Vec<SweepRow>, SweepError> {
+        let sweep = self.sweep;
+        let (have, _) = self.live.into_inner().unwrap_or_else(|p| p.into_inner());
+        let mine = self.mine;
+        let rows: Vec<SweepRow> = mine
+            .iter()
+            .filter_map(|j| have.get(&j.run_id).cloned())
+            .collect();
+        if rows.len() < mine.len() {
+            return Err(SweepError::Interrupted {
+                done: rows.len(),
+                total: mine.len(),
+                journal: self.path,
+            });
+        }
+        drop(self.journal);
+        let extra: Vec<SweepRow> = have
+            .values()
+            .filter(|r| !mine.iter().any(|j| j.run_id == r.run_id))
+            .cloned()
+            .collect();
+        let out = &self.out;
+        if pictures == Pictures::Failed {
+            sweep.draw_failed(out, &rows)?;
+        }
+        let meta = serde_json::json!({
+            "flockform_version": env!("CARGO_PKG_VERSION"),
+            "command": command,
+            "started_utc": self.started,
+            "finished_utc": now_utc(),
+            "shard": self.shard.to_string(),
+            "key": sweep.key,
+            "runs_in_plan": sweep.jobs.len(),
+            "runs_in_shard": mine.len(),
+            "runs_this_session": self.todo.len(),
+            "threads": rayon::current_num_threads(),
+        });
+        report::write_folder(out, &sweep.plan, &sweep.key, &rows, &extra, &meta)?;
+        Ok(rows)
     }
 }
 
