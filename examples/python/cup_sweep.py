@@ -19,7 +19,7 @@ from pathlib import Path
 
 import flockform
 
-CUPS = [0.4, 0.6, 0.8, 1.0, 1.2]
+CUPS = [0.4, 0.55, 0.7, 0.85, 1.0]
 METHODS = ["orca", "mdrrf-ls"]
 
 
@@ -61,32 +61,40 @@ def main():
     for r in rows:
         if r["status"] == "ok":
             key = (r["method"], float(r["param.cup_width"]))
-            by.setdefault(key, []).append(r["metrics.arrival_fraction"])
+            by.setdefault(key, []).append(r)
 
-    # %% Plot arrival against cup width, one line per method.
+    # %% Plot arrival and time to goal against cup width, one line per method.
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(6.4, 4), dpi=120)
-    for method in METHODS:
-        xs = [c for c in CUPS if (method, c) in by]
-        ax.plot(xs, [statistics.fmean(by[(method, c)]) for c in xs], marker="o", label=method)
-        ax.fill_between(
-            xs, [min(by[(method, c)]) for c in xs], [max(by[(method, c)]) for c in xs], alpha=0.2
-        )
-    ax.set_xlabel("cup width (m)")
-    ax.set_ylabel("fraction of agents home")
-    ax.set_ylim(0, 1.05)
-    ax.set_title(f"U-gap: arrival against cup width\nmean over {args.seeds} seeds; band: min to max")
-    ax.legend(loc="lower right")
+    fig, axes = plt.subplots(1, 2, figsize=(10, 4), dpi=120)
+    panels = [
+        ("metrics.arrival_fraction", "fraction of agents home", (0, 1.05)),
+        ("metrics.time_to_goal_s", "time to goal (s)", None),
+    ]
+    for ax, (metric, label, ylim) in zip(axes, panels):
+        for method in METHODS:
+            xs = [c for c in CUPS if (method, c) in by]
+            vals = [[r[metric] for r in by[(method, c)] if r[metric] is not None] for c in xs]
+            xs, vals = zip(*[(x, v) for x, v in zip(xs, vals) if v]) if any(vals) else ((), ())
+            ax.plot(xs, [statistics.fmean(v) for v in vals], marker="o", label=method)
+            ax.fill_between(xs, [min(v) for v in vals], [max(v) for v in vals], alpha=0.2)
+        ax.set_xlabel("cup width (m)")
+        ax.set_ylabel(label)
+        if ylim:
+            ax.set_ylim(*ylim)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best")
+    fig.suptitle(f"U-gap, route guidance: mean over {args.seeds} seeds; band: min to max")
     fig.tight_layout()
     png = out / "arrival-vs-cup-width.png"
     fig.savefig(png)
     print(f"wrote {png}")
     for method in METHODS:
-        print(method, " ".join(f"{c}: {statistics.fmean(by[(method, c)]):.3f}" for c in CUPS if (method, c) in by))
+        cells = [(c, by[(method, c)]) for c in CUPS if (method, c) in by]
+        print(method, "arrival:", " ".join(f"{c}: {statistics.fmean(r['metrics.arrival_fraction'] for r in rs):.3f}" for c, rs in cells))
 
 
 if __name__ == "__main__":
