@@ -291,3 +291,14 @@ def test_sweep_on_a_dask_local_cluster(tmp_path, cli_sweep):
             flockform.sweep(plan, tmp_path / "dask", executor=client.get_executor())
     assert csv_without_timings(tmp_path / "dask" / "runs.csv") == csv_without_timings(want / "runs.csv")
     assert (tmp_path / "dask" / "summary.csv").read_text() == (want / "summary.csv").read_text()
+
+
+def test_help_gives_units():
+    state = flockform.Simulation.state.__doc__
+    for words in ("(m, float64)", "(rad, float64)", "(m/s, float64)", "(rad/s,", "int64", "bool"):
+        assert words in state, words
+    assert "m" in flockform.Simulation.rays.__doc__ and "(agents, rays)" in flockform.Simulation.rays.__doc__
+    assert flockform.Scenario.builtin.__doc__ and "seed" in flockform.Scenario.builtin.__doc__
+    stub = (Path(flockform.__file__).parent / "_native.pyi").read_text()
+    for name in ("class Scenario", "class Simulation", "def state", "def formations", "def rays", "def checkpoint"):
+        assert name in stub, name

@@ -114,7 +114,10 @@ fn range_readings_are_the_rays_and_change_nothing() {
         .collect();
     let mut short = 0;
     for (i, d) in r.iter().enumerate() {
-        assert!(*d <= reach[i % width] + 1e-12, "ray {i}: {d} past its reach");
+        assert!(
+            *d <= reach[i % width] + 1e-12,
+            "ray {i}: {d} past its reach"
+        );
         short += usize::from(*d < reach[i % width] - 1e-9);
     }
     assert!(short > 0, "no ray of {} is cut short", r.len());

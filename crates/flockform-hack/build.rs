@@ -1,0 +1,3 @@
+//! Empty: cargo compiles (and so unifies the features of) build
+//! dependencies only for a package with a build script.
+fn main() {}
