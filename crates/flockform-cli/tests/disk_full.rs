@@ -82,3 +82,46 @@ fn a_full_disk_keeps_the_finished_run_and_leaves_no_finished_marker_or_temp_file
     assert!(!cmp.contains(".tmp"), "{out}");
     assert!(!cmp.contains(".flockform.lock"), "{out}");
 }
+
+/// A file-size limit (`ulimit -f`, issue 29): the write past it fails
+/// with EFBIG instead of SIGXFSZ killing the process, so the run exits 2
+/// naming the cause, and the finished run in the folder stays as it was.
+const LIMITED: &str = r#"
+set -u
+B="$1"; D="$2"
+"$B" run corridor --outputs summary --out "$D/run" >/dev/null 2>&1
+echo "first=$?"
+echo "sum-before=$(cksum < "$D/run/summary.json")"
+( ulimit -f 64; exec "$B" run corridor --outputs trajectory --out "$D/run" ) >/dev/null 2>"$D/err"
+echo "limited=$?"
+echo "limited-err=$(tr '\n' ' ' < "$D/err")"
+echo "sum-after=$(cksum < "$D/run/summary.json")"
+echo "run-files=$(ls -A "$D/run" | tr '\n' ' ')"
+"#;
+
+#[test]
+fn a_file_size_limit_exits_2_and_keeps_the_finished_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+    let o = Command::new("sh")
+        .args(["-c", LIMITED, "sh"])
+        .arg(env!("CARGO_BIN_EXE_flockform"))
+        .arg(dir.path())
+        .current_dir(&repo)
+        .output()
+        .expect("sh runs");
+    let out = String::from_utf8_lossy(&o.stdout).into_owned();
+    assert_eq!(field(&out, "first"), "0", "{out}");
+    // 153 = 128 + SIGXFSZ: the signal would have killed it.
+    assert_eq!(field(&out, "limited"), "2", "{out}");
+    assert!(
+        field(&out, "limited-err").contains("refuses a file this large"),
+        "{out}"
+    );
+    assert_eq!(field(&out, "sum-before"), field(&out, "sum-after"), "{out}");
+    assert_eq!(
+        field(&out, "run-files").trim(),
+        "scenario.toml summary.json",
+        "{out}"
+    );
+}
