@@ -44,6 +44,8 @@ __version__ = _native.version()
 __all__ = [
     "Checkpoint",
     "Frame",
+    "LoadedRun",
+    "LoadedSweep",
     "RunError",
     "RunResult",
     "Scenario",
@@ -87,10 +89,12 @@ def run(
 ) -> RunResult:
     """Run ``scenario`` to its end into the folder ``out``, as ``flockform run``.
 
-    ``outputs`` names the files to write, as the CLI's ``--outputs``:
+    ``outputs`` names the files to write (a list, or a comma-separated
+    string), as the CLI's ``--outputs``:
     ``trajectory``, ``timeseries``, ``events``, ``recording``, ``mcap``
     (feature builds only), ``sheet``, ``snapshot``, ``gif``, ``replay``,
-    ``plots``, ``summary`` or ``all`` (the default: every one but mcap).
+    ``plots``, ``summary`` or ``all`` (``None``, the default: every one but
+    mcap; an empty list: the summary alone).
     ``summary.json`` and ``scenario.toml`` are always written.
     ``record_every``: steps between recorded frames (default: 1 s of
     simulated time). An earlier run in ``out`` stays until this one
@@ -99,7 +103,12 @@ def run(
     unknown output name).
     """
     out = Path(out)
-    text = _native._run(scenario, str(out), list(outputs) if outputs else None, record_every)
+    if isinstance(outputs, str):
+        outputs = outputs.split(",")
+    if record_every is not None and record_every < 1:
+        raise ValueError(f"record_every must be a whole number of steps >= 1, not {record_every}")
+    names = None if outputs is None else (list(outputs) or ["summary"])
+    text = _native._run(scenario, str(out), names, record_every)
     summary = json.loads(text)
     files = {name: out / name for name in summary.get("files", [])}
     return RunResult(out=out, summary=summary, files=files)
@@ -238,9 +247,8 @@ def load_run(out: PathLike) -> LoadedRun:
             f"{out}: no summary.json: not a finished run folder (hint: run `flockform run --out {out}` first)"
         )
     summary = json.loads(path.read_text(encoding="utf-8"))
-    groups = [
-        _flatten({"name": g.get("name"), **g.get("metrics", {})}) for g in summary.get("groups", [])
-    ]
+    # Each group's entry holds its metrics (flat, some nested in tables).
+    groups = [_flatten(g) for g in summary.get("groups", [])]
 
     def maybe_csv(name: str):
         p = out / name

@@ -302,3 +302,55 @@ def test_help_gives_units():
     stub = (Path(flockform.__file__).parent / "_native.pyi").read_text()
     for name in ("class Scenario", "class Simulation", "def state", "def formations", "def rays", "def checkpoint"):
         assert name in stub, name
+
+
+def test_load_run_groups_have_their_metrics(tmp_path):
+    cli("run", "crossing", "--outputs", "summary", "--out", tmp_path)
+    loaded = flockform.load_run(tmp_path)
+    rows = loaded.groups.to_dict("records") if hasattr(loaded.groups, "to_dict") else loaded.groups
+    assert [r["name"] for r in rows] == [g["name"] for g in loaded.summary["groups"]]
+    for r, g in zip(rows, loaded.summary["groups"]):
+        assert r["arrival_fraction"] == g["arrival_fraction"] and "shape_error_mean_m" in r
+
+
+def test_run_outputs_and_bad_numbers(tmp_path):
+    s = Scenario.builtin("u-gap", seed=1).set("time_limit", 5.0)
+    res = flockform.run(s, tmp_path / "none", outputs=[])
+    assert sorted(p.name for p in (tmp_path / "none").iterdir()) == ["scenario.toml", "summary.json"]
+    flockform.run(s, tmp_path / "str", outputs="trajectory,events")
+    assert (tmp_path / "str" / "events.json").is_file() and (tmp_path / "str" / "trajectory.csv").is_file()
+    assert res.summary["steps"] == 100
+    with pytest.raises(ValueError, match="record_every"):
+        flockform.run(s, tmp_path / "zero", outputs=["recording"], record_every=0)
+    sim = s.build()
+    with pytest.raises(ValueError, match=">= 0"):
+        sim.step(-1)
+    with pytest.raises(ValueError, match="seed"):
+        s.seed = -5
+    with pytest.raises(ValueError, match="seed"):
+        Scenario.builtin("u-gap", seed=-1)
+    with pytest.raises(ValueError, match="agents"):
+        s.agents = -3
+    with pytest.raises(ScenarioError, match="folder"):
+        Scenario.from_file(tmp_path)
+    # ScenarioError is a ValueError: `except ValueError` catches bad input.
+    assert issubclass(ScenarioError, ValueError)
+
+
+def test_a_long_step_sees_ctrl_c():
+    import signal
+    import threading
+
+    # 1,000 agents: about 1.5 ms a step, so the run is far from its end
+    # when the signal comes.
+    s = Scenario.builtin("swarm", params={"formations": 20, "per_formation": 50}, seed=1)
+    sim = s.set("time_limit", 100000.0).build(measure=False)
+    timer = threading.Timer(0.5, lambda: os.kill(os.getpid(), signal.SIGINT))
+    timer.start()
+    with pytest.raises(KeyboardInterrupt):
+        sim.step(10**9)
+    timer.cancel()
+    # Stopped after a whole step, well before the end, and still steps on.
+    assert 0 < sim.steps < 10**9 and not sim.done
+    before = sim.steps
+    assert sim.step(3) == 3 and sim.steps == before + 3

@@ -30,7 +30,7 @@ use std::sync::{Arc, Mutex};
 create_exception!(
     flockform,
     ScenarioError,
-    PyException,
+    PyValueError,
     "A scenario that cannot run: the CLI's message (file, place, hint) as str(e), every problem in e.problems (dicts: file, path, line, column, message, hint)."
 );
 create_exception!(
@@ -123,6 +123,12 @@ fn to_toml(v: &Bound<'_, PyAny>) -> PyResult<toml::Value> {
     )))
 }
 
+/// A whole number ≥ 0 for `what`, or a ValueError naming it.
+fn whole(what: &str, v: i64) -> PyResult<u64> {
+    u64::try_from(v)
+        .map_err(|_| PyValueError::new_err(format!("{what} must be a whole number >= 0, not {v}")))
+}
+
 /// A generator parameter's value as the CLI spells it.
 fn param_text(v: &Bound<'_, PyAny>) -> PyResult<String> {
     if v.is_instance_of::<PyBool>() {
@@ -156,17 +162,17 @@ struct PyScenario {
 }
 
 impl PyScenario {
-    fn new(source: Source, seed: Option<u64>, base: Option<PathBuf>) -> Self {
-        PyScenario {
+    fn new(source: Source, seed: Option<i64>, base: Option<PathBuf>) -> PyResult<Self> {
+        Ok(PyScenario {
             source,
             overrides: Overrides {
-                seed,
+                seed: seed.map(|s| whole("seed", s)).transpose()?,
                 ..Overrides::default()
             },
             fields: Vec::new(),
             base,
             prepared: None,
-        }
+        })
     }
 
     /// The scene loaded, overridden, with its fields set, checked and
@@ -212,7 +218,7 @@ impl PyScenario {
     fn builtin(
         name: &str,
         params: Option<&Bound<'_, PyDict>>,
-        seed: Option<u64>,
+        seed: Option<i64>,
         perturb: Option<f64>,
     ) -> PyResult<Self> {
         if flockform::scenario::builtin(name).is_none()
@@ -238,18 +244,23 @@ impl PyScenario {
             params: list,
             perturb,
         };
-        Ok(Self::new(source, seed, None))
+        Self::new(source, seed, None)
     }
 
     /// A scenario TOML file (relative `[world] map` paths are read from its
     /// folder).
     #[staticmethod]
     #[pyo3(signature = (path, seed=None))]
-    fn from_file(path: PathBuf, seed: Option<u64>) -> PyResult<Self> {
+    fn from_file(path: PathBuf, seed: Option<i64>) -> PyResult<Self> {
         if !path.is_file() {
+            let kind = if path.is_dir() {
+                std::io::ErrorKind::IsADirectory
+            } else {
+                std::io::ErrorKind::NotFound
+            };
             return Err(scenario_error(&CoreError::Io {
                 path: path.clone(),
-                source: std::io::Error::from(std::io::ErrorKind::NotFound),
+                source: std::io::Error::from(kind),
             }));
         }
         let base = path.parent().map(Path::to_path_buf);
@@ -258,14 +269,19 @@ impl PyScenario {
             params: Vec::new(),
             perturb: None,
         };
-        Ok(Self::new(source, seed, base))
+        Self::new(source, seed, base)
     }
 
     /// Scenario TOML text, named `label` in messages; a relative
     /// `[world] map` is read from `base` (default: the working folder).
     #[staticmethod]
     #[pyo3(signature = (text, label="<string>".to_string(), base=None, seed=None))]
-    fn from_toml(text: String, label: String, base: Option<PathBuf>, seed: Option<u64>) -> Self {
+    fn from_toml(
+        text: String,
+        label: String,
+        base: Option<PathBuf>,
+        seed: Option<i64>,
+    ) -> PyResult<Self> {
         let source = Source::Text {
             text,
             label,
@@ -285,8 +301,8 @@ impl PyScenario {
         goal: (f64, f64),
         start_heading: Option<f64>,
         goal_heading: Option<f64>,
-        seed: Option<u64>,
-    ) -> Self {
+        seed: Option<i64>,
+    ) -> PyResult<Self> {
         let source = Source::Map {
             map,
             start: ([start.0, start.1], start_heading),
@@ -313,9 +329,10 @@ impl PyScenario {
         Ok(self.prepared()?.scenario.seed)
     }
     #[setter]
-    fn set_seed(&mut self, seed: Option<u64>) {
-        self.overrides.seed = seed;
+    fn set_seed(&mut self, seed: Option<i64>) -> PyResult<()> {
+        self.overrides.seed = seed.map(|s| whole("seed", s)).transpose()?;
         self.changed();
+        Ok(())
     }
 
     /// The number of agents of every group; the getter gives the total.
@@ -324,9 +341,12 @@ impl PyScenario {
         Ok(self.prepared()?.scenario.total_agents())
     }
     #[setter]
-    fn set_agents(&mut self, agents: Option<usize>) {
-        self.overrides.agents = agents;
+    fn set_agents(&mut self, agents: Option<i64>) -> PyResult<()> {
+        self.overrides.agents = agents
+            .map(|a| whole("agents", a).map(|a| a as usize))
+            .transpose()?;
         self.changed();
+        Ok(())
     }
 
     /// Route guidance: `"route"` (A* over the map, the CLI's default for
@@ -549,12 +569,36 @@ fn points<'py>(py: Python<'py>, p: &[flockform::math::Vec2]) -> Bound<'py, PyAny
 
 #[pymethods]
 impl PySimulation {
-    /// Takes up to `n` steps (the GIL released meanwhile), fewer when the
-    /// run ends; returns the steps taken.
+    /// Takes up to `n` steps (n ≥ 0; the GIL released meanwhile), fewer
+    /// when the run ends; returns the steps taken. Ctrl-C (any pending
+    /// signal) is seen within about 0.1 s and raises KeyboardInterrupt
+    /// after a whole step: the simulation stays valid.
     #[pyo3(signature = (n=1))]
-    fn step(&mut self, py: Python<'_>, n: u64) -> u64 {
+    fn step(&mut self, py: Python<'_>, n: i64) -> PyResult<u64> {
+        let n = u64::try_from(n)
+            .map_err(|_| PyValueError::new_err(format!("step(n): n must be >= 0, not {n}")))?;
         let st = self.st_mut();
-        py.detach(move || st.step(n))
+        let mut taken = 0;
+        while taken < n {
+            let (now, over) = py.detach(|| {
+                let clock = std::time::Instant::now();
+                let mut now = 0;
+                while taken + now < n && clock.elapsed().as_secs_f64() < 0.1 {
+                    let k = st.step(1);
+                    if k == 0 {
+                        return (now, true);
+                    }
+                    now += k;
+                }
+                (now, false)
+            });
+            taken += now;
+            if over {
+                break;
+            }
+            py.check_signals()?;
+        }
+        Ok(taken)
     }
 
     /// Simulated time, s.
