@@ -719,6 +719,27 @@ fn open_field_file(dir: &Path, name: &str, extra: &str) -> PathBuf {
     path
 }
 
+/// A run's own scenario.toml validates without a warning: the empty
+/// deprecated `method.mdrrf.waypoints = []` it holds guides nothing.
+#[test]
+fn a_runs_scenario_toml_validates_without_deprecation_warnings() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("r");
+    let o = run(&[
+        "run",
+        "u-gap",
+        "--outputs",
+        "summary",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let file = out.join("scenario.toml");
+    let o = run(&["validate", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("deprecated"), "{}", stderr(&o));
+}
+
 /// The deprecated `method.mdrrf.waypoints` still runs (exit 0) with a
 /// warning on stderr naming the file, the line and the new key, and gives
 /// the run of `[guidance] waypoints`; both keys are bad input naming both.

@@ -224,7 +224,7 @@ fn load_source(source: &Source, seed: Option<u64>) -> Result<Loaded, ScenarioErr
 }
 
 /// The deprecated keys `sc` uses, as warnings in file order: each
-/// `method.mdrrf.waypoints` (the top level's, then each group's own),
+/// non-empty `method.mdrrf.waypoints` (the top level's, then each group's own),
 /// at its line and column when `text` (the scenario's source, labelled
 /// `label`) is given.
 pub(super) fn deprecations(sc: &Scenario, text: Option<&str>, label: &str) -> Vec<Warning> {
@@ -247,12 +247,20 @@ pub(super) fn deprecations(sc: &Scenario, text: Option<&str>, label: &str) -> Ve
     match text {
         Some(text) => {
             let at = |path: &str| locate::locate(text, path).map(|o| locate::line_col(text, o));
-            if let Some(l) = at(OLD) {
+            // An empty list (`waypoints = []`, as every scenario.toml
+            // written before it was left out) guides nothing: no warning.
+            if !sc.method.mdrrf.waypoints.is_empty()
+                && let Some(l) = at(OLD)
+            {
                 out.push(warning(OLD.into(), Some(l), top));
             }
-            for i in 0..sc.groups.len() {
+            for (i, g) in sc.groups.iter().enumerate() {
                 let path = format!("groups[{i}].{OLD}");
-                if let Some(l) = at(&path) {
+                let used = g
+                    .method
+                    .as_ref()
+                    .is_some_and(|m| !m.mdrrf.waypoints.is_empty());
+                if used && let Some(l) = at(&path) {
                     out.push(warning(path, Some(l), group(i)));
                 }
             }
