@@ -21,6 +21,7 @@ macro_rules! say_raw {
 
 mod bench;
 mod compare;
+mod map;
 mod output;
 mod sweep;
 
@@ -286,10 +287,28 @@ enum Command {
         #[arg(long, hide = true)]
         child: bool,
     },
-    /// Check a scenario file without running it.
+    /// Check a scenario file without running it (a ROS map's YAML file:
+    /// read and described, as `map` does, without the picture).
     Validate {
-        /// The scenario file (or a built-in name).
+        /// The scenario file (or a built-in name, or a map's .yaml file).
         file: String,
+    },
+    /// Describe a ROS occupancy-grid map (extent, resolution, free,
+    /// occupied and unknown shares, the largest free region, two far-apart
+    /// points a formation fits at, with its route between them) and draw
+    /// it with a metre grid, to choose a start and a goal.
+    Map {
+        /// The map_server YAML file.
+        map: String,
+        /// Unknown cells: `occupied` (the default, as a run reads them) or `free`.
+        #[arg(long, value_name = "HOW", default_value = "occupied", value_parser = map::parse_unknown)]
+        unknown: flockform::world::map::UnknownCells,
+        /// Formation size whose clearance the suggested points keep.
+        #[arg(long, default_value_t = 15)]
+        agents: usize,
+        /// The picture (PNG; an SVG is written beside it; default out/map-<stem>.png).
+        #[arg(long, value_name = "FILE.png")]
+        out: Option<PathBuf>,
     },
     /// Print the JSON Schema of scenario files (for editors: completion and
     /// checking as you type; the same text as docs/scenario.schema.json).
@@ -624,7 +643,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let draw = match outputs.any_picture() {
                 true => {
                     let d = draw.options()?;
-                    d.check_within(sc.time_limit).map_err(BadInput)?;
+                    d.check_within(sc.time_limit_s()).map_err(BadInput)?;
                     d
                 }
                 false => Default::default(),
@@ -777,6 +796,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Map {
+            map,
+            unknown,
+            agents,
+            out,
+        } => map::map_cmd(&map, unknown, agents, out),
+        Command::Validate { file } if map::is_map_yaml(&file) => map::validate_map(&file),
         Command::Validate { file } => {
             // Problems are named by the file alone (no overrides here).
             let source = Source::Named {

@@ -90,6 +90,11 @@ pub fn run(
 /// The lines `run` prints about a finished run.
 fn print_summary(sc: &Scenario, outcome: &RunOutcome) -> anyhow::Result<()> {
     let s = &outcome.summary;
+    if let Some(note) = s.time_limit_note() {
+        eprintln!(
+            "warning: {note}; the run ended before they could arrive\n  hint: raise `time_limit` in the scenario (left out, it follows the route: docs/ALGORITHM.md §7c)"
+        );
+    }
     if s.groups.len() > 1 {
         for g in &s.groups {
             let m = &g.metrics;
@@ -127,7 +132,10 @@ fn print_summary(sc: &Scenario, outcome: &RunOutcome) -> anyhow::Result<()> {
         None => say!(
             "  not every agent reached its goal ({})",
             match s.stop_reason {
-                StopReason::TimeLimit => "stopped at the time limit".to_string(),
+                StopReason::TimeLimit => match s.time_limit_note() {
+                    Some(note) => format!("{note}: raise `time_limit` to let them arrive"),
+                    None => format!("stopped at the time limit, {:.0} s", s.time_limit_s),
+                },
                 StopReason::Settled => "settled".to_string(),
                 StopReason::StepBudget => "stopped at the step budget".to_string(),
                 StopReason::Trapped => format!(

@@ -69,7 +69,7 @@ fn random_admissible_scenes_keep_every_pose_finite_and_out_of_walls() {
             return Ok(());
         }
         ran.fetch_add(1, Ordering::Relaxed);
-        sc.time_limit = STEPS as f64 * sc.dt;
+        sc.time_limit = Some(STEPS as f64 * sc.dt);
         let mut sim = sc.build().expect("valid");
         let world = sim.world().clone();
         for _ in 0..STEPS {

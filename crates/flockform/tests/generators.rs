@@ -33,7 +33,7 @@ fn every_generator_validates_with_free_start_and_goal() {
             assert!(scenario::validate(&sc).is_empty(), "{}", g.name);
             assert_eq!(sc.seed, seed);
             assert_eq!(sc.agents, 15);
-            assert!(sc.time_limit.is_finite() && sc.time_limit > 60.0);
+            assert!(sc.time_limit.is_some_and(|t| t.is_finite() && t > 60.0));
             let world = build_world(&sc);
             let layout = nominal_layout(15, sc.groups()[0].size().0, sc.groups()[0].size().1);
             let start = pose(

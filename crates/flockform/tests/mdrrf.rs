@@ -248,7 +248,7 @@ fn hand_over_brings_a_large_formation_onto_its_goal_layout() {
     let mut off_sc = sc.clone();
     off_sc.method.mdrrf.handover_radius = 0.0;
     // As long again as the hand-over needed, plus 30 s.
-    off_sc.time_limit = on.time() + 30.0;
+    off_sc.time_limit = Some(on.time() + 30.0);
     let mut off = off_sc.build().expect("valid");
     off.run(|_| {});
     assert!(

@@ -143,7 +143,7 @@ fn a_wall_ahead_is_never_crossed() {
     );
     let sc = scenario::parse(&text, "wall-ahead").expect("valid");
     let mut sc = flockform::scenario::Scenario {
-        time_limit: 200.0,
+        time_limit: Some(200.0),
         ..sc
     };
     // The wall closes the field: no route, so the paper's reactive mode

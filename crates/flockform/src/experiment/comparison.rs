@@ -709,7 +709,7 @@ impl Comparison {
         };
         let m = self.spec.methods.iter().position(|m| *m == r.method);
         let sc = &scene.runs[m.unwrap_or(0)].0;
-        let most_steps = (sc.time_limit / sc.dt).ceil() + 1.0;
+        let most_steps = (sc.time_limit_s() / sc.dt).ceil() + 1.0;
         if r.metrics.agents != sc.total_agents() || r.metrics.steps as f64 > most_steps {
             return Err(format!(
                 "a run of {} agents over {} steps, not this comparison's scene ({} agents, at most {most_steps} steps): another comparison's line?",

@@ -300,7 +300,7 @@ mod tests {
     fn record(seed: u64) -> RunRecord {
         let (mut sc, _) = crate::scenario::load("open-field").expect("built-in");
         sc.seed = seed;
-        sc.time_limit = 2.0;
+        sc.time_limit = Some(2.0);
         super::super::run_one(&sc).expect("valid")
     }
 

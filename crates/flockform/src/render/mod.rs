@@ -14,6 +14,7 @@ pub mod demo;
 mod font;
 pub mod gif;
 pub mod html;
+pub mod map;
 pub mod plots;
 mod raster;
 pub mod scene;
@@ -26,6 +27,7 @@ pub use gif::{
     GifError, GifOptions, GifStream, gif_size, gif_times, gif_times_over, gif_view, write_gif,
 };
 pub use html::{HtmlOptions, ReplayBuilder, replay_data, replay_html, replay_times};
+pub use map::{MapMark, map_picture};
 pub use plots::{
     Bar, BarChart, LinePlot, RunMetrics, Series, bar_chart, bar_chart_of, line_plot, run_metrics,
     run_plots,

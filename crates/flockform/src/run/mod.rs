@@ -270,7 +270,7 @@ impl<'a> Runner<'a> {
     /// The most steps the run may take: the scenario's time limit, or the
     /// step budget if lower.
     pub fn max_steps(&self) -> u64 {
-        let limit = (self.sc.time_limit / self.sc.dt).ceil() as u64;
+        let limit = (self.sc.time_limit_s() / self.sc.dt).ceil() as u64;
         self.options.max_steps.map_or(limit, |b| b.min(limit))
     }
 

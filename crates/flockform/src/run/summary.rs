@@ -50,6 +50,16 @@ pub struct RunSummary {
     pub steps: u64,
     /// Why the run stopped.
     pub stop_reason: StopReason,
+    /// The time limit in force, s (the scenario's `time_limit`, or the one
+    /// derived from its routes, ALGORITHM §7c).
+    #[serde(default)]
+    pub time_limit_s: Real,
+    /// When the run stopped at its time limit with agents not home: how
+    /// many of them were still moving (had left a disc of
+    /// `loss_stall_radius_m` within the last `loss_stall_s`, docs/METRICS.md),
+    /// so a longer limit would have let them go on; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub still_moving_at_limit: Option<usize>,
     /// The first group's formation speed v_f, m/s.
     pub formation_speed: Real,
     /// The first group's agent speed v_a, m/s.
@@ -132,6 +142,14 @@ impl RunSummary {
         wall: std::time::Instant,
     ) -> Self {
         let c = sim.counters();
+        let stall_s = crate::metrics::MetricsParams::default().loss_stall_s;
+        let still_moving_at_limit = (reason == StopReason::TimeLimit && !lost_agents.is_empty())
+            .then(|| {
+                lost_agents
+                    .iter()
+                    .filter(|l| l.still_for_s < stall_s)
+                    .count()
+            });
         let boundary = sim.groups().iter().any(|g| g.method.has_boundary());
         let (formation_speed, agent_speed) = crate::scenario::speeds(sc);
         let groups = sc
@@ -171,6 +189,8 @@ impl RunSummary {
             sim_time_s: sim.time(),
             steps: sim.steps(),
             stop_reason: reason,
+            time_limit_s: sc.time_limit_s(),
+            still_moving_at_limit,
             formation_speed,
             agent_speed,
             state_hash: format!("{:016x}", sim.state_hash()),
@@ -188,6 +208,19 @@ impl RunSummary {
             },
             files: Vec::new(),
         }
+    }
+
+    /// "time limit reached with N agents still moving" when the run
+    /// stopped at its time limit while agents not home still moved
+    /// ([`RunSummary::still_moving_at_limit`] above 0), for the summary
+    /// printed and stderr.
+    pub fn time_limit_note(&self) -> Option<String> {
+        let n = self.still_moving_at_limit.filter(|&n| n > 0)?;
+        let agents = if n == 1 { "agent" } else { "agents" };
+        Some(format!(
+            "time limit reached with {n} {agents} still moving (at {:.0} s)",
+            self.time_limit_s
+        ))
     }
 
     /// The summary without what differs between machines and runs of the

@@ -189,7 +189,7 @@ impl Scenario {
         }
         let cfg = SimConfig {
             dt: self.dt,
-            time_limit: self.time_limit,
+            time_limit: self.time_limit_s(),
             stall_time: self.stall_time,
             noise_seed: self.seed,
             ..SimConfig::default()

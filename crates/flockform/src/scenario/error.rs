@@ -38,6 +38,11 @@ pub enum ScenarioError {
         value: String,
         reason: String,
     },
+    /// A ROS map's YAML file given where a scenario belongs.
+    #[error(
+        "{path}: this is a map's YAML file (by its extension), not a scenario (TOML)\n  hint: run on the map with `--map {path} --start X,Y --goal X,Y`, name it in a scenario's `[world] map = \"{path}\"`, or see it with `flockform map {path}`"
+    )]
+    MapNotScenario { path: String },
     /// Overrides that cannot apply to the scenario (a start or goal for a
     /// scenario with `[[groups]]`): `LABEL: MESSAGE`.
     #[error("{label}: {message}")]

@@ -1092,7 +1092,7 @@ fn scenario(
         description,
         seed: 1,
         dt: 0.05,
-        time_limit,
+        time_limit: Some(time_limit),
         stall_time: 600.0,
         agents: 15,
         perturb: 0.0,

@@ -196,6 +196,13 @@ pub(super) fn file_text(
 ) -> Option<Result<(String, String), ScenarioError>> {
     path.symlink_metadata().ok()?;
     let label = path.display().to_string();
+    if path
+        .extension()
+        .and_then(|e| e.to_str())
+        .is_some_and(|e| e.eq_ignore_ascii_case("yaml") || e.eq_ignore_ascii_case("yml"))
+    {
+        return Some(Err(ScenarioError::MapNotScenario { path: label }));
+    }
     if let Some((k, _)) = params.first() {
         return Some(Err(no_params(&label, k)));
     }

@@ -256,9 +256,120 @@ impl ResolvedGroup {
     }
 }
 
+/// The least time limit a scene's derived limit gives, s (the fixed limit
+/// scenarios had before it was derived; short scenes keep it).
+pub const TIME_LIMIT_FLOOR_S: f64 = 600.0;
+/// Route lengths' worth of travel time a derived time limit allows.
+pub const TIME_LIMIT_TRAVEL_FACTOR: f64 = 2.5;
+/// Time a derived limit adds for the goal layout beyond 2·(a_f + b_f)/v_a, s.
+pub const TIME_LIMIT_LAYOUT_S: f64 = 60.0;
+
+impl Scenario {
+    /// The time limit in force, s: `time_limit`, or — unset — the one
+    /// [`Scenario::derived_time_limit`] gives for the straight ways (a
+    /// prepared scene, [`Scenario::prepare`], has it set from its routes).
+    pub fn time_limit_s(&self) -> f64 {
+        self.time_limit
+            .unwrap_or_else(|| self.derived_time_limit(&[]))
+    }
+
+    /// The time limit that follows the scene (ALGORITHM §7c), s: per group
+    /// g, with L its route's length (`routes[g]`; `None` or missing: the
+    /// straight way from the start through the waypoints to the goal),
+    /// v_f and v_a its formation and agent speeds and (a_f, b_f) its
+    /// formation's semi-axes, T_g = 2.5·L/v_f + 2·(a_f + b_f)/v_a + 60 s;
+    /// the limit is the largest T_g, at least 600 s, rounded up to 10 s.
+    pub fn derived_time_limit(&self, routes: &[Option<f64>]) -> f64 {
+        let most = self
+            .groups()
+            .iter()
+            .enumerate()
+            .map(|(i, g)| {
+                let length = routes.get(i).copied().flatten().unwrap_or_else(|| {
+                    let stops: Vec<Vec2> = std::iter::once(vec(g.start.position))
+                        .chain(g.waypoints().iter().map(|&w| vec(w)))
+                        .chain(std::iter::once(vec(g.goal.position)))
+                        .collect();
+                    stops.windows(2).map(|w| (w[1] - w[0]).length()).sum()
+                });
+                let (v_f, v_a) = g.speeds();
+                let (a_f, b_f) = g.size();
+                TIME_LIMIT_TRAVEL_FACTOR * length / v_f.max(1e-6)
+                    + 2.0 * (a_f + b_f) / v_a.max(1e-6)
+                    + TIME_LIMIT_LAYOUT_S
+            })
+            .fold(TIME_LIMIT_FLOOR_S, f64::max);
+        ((most / 10.0).ceil() * 10.0).min(1e6)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    fn s_bend_map() -> String {
+        format!(
+            "{}/../../scenarios/maps/s-bend.yaml",
+            env!("CARGO_MANIFEST_DIR")
+        )
+    }
+
+    /// ALGORITHM §7c: a scene without `time_limit` gets one from its route
+    /// (2.5·L/v_f + 2·(a_f + b_f)/v_a + 60 s, at least 600 s, up to 10 s),
+    /// per method's speeds; an explicit one wins.
+    #[test]
+    fn time_limit_follows_the_route_unless_given() {
+        let map = s_bend_map();
+        let src = Source::Map {
+            map: map.clone(),
+            start: ([0.8, 1.05], None),
+            goal: ([10.5, 7.85], None),
+        };
+        let mut limits = Vec::new();
+        for method in ["mdrrf-ls", "mdrrf-cc"] {
+            let o = Overrides {
+                method: Some(method.into()),
+                ..Overrides::default()
+            };
+            let p = Scenario::prepare(&src, &o).unwrap();
+            let g = &p.scenario.groups()[0];
+            let length = p.plan.guide(0).unwrap().route().length();
+            assert!(length > 25.0, "the S-bend's route is long: {length}");
+            let (v_f, v_a) = g.speeds();
+            let (a_f, b_f) = g.size();
+            let want = 2.5 * length / v_f + 2.0 * (a_f + b_f) / v_a + 60.0;
+            let got = p.scenario.time_limit.expect("set by prepare");
+            assert!(
+                got >= want && got < want + 10.0,
+                "{method}: {got} vs {want}"
+            );
+            assert_eq!(got % 10.0, 0.0);
+            assert_eq!(p.scenario.time_limit_s(), got);
+            limits.push(got);
+        }
+        // The slower method gets the longer limit; both above the old 600 s.
+        assert!(limits[1] > limits[0] && limits[0] > 600.0, "{limits:?}");
+        // A short way keeps the floor.
+        let short = Source::Map {
+            map: map.clone(),
+            start: ([0.8, 1.05], None),
+            goal: ([3.0, 1.05], None),
+        };
+        let p = Scenario::prepare(&short, &Overrides::default()).unwrap();
+        assert_eq!(p.scenario.time_limit, Some(TIME_LIMIT_FLOOR_S));
+        // An explicit limit wins, and so does the one a file writes.
+        let text = format!(
+            "time_limit = 123.0\n[world]\nmap = \"{map}\"\n[start]\nposition = [0.8, 1.05]\n[goal]\nposition = [10.5, 7.85]\n"
+        );
+        let src = Source::Text {
+            text,
+            label: "t.toml".into(),
+            base: None,
+        };
+        let p = Scenario::prepare(&src, &Overrides::default()).unwrap();
+        assert_eq!(p.scenario.time_limit, Some(123.0));
+        assert!(p.scenario.to_toml().contains("time_limit = 123.0"));
+    }
 
     fn corridor() -> Scenario {
         load("corridor").expect("built-in").0

@@ -164,7 +164,13 @@ impl Scenario {
                 }
             }
         };
-        let plan = plan_on(&sc, Arc::new(world)).map_err(invalid)?;
+        let mut plan = plan_on(&sc, Arc::new(world)).map_err(invalid)?;
+        if plan.scenario.time_limit.is_none() {
+            let routes: Vec<Option<f64>> = (0..plan.guides.len())
+                .map(|g| plan.guide(g).map(|r| r.route().length()))
+                .collect();
+            plan.scenario.time_limit = Some(plan.scenario.derived_time_limit(&routes));
+        }
         Ok(Prepared {
             scenario: plan.scenario.clone(),
             plan,

@@ -30,9 +30,15 @@ crate::declare_params! {
         /// Step length Δt.
         [serde(default = "default_dt")]
         dt: f64 = 0.05, unit "s", gt 0, le 1;
-        /// Time limit.
-        [serde(default = "default_time_limit")]
-        time_limit: f64 = 600.0, unit "s", gt 0, le 1e6;
+        /// Time limit. Unset, it follows the scene: each group's route
+        /// length L (the straight way through its waypoints without a
+        /// route) over its formation speed v_f, T = max(600 s, 2.5·L/v_f
+        /// + 2·(a_f + b_f)/v_a + 60 s) rounded up to 10 s, the largest over
+        /// the groups (ALGORITHM §7c); a run writes the value it used into
+        /// its scenario.toml.
+        [serde(default, skip_serializing_if = "Option::is_none")]
+        time_limit: Option<f64> = None => "derived from the route (ALGORITHM §7c)",
+            unit "s", gt 0, le 1e6;
         /// Stall time: the run ends with `stop_reason` "trapped" when no
         /// agent off its goal has come 1 cm nearer it for this long (a run that
         /// can make no progress ends, whatever its time limit).
@@ -208,9 +214,6 @@ fn default_seed() -> u64 {
 }
 fn default_dt() -> f64 {
     Scenario::default().dt
-}
-fn default_time_limit() -> f64 {
-    Scenario::default().time_limit
 }
 fn default_stall_time() -> f64 {
     Scenario::default().stall_time

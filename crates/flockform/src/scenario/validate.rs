@@ -136,10 +136,11 @@ fn validate_geometry(sc: &Scenario) -> (Vec<Problem>, Option<World>) {
     }
     let groups = sc.groups();
     check_groups(&mut c, sc, &groups);
-    if sc.dt.is_finite()
-        && sc.time_limit.is_finite()
+    if let Some(limit) = sc.time_limit
+        && sc.dt.is_finite()
+        && limit.is_finite()
         && sc.dt > 0.0
-        && sc.time_limit / sc.dt > 5.0e7
+        && limit / sc.dt > 5.0e7
     {
         c.push(
             "time_limit",

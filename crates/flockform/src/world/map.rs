@@ -298,6 +298,12 @@ impl OccupancyMap {
     /// runs, as `[x0, x1, y0, y1]` cell ranges (ends exclusive), in a
     /// deterministic order.
     pub fn blocked_rects(&self, unknown: UnknownCells) -> Vec<[usize; 4]> {
+        self.rects_where(|x, y| self.blocked(x, y, unknown))
+    }
+
+    /// The cells (x, y) for which `pick` holds merged as
+    /// [`Self::blocked_rects`] merges blocked ones.
+    pub fn rects_where(&self, pick: impl Fn(usize, usize) -> bool) -> Vec<[usize; 4]> {
         let mut out = Vec::new();
         // Open stacks: (x0, x1, first row), sorted by x0.
         let mut open: Vec<(usize, usize, usize)> = Vec::new();
@@ -308,9 +314,9 @@ impl OccupancyMap {
             if y < self.height {
                 let mut x = 0;
                 while x < self.width {
-                    if self.blocked(x, y, unknown) {
+                    if pick(x, y) {
                         let x0 = x;
-                        while x < self.width && self.blocked(x, y, unknown) {
+                        while x < self.width && pick(x, y) {
                             x += 1;
                         }
                         runs.push((x0, x));

@@ -7,6 +7,7 @@
 //! (round joins, so bends leave no notch). The world knows nothing about the
 //! formations that move through it; several groups can share one world.
 
+pub mod census;
 mod grid;
 pub mod map;
 #[cfg(test)]
