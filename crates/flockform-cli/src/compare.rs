@@ -47,7 +47,12 @@ pub fn default_out(spec: &CompareSpec, default_methods: &[&str]) -> PathBuf {
     if let Some(m) = &methods {
         parts.push(m.clone());
     }
-    if spec.seeds != 4 || spec.first_seed != 1 {
+    if spec.pairs.is_some() {
+        parts.push(format!("pairs{}", spec.seeds));
+        if spec.first_seed != 1 {
+            parts.push(format!("from{}", spec.first_seed));
+        }
+    } else if spec.seeds != 4 || spec.first_seed != 1 {
         let last = spec.first_seed.saturating_add(spec.seeds.saturating_sub(1));
         parts.push(format!("seeds{}-{last}", spec.first_seed));
     }

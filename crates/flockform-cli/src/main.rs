@@ -170,8 +170,24 @@ enum Command {
     /// (summary.csv/json add the standard deviation), with paired tests
     /// against the first method.
     Compare {
-        /// A scenario file or built-in name.
-        scenario: String,
+        /// A scenario file or built-in name (or --map with --pairs).
+        #[arg(required_unless_present = "map")]
+        scenario: Option<String>,
+        /// Benchmark on a ROS map (map_server YAML): with --pairs N, N
+        /// start/goal pairs drawn from the seeds in the map's largest free
+        /// region (room for the formation at both ends, a route between),
+        /// every method run on each.
+        #[arg(long, value_name = "MAP.yaml", conflicts_with_all = ["scenario", "params", "randomize", "perturb", "seeds"], requires = "pairs")]
+        map: Option<String>,
+        /// With --map: how many pairs (seeds first-seed, first-seed+1, …, one pair each).
+        #[arg(long, value_name = "N", requires = "map")]
+        pairs: Option<u64>,
+        /// With --map: least straight distance between a start and its goal, m.
+        #[arg(long, value_name = "M", default_value_t = flockform::experiment::pairs::DEFAULT_PAIR_DISTANCE, requires = "map")]
+        pair_distance: f64,
+        /// Agents per formation (overrides the scenario's).
+        #[arg(long)]
+        agents: Option<usize>,
         /// Methods, comma-separated (default: every method of this build,
         /// in registry order; paired tests are against the first).
         #[arg(
@@ -678,6 +694,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Compare {
             scenario,
+            map,
+            pairs,
+            pair_distance,
+            agents,
             methods,
             seeds,
             first_seed,
@@ -691,20 +711,31 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             threads,
         } => {
             set_threads(threads)?;
+            if !(pair_distance.is_finite() && pair_distance > 0.0 && pair_distance <= 1e4) {
+                return Err(BadInput(format!(
+                    "--pair-distance {pair_distance} is out of range\n  hint: give a distance in metres in (0, 10000]"
+                ))
+                .into());
+            }
+            let map_pairs = map.as_ref().map(|m| {
+                let n = agents.unwrap_or(flockform::scenario::Scenario::default().agents);
+                flockform::experiment::pairs::MapPairs::new(m, pair_distance, n)
+            });
             let spec = flockform::experiment::CompareSpec {
-                scenario,
+                scenario: scenario.or(map).unwrap_or_default(),
                 params,
                 randomize,
                 perturb,
                 methods,
-                seeds,
+                seeds: pairs.unwrap_or(seeds),
                 first_seed,
                 guidance,
                 speeds,
                 robot,
-                agents: None,
+                agents,
                 fields: Vec::new(),
                 base: None,
+                pairs: map_pairs,
             };
             let out = out.unwrap_or_else(|| {
                 compare::default_out(&spec, &flockform::methods::method_names())

@@ -145,3 +145,69 @@ fn a_run_cut_by_its_time_limit_says_how_many_still_moved() {
     assert_eq!(s["still_moving_at_limit"], 15);
     assert_eq!(s["time_limit_s"], 5.0);
 }
+
+/// `compare --map M --pairs N`: N pairs drawn from the seeds, every
+/// method on each, each pair recorded; the same command draws the same
+/// pairs, and `plan.toml` is a sweep plan drawing them again.
+#[test]
+fn compare_on_a_map_draws_pairs_from_the_seeds_and_runs_every_method() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("cmp");
+    let args = [
+        "compare",
+        "--map",
+        "scenarios/maps/hall.yaml",
+        "--pairs",
+        "2",
+        "--pair-distance",
+        "6",
+        "--methods",
+        "orca,mdrrf-ls",
+        "--out",
+        out.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let runs: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("runs.json")).unwrap()).unwrap();
+    let rows = runs.as_array().expect("runs.json is a list");
+    assert_eq!(rows.len(), 4, "2 pairs × 2 methods: {runs}");
+    let pair = |r: &serde_json::Value| -> Vec<f64> {
+        ["start_x", "start_y", "goal_x", "goal_y"]
+            .iter()
+            .map(|k| {
+                let v = &r["params"][k];
+                v.as_f64()
+                    .or_else(|| v.as_str().and_then(|s| s.parse().ok()))
+                    .unwrap_or_else(|| panic!("params.{k} in {r}"))
+            })
+            .collect()
+    };
+    let (a, b) = (pair(&rows[0]), pair(&rows[1]));
+    assert_ne!(a, b, "two seeds, two pairs");
+    for p in [&a, &b] {
+        assert!((p[0] - p[2]).hypot(p[1] - p[3]) >= 6.0 - 1e-3, "{p:?}");
+    }
+    let table = std::fs::read_to_string(out.join("table.md")).unwrap();
+    assert!(
+        table.contains("start/goal pairs drawn on the map"),
+        "{table}"
+    );
+    let plan = std::fs::read_to_string(out.join("plan.toml")).unwrap();
+    assert!(
+        plan.contains("pairs") && plan.contains("hall.yaml"),
+        "{plan}"
+    );
+    // A sweep of that plan draws the same pairs.
+    let swept = dir.path().join("sweep");
+    let o = run(&[
+        "sweep",
+        out.join("plan.toml").to_str().unwrap(),
+        "--out",
+        swept.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", text(&o.stderr));
+    let csv = std::fs::read_to_string(swept.join("runs.csv")).unwrap();
+    let cell = format!("{:.3}", a[0]);
+    assert!(csv.contains(&cell), "{cell} not in\n{csv}");
+}

@@ -113,6 +113,10 @@ pub struct CompareSpec {
     /// [`Scenario::on_map`]) and its label: when set, it is the base
     /// scene and `scenario` only names it.
     pub base: Option<(Box<Scenario>, String)>,
+    /// Start/goal pairs drawn on a map from each seed (`--map M --pairs
+    /// N`: the seeds are the pairs, [`super::pairs`]); when set, each
+    /// seed's scene is the map from its pair and `scenario` only names it.
+    pub pairs: Option<super::pairs::MapPairs>,
 }
 
 impl CompareSpec {
@@ -133,6 +137,7 @@ impl CompareSpec {
             agents: None,
             fields: Vec::new(),
             base: None,
+            pairs: None,
         }
     }
 
@@ -145,15 +150,26 @@ impl CompareSpec {
         drawn: &[(String, String)],
         seed: u64,
     ) -> Result<(Scenario, String), ScenarioError> {
-        let (sc, label) = match &self.base {
-            Some((sc, label)) => {
+        let (sc, label) = match (&self.pairs, &self.base) {
+            (Some(pairs), _) => {
+                let sc = pairs
+                    .scene(drawn)
+                    .map_err(|message| ScenarioError::Overrides {
+                        label: format!("--map {}", pairs.map),
+                        message,
+                    })?;
+                (sc, format!("--map {}", pairs.map))
+            }
+            (None, Some((sc, label))) => {
                 let mut sc = (**sc).clone();
                 if let Some(p) = self.perturb {
                     sc.perturb = p;
                 }
                 (sc, label.clone())
             }
-            None => scenario::load_perturbed(&self.scenario, drawn, Some(seed), self.perturb)?,
+            (None, None) => {
+                scenario::load_perturbed(&self.scenario, drawn, Some(seed), self.perturb)?
+            }
         };
         let folder = Path::new(&self.scenario)
             .is_file()
@@ -174,6 +190,10 @@ impl CompareSpec {
     /// draws the free ones from the seed) and the ones it is made with
     /// (widths moved when perturbing).
     pub fn seed_params(&self, seed: u64) -> (Params, Params) {
+        if let Some(pairs) = &self.pairs {
+            let p = pairs.params(seed);
+            return (p.clone(), p);
+        }
         let generator = self.generator();
         let drawn = match generator {
             Some(g) if self.randomize => g.random_params_fixing(seed, &self.params),
@@ -190,7 +210,21 @@ impl CompareSpec {
     /// on it runs the same runs. Written to the comparison's `plan.toml`.
     pub fn plan_toml(&self) -> String {
         let mut t = toml::Table::new();
-        t.insert("scenario".into(), self.scenario.clone().into());
+        match &self.pairs {
+            // Absolute: the plan sits in the output folder.
+            Some(p) => {
+                let map = std::fs::canonicalize(&p.map)
+                    .map_or_else(|_| p.map.clone(), |m| m.to_string_lossy().into_owned());
+                t.insert("map".into(), map.into());
+                t.insert(
+                    "pairs".into(),
+                    super::sweep::plan::pairs_value(p.min_distance),
+                );
+            }
+            None => {
+                t.insert("scenario".into(), self.scenario.clone().into());
+            }
+        }
         t.insert(
             "methods".into(),
             super::sweep::plan::string_array(&self.methods),
@@ -256,7 +290,7 @@ impl CompareSpec {
     pub fn generator(&self) -> Option<&'static scenario::generators::Generator> {
         let arg = self.scenario.as_str();
         scenario::generators::generator(arg)
-            .filter(|_| self.base.is_none() && !Path::new(arg).exists())
+            .filter(|_| self.base.is_none() && self.pairs.is_none() && !Path::new(arg).exists())
     }
 
     /// One run's scene, checked and planned: `method` on `seed` (the
@@ -457,7 +491,11 @@ impl Comparison {
             g.check_params(&spec.params)
                 .map_err(|e| bad(e.to_string()))?;
         }
-        let tolerant = spec.randomize || spec.perturb.is_some_and(|s| s > 0.0);
+        if let Some(p) = &spec.pairs {
+            p.check().map_err(bad)?;
+        }
+        let tolerant =
+            spec.randomize || spec.perturb.is_some_and(|s| s > 0.0) || spec.pairs.is_some();
         let mut scenes = Vec::with_capacity(all_seeds.len());
         let mut refused = Vec::new();
         progress.checking(all_seeds.len() as u64);
@@ -734,10 +772,16 @@ impl Comparison {
         table.name_groups(&names);
         let paired = paired(methods, &runs);
         let markdown = self.markdown(&runs, &table, &paired, wall_s);
-        let tolerant = self.spec.randomize || self.perturbing();
-        let param_names: Vec<String> = self.generator.map_or_else(Vec::new, |g| {
-            g.params.iter().map(|d| d.name.to_string()).collect()
-        });
+        let tolerant = self.spec.randomize || self.perturbing() || self.spec.pairs.is_some();
+        let param_names: Vec<String> = match &self.spec.pairs {
+            Some(_) => super::pairs::PAIR_PARAMS
+                .iter()
+                .map(|n| n.to_string())
+                .collect(),
+            None => self.generator.map_or_else(Vec::new, |g| {
+                g.params.iter().map(|d| d.name.to_string()).collect()
+            }),
+        };
         let scene_params = tolerant.then(|| {
             self.scenes
                 .iter()
@@ -795,7 +839,15 @@ impl Comparison {
                 spec.perturb.unwrap_or(0.0)
             ));
         }
-        if spec.randomize || self.perturbing() {
+        if let Some(p) = &spec.pairs {
+            note.push_str(&format!(
+                "Scenes: {} start/goal pairs drawn on the map {} from the seeds, each at least {} m apart with room for the formation at both ends (--pairs; runs.csv has each pair). ",
+                self.all_seeds.len(),
+                p.map,
+                p.min_distance
+            ));
+        }
+        if spec.randomize || self.perturbing() || spec.pairs.is_some() {
             note.push_str(&format!(
                 "{} of {} draws refused{}.\n\n",
                 self.refused.len(),

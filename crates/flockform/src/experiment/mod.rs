@@ -10,6 +10,7 @@
 
 mod comparison;
 pub mod journal;
+pub mod pairs;
 pub mod stats;
 pub mod sweep;
 

@@ -149,23 +149,9 @@ impl OccupancyMap {
         end_need: Real,
     ) -> Option<FarPair> {
         let (w, h) = (self.width, self.height);
-        let ok = |i: usize| {
-            census.labels[i] == region as u32 && census.clearance[i] as Real >= path_need
-        };
-        let end = |i: usize| ok(i) && census.clearance[i] as Real >= end_need;
-        // The part with the most end cells: every part walked once, in scan order.
-        let mut seen = vec![false; w * h];
-        let mut best: Option<(usize, usize)> = None; // (first end cell, end cells)
-        for s in 0..w * h {
-            if seen[s] || !end(s) {
-                continue;
-            }
-            let walk = farthest(s, w, h, &ok, &end, &mut seen);
-            if best.is_none_or(|(_, n)| walk.ends > n) {
-                best = Some((s, walk.ends));
-            }
-        }
-        let (first, _) = best?;
+        let need = Need::new(census, region, path_need, end_need);
+        let (ok, end) = (|i| need.ok(i), |i| need.end(i));
+        let first = need.richest_part(w, h)?;
         let mut scratch = vec![false; w * h];
         let a = farthest(first, w, h, &ok, &end, &mut scratch).last;
         scratch.fill(false);
@@ -179,6 +165,65 @@ impl OccupancyMap {
     }
 }
 
+/// Where start/goal pairs may be drawn on a map for a formation
+/// ([`OccupancyMap::pair_cells`], [`PairCells::draw`]): the cells with room
+/// for the formation's whole layout (`end_need`) in the one 4-connected
+/// part, at the route's clearance (`path_need`), that holds the most of them.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PairCells {
+    /// The candidate cells' centres, m, in scan order.
+    pub cells: Vec<Vec2>,
+}
+
+impl OccupancyMap {
+    /// The cells start/goal pairs are drawn from in free region `region`
+    /// (see [`PairCells`]); empty when no cell has `end_need`.
+    pub fn pair_cells(
+        &self,
+        census: &MapCensus,
+        region: usize,
+        path_need: Real,
+        end_need: Real,
+    ) -> PairCells {
+        let (w, h) = (self.width, self.height);
+        let need = Need::new(census, region, path_need, end_need);
+        let (ok, end) = (|i| need.ok(i), |i| need.end(i));
+        let Some(first) = need.richest_part(w, h) else {
+            return PairCells { cells: Vec::new() };
+        };
+        // The chosen part's end cells: those a walk from its first reaches.
+        let mut part = vec![false; w * h];
+        farthest(first, w, h, &ok, &end, &mut part);
+        let cells = (0..w * h)
+            .filter(|&i| part[i] && end(i))
+            .map(|i| self.cell_center(i % w, i / w))
+            .collect();
+        PairCells { cells }
+    }
+}
+
+impl PairCells {
+    /// A start and a goal drawn from `seed`: two candidate cells chosen
+    /// uniformly, redrawn (up to 10,000 times) until they are at least
+    /// `min_distance` m apart. `None` when no two cells are that far apart
+    /// (or none were found in the tries).
+    pub fn draw(&self, seed: u64, min_distance: Real) -> Option<(Vec2, Vec2)> {
+        let n = self.cells.len() as u64;
+        if n < 2 {
+            return None;
+        }
+        let mut rng = crate::rng::Rng::stream(seed, 0x5041_4952_5321);
+        for _ in 0..10_000 {
+            let a = self.cells[(rng.next_u64() % n) as usize];
+            let b = self.cells[(rng.next_u64() % n) as usize];
+            if (a - b).length() >= min_distance {
+                return Some((a, b));
+            }
+        }
+        None
+    }
+}
+
 /// Two far-apart points of a free region ([`OccupancyMap::far_pair`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FarPair {
@@ -188,6 +233,50 @@ pub struct FarPair {
     pub b: Vec2,
     /// The 4-connected walk between them through the cells kept, m.
     pub walk_m: Real,
+}
+
+/// Which cells a formation may walk (`ok`: of the region, with the
+/// route's clearance) and start or end on (`end`: also with room for its
+/// layout).
+struct Need<'a> {
+    census: &'a MapCensus,
+    region: u32,
+    path: Real,
+    end: Real,
+}
+
+impl<'a> Need<'a> {
+    fn new(census: &'a MapCensus, region: usize, path: Real, end: Real) -> Self {
+        Need {
+            census,
+            region: region as u32,
+            path,
+            end,
+        }
+    }
+    fn ok(&self, i: usize) -> bool {
+        self.census.labels[i] == self.region && self.census.clearance[i] as Real >= self.path
+    }
+    fn end(&self, i: usize) -> bool {
+        self.ok(i) && self.census.clearance[i] as Real >= self.end
+    }
+    /// The first end cell (in scan order) of the part with the most end
+    /// cells, every part walked once; `None` without end cells.
+    fn richest_part(&self, w: usize, h: usize) -> Option<usize> {
+        let (ok, end) = (|i| self.ok(i), |i| self.end(i));
+        let mut seen = vec![false; w * h];
+        let mut best: Option<(usize, usize)> = None; // (first end cell, end cells)
+        for s in 0..w * h {
+            if seen[s] || !end(s) {
+                continue;
+            }
+            let walk = farthest(s, w, h, &ok, &end, &mut seen);
+            if best.is_none_or(|(_, n)| walk.ends > n) {
+                best = Some((s, walk.ends));
+            }
+        }
+        best.map(|(s, _)| s)
+    }
 }
 
 /// What a breadth-first walk found ([`farthest`]).
@@ -418,5 +507,43 @@ mod tests {
         // A walk along the wall's side, ends in the corridor's middle row.
         let q = m.far_pair(&c, 0, 0.05, 0.15).unwrap();
         assert!((q.walk_m - 1.0).abs() < 1e-9, "{q:?}");
+    }
+
+    #[test]
+    fn pairs_are_drawn_from_the_seed_in_the_part_with_room_and_far_enough_apart() {
+        // Two rooms 6 × 6 cells joined by a corridor 2 cells wide, and a
+        // third room of the same size cut off by a wall.
+        let m = map(&[
+            "##########################",
+            "#......#########......#..#",
+            "#......#########......#..#",
+            "#.....................#..#",
+            "#.....................#..#",
+            "#......#########......#..#",
+            "#......#########......#..#",
+            "##########################",
+        ]);
+        let c = m.census(UnknownCells::Occupied);
+        let cells = m.pair_cells(&c, 0, 0.05, 0.24);
+        // Room centres only: 2 × 2 cells in each of the two joined rooms.
+        assert_eq!(cells.cells.len(), 8, "{:?}", cells.cells);
+        assert!(
+            cells
+                .cells
+                .iter()
+                .all(|p| p.x < 2.3 && p.y > 0.2 && p.y < 0.6)
+        );
+        let none = m.pair_cells(&c, 0, 0.05, 0.5);
+        assert!(none.cells.is_empty() && none.draw(1, 0.0).is_none());
+        let wide = m.pair_cells(&c, 0, 0.05, 0.15);
+        let (a, b) = wide.draw(7, 1.2).expect("cells in both rooms");
+        assert!((a - b).length() >= 1.2);
+        assert_eq!(
+            wide.draw(7, 1.2),
+            Some((a, b)),
+            "the same seed, the same pair"
+        );
+        assert!((1..20).any(|s| wide.draw(s, 1.2) != Some((a, b))));
+        assert_eq!(wide.draw(3, 100.0), None);
     }
 }

@@ -385,7 +385,7 @@ impl Sweep {
             metrics: None,
             timings: RowTimings::default(),
         };
-        if spec.randomize || spec.perturb.is_some_and(|p| p > 0.0) {
+        if spec.randomize || spec.perturb.is_some_and(|p| p > 0.0) || spec.pairs.is_some() {
             row.params = spec.seed_params(job.seed).1.into_iter().collect();
         }
         let outcome = spec.prepare_run(&job.method, job.seed).and_then(|p| {
@@ -629,6 +629,17 @@ fn base_spec(plan: &SweepPlan) -> CompareSpec {
                 format!("map {map}"),
             ));
         }
+        Base::MapPairs {
+            map, min_distance, ..
+        } => {
+            spec.scenario = map.clone();
+            let agents = Scenario::default().agents;
+            spec.pairs = Some(crate::experiment::pairs::MapPairs::new(
+                map,
+                *min_distance,
+                agents,
+            ));
+        }
     }
     spec
 }
@@ -725,7 +736,10 @@ fn apply(plan: &SweepPlan, spec: &mut CompareSpec, s: &Setting) -> Result<(), St
                     .filter(|&n| (1..=1_000_000).contains(&n))
                     .ok_or_else(|| format!("`agents` takes a whole number ≥ 1, not {}", s.value))?
                     as usize,
-            )
+            );
+            if let (Some(p), Some(n)) = (&mut spec.pairs, spec.agents) {
+                *p = crate::experiment::pairs::MapPairs::new(&p.map, p.min_distance, n);
+            }
         }
         _ => {
             spec.fields.retain(|(k, _)| k != name);
@@ -783,6 +797,12 @@ fn sweep_key(plan: &SweepPlan) -> Result<String, SweepError> {
         } => {
             h.write(&read(map)?);
             h.write(format!("{start:?}{goal:?}").as_bytes());
+        }
+        Base::MapPairs {
+            map, min_distance, ..
+        } => {
+            h.write(&read(map)?);
+            h.write(format!("pairs {min_distance:?}").as_bytes());
         }
     }
     let mut fixed: Vec<String> = plan

@@ -73,6 +73,16 @@ pub enum Base {
         /// Goal position and heading.
         goal: ([f64; 2], Option<f64>),
     },
+    /// A ROS map with a start/goal pair drawn from each seed (`pairs`,
+    /// [`crate::experiment::pairs`]).
+    MapPairs {
+        /// As written in the plan.
+        written: String,
+        /// The YAML path relative to the working folder.
+        map: String,
+        /// Least straight distance between a start and its goal, m.
+        min_distance: f64,
+    },
 }
 
 /// One setting: a name (`param.NAME`, a run option or a dotted scenario
@@ -184,6 +194,7 @@ impl SweepPlan {
         let mut base_name = None;
         let mut map = None;
         let (mut start, mut goal) = (None, None);
+        let mut pairs: Option<f64> = None;
         let mut methods = None;
         let mut seeds = None;
         let (mut grid, mut zip, mut cases) = (Vec::new(), Vec::new(), Vec::new());
@@ -201,6 +212,7 @@ impl SweepPlan {
                 "map" => map = Some(string(v, k).map_err(|m| here(m, ""))?),
                 "start" => start = Some(pose(v).map_err(|m| here(m, "write [x, y] or [x, y, heading_deg]"))?),
                 "goal" => goal = Some(pose(v).map_err(|m| here(m, "write [x, y] or [x, y, heading_deg]"))?),
+                "pairs" => pairs = Some(pair_distance(v).map_err(|m| here(m, "write pairs = true (pairs at least 5 m apart) or pairs = { min_distance = 8.0 }"))?),
                 "methods" => methods = Some(method_list(v).map_err(|m| here(m, &format!("use some of: {}", method_names().join(", "))))?),
                 "seeds" => seeds = Some(seed_list(v).map_err(|m| here(m, "write a list [1, 2, 3], a count (4 means 1..=4) or { first = 101, count = 20 }"))?),
                 "params" | "set" => {
@@ -288,6 +300,18 @@ impl SweepPlan {
                 Base::Named { written: s, arg }
             }
             (None, Some(m)) => match (start, goal) {
+                (None, None) if let Some(min_distance) = pairs => Base::MapPairs {
+                    map: resolve(&m),
+                    written: m,
+                    min_distance,
+                },
+                _ if pairs.is_some() => {
+                    return Err(at(
+                        line_at(&["pairs"]),
+                        "a map plan has `pairs` or `start` and `goal`, not both".into(),
+                        "remove `pairs` to run one start and goal, or `start` and `goal` to draw a pair from each seed",
+                    ));
+                }
                 (Some(start), Some(goal)) => Base::Map {
                     map: resolve(&m),
                     written: m,
@@ -297,8 +321,8 @@ impl SweepPlan {
                 _ => {
                     return Err(at(
                         line_at(&["map"]),
-                        "a map plan needs `start` and `goal`".into(),
-                        "add start = [x, y] and goal = [x, y] (metres in the map's frame; `flockform validate MAP.yaml` shows its extent)",
+                        "a map plan needs `start` and `goal`, or `pairs`".into(),
+                        "add start = [x, y] and goal = [x, y] (metres in the map's frame; `flockform map MAP.yaml` shows its extent and free space), or pairs = true to draw a pair from each seed",
                     ));
                 }
             },
@@ -467,6 +491,14 @@ impl SweepPlan {
                 t.insert("map".into(), written.clone().into());
                 t.insert("start".into(), pose_value(start));
                 t.insert("goal".into(), pose_value(goal));
+            }
+            Base::MapPairs {
+                written,
+                min_distance,
+                ..
+            } => {
+                t.insert("map".into(), written.clone().into());
+                t.insert("pairs".into(), pairs_value(*min_distance));
             }
         }
         t.insert("methods".into(), string_array(&self.methods));
@@ -730,4 +762,36 @@ fn element_line(text: &str, doc: &DeTable, keys: &[&str], i: usize) -> Option<us
         DeValue::Array(a) => a.get(i).map(|v| line_of(text, v.span().start)),
         _ => None,
     }
+}
+
+/// A plan's `pairs`: `true` (the default distance) or `{ min_distance = D }`
+/// with D in (0, 10⁴] m.
+fn pair_distance(v: &toml::Value) -> Result<f64, String> {
+    use crate::experiment::pairs::DEFAULT_PAIR_DISTANCE;
+    match v {
+        toml::Value::Boolean(true) => Ok(DEFAULT_PAIR_DISTANCE),
+        toml::Value::Table(t) => {
+            if let Some(k) = t.keys().find(|k| *k != "min_distance") {
+                return Err(format!("unknown key `pairs.{k}`"));
+            }
+            match t.get("min_distance") {
+                None => Ok(DEFAULT_PAIR_DISTANCE),
+                Some(d) => d
+                    .as_float()
+                    .or_else(|| d.as_integer().map(|i| i as f64))
+                    .filter(|d| d.is_finite() && *d > 0.0 && *d <= 1e4)
+                    .ok_or_else(|| {
+                        format!("`pairs.min_distance` must be a distance in (0, 10000] m, not {d}")
+                    }),
+            }
+        }
+        other => Err(format!("`pairs` takes true or a table, not {other}")),
+    }
+}
+
+/// `pairs` as a plan writes it.
+pub fn pairs_value(min_distance: f64) -> toml::Value {
+    let mut t = toml::Table::new();
+    t.insert("min_distance".into(), min_distance.into());
+    t.into()
 }

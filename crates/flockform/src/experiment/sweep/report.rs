@@ -337,6 +337,9 @@ fn heading(plan: &SweepPlan, rows: &[SweepRow]) -> String {
         _ if plan.axis_names().iter().any(|a| a == "scenario") => "several scenes".to_string(),
         super::Base::Named { written, .. } => written.clone(),
         super::Base::Map { written, .. } => format!("map {written}"),
+        super::Base::MapPairs { written, .. } => {
+            format!("map {written}, a start/goal pair drawn from each seed")
+        }
     };
     let refused = rows.iter().filter(|r| r.status == Status::Refused).count();
     let seeds = &plan.seeds;
