@@ -21,6 +21,7 @@ macro_rules! say_raw {
 
 mod bench;
 mod compare;
+mod map;
 mod output;
 mod sweep;
 
@@ -169,8 +170,24 @@ enum Command {
     /// (summary.csv/json add the standard deviation), with paired tests
     /// against the first method.
     Compare {
-        /// A scenario file or built-in name.
-        scenario: String,
+        /// A scenario file or built-in name (or --map with --pairs).
+        #[arg(required_unless_present = "map")]
+        scenario: Option<String>,
+        /// Benchmark on a ROS map (map_server YAML): with --pairs N, N
+        /// start/goal pairs drawn from the seeds in the map's largest free
+        /// region (room for the formation at both ends, a route between),
+        /// every method run on each.
+        #[arg(long, value_name = "MAP.yaml", conflicts_with_all = ["scenario", "params", "randomize", "perturb", "seeds"], requires = "pairs")]
+        map: Option<String>,
+        /// With --map: how many pairs (seeds first-seed, first-seed+1, …, one pair each).
+        #[arg(long, value_name = "N", requires = "map")]
+        pairs: Option<u64>,
+        /// With --map: least straight distance between a start and its goal, m.
+        #[arg(long, value_name = "M", default_value_t = flockform::experiment::pairs::DEFAULT_PAIR_DISTANCE, requires = "map")]
+        pair_distance: f64,
+        /// Agents per formation (overrides the scenario's).
+        #[arg(long)]
+        agents: Option<usize>,
         /// Methods, comma-separated (default: every method of this build,
         /// in registry order; paired tests are against the first).
         #[arg(
@@ -286,10 +303,28 @@ enum Command {
         #[arg(long, hide = true)]
         child: bool,
     },
-    /// Check a scenario file without running it.
+    /// Check a scenario file without running it (a ROS map's YAML file:
+    /// read and described, as `map` does, without the picture).
     Validate {
-        /// The scenario file (or a built-in name).
+        /// The scenario file (or a built-in name, or a map's .yaml file).
         file: String,
+    },
+    /// Describe a ROS occupancy-grid map (extent, resolution, free,
+    /// occupied and unknown shares, the largest free region, two far-apart
+    /// points a formation fits at, with its route between them) and draw
+    /// it with a metre grid, to choose a start and a goal.
+    Map {
+        /// The map_server YAML file.
+        map: String,
+        /// Unknown cells: `occupied` (the default, as a run reads them) or `free`.
+        #[arg(long, value_name = "HOW", default_value = "occupied", value_parser = map::parse_unknown)]
+        unknown: flockform::world::map::UnknownCells,
+        /// Formation size whose clearance the suggested points keep.
+        #[arg(long, default_value_t = 15)]
+        agents: usize,
+        /// The picture (PNG; an SVG is written beside it; default out/map-<stem>.png).
+        #[arg(long, value_name = "FILE.png")]
+        out: Option<PathBuf>,
     },
     /// Print the JSON Schema of scenario files (for editors: completion and
     /// checking as you type; the same text as docs/scenario.schema.json).
@@ -624,7 +659,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             let draw = match outputs.any_picture() {
                 true => {
                     let d = draw.options()?;
-                    d.check_within(sc.time_limit).map_err(BadInput)?;
+                    d.check_within(sc.time_limit_s()).map_err(BadInput)?;
                     d
                 }
                 false => Default::default(),
@@ -659,6 +694,10 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
         }
         Command::Compare {
             scenario,
+            map,
+            pairs,
+            pair_distance,
+            agents,
             methods,
             seeds,
             first_seed,
@@ -672,20 +711,31 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             threads,
         } => {
             set_threads(threads)?;
+            if !(pair_distance.is_finite() && pair_distance > 0.0 && pair_distance <= 1e4) {
+                return Err(BadInput(format!(
+                    "--pair-distance {pair_distance} is out of range\n  hint: give a distance in metres in (0, 10000]"
+                ))
+                .into());
+            }
+            let map_pairs = map.as_ref().map(|m| {
+                let n = agents.unwrap_or(flockform::scenario::Scenario::default().agents);
+                flockform::experiment::pairs::MapPairs::new(m, pair_distance, n)
+            });
             let spec = flockform::experiment::CompareSpec {
-                scenario,
+                scenario: scenario.or(map).unwrap_or_default(),
                 params,
                 randomize,
                 perturb,
                 methods,
-                seeds,
+                seeds: pairs.unwrap_or(seeds),
                 first_seed,
                 guidance,
                 speeds,
                 robot,
-                agents: None,
+                agents,
                 fields: Vec::new(),
                 base: None,
+                pairs: map_pairs,
             };
             let out = out.unwrap_or_else(|| {
                 compare::default_out(&spec, &flockform::methods::method_names())
@@ -777,6 +827,13 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
             }
             Ok(())
         }
+        Command::Map {
+            map,
+            unknown,
+            agents,
+            out,
+        } => map::map_cmd(&map, unknown, agents, out),
+        Command::Validate { file } if map::is_map_yaml(&file) => map::validate_map(&file),
         Command::Validate { file } => {
             // Problems are named by the file alone (no overrides here).
             let source = Source::Named {

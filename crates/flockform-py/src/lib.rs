@@ -448,7 +448,7 @@ impl PyScenario {
     /// Time limit, s.
     #[getter]
     fn time_limit(&mut self) -> PyResult<f64> {
-        Ok(self.prepared()?.scenario.time_limit)
+        Ok(self.prepared()?.scenario.time_limit_s())
     }
 
     /// A copy to change independently.
