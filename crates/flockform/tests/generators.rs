@@ -423,10 +423,15 @@ fn perturbed_scenes_follow_the_seed() {
             .unwrap_or_else(|e| panic!("{}: {e}", g.name));
         assert_eq!(a, again, "{}", g.name);
         assert_eq!(a.to_toml(), again.to_toml(), "{}", g.name);
-        assert_ne!(a.world.obstacles, plain.world.obstacles, "{}", g.name);
-        let b1 = g.generate(&[], 2).unwrap();
-        assert_ne!(a.world.obstacles, b.world.obstacles, "{}", g.name);
-        assert_ne!(b.world.obstacles, b1.world.obstacles, "{}", g.name);
+        // (`meet`'s default head-on field has no obstacle: only its width moves.)
+        if !plain.world.obstacles.is_empty() {
+            assert_ne!(a.world.obstacles, plain.world.obstacles, "{}", g.name);
+            let b1 = g.generate(&[], 2).unwrap();
+            assert_ne!(a.world.obstacles, b.world.obstacles, "{}", g.name);
+            assert_ne!(b.world.obstacles, b1.world.obstacles, "{}", g.name);
+        } else {
+            assert_ne!(a.world, b.world, "{}: the width follows the seed", g.name);
+        }
         assert!(
             a.description.contains("perturbed by up to 0.1 m"),
             "{}",
@@ -502,4 +507,146 @@ fn perturb_field_of_a_file() {
     sc.perturb = 0.7;
     let problems = scenario::validate(&sc);
     assert!(problems.iter().any(|p| p.path == "perturb"), "{problems:?}");
+}
+
+/// A group's start and goal as points.
+fn ends(g: &flockform::scenario::ResolvedGroup) -> (Vec2, Vec2) {
+    let [sx, sy] = g.start.position;
+    let [gx, gy] = g.goal.position;
+    (v2(sx, sy), v2(gx, gy))
+}
+
+/// `meet` head-on: two formations face each other along a field exactly
+/// `width` wide, the second path shifted by `offset` of the room left
+/// beside the formation.
+#[test]
+fn meet_head_on_faces_two_formations_in_a_field_of_the_width() {
+    for (width, offset) in [(5.0, 0.0), (3.0, 1.0), (8.0, -0.5)] {
+        let sc = scenario::generate(
+            "meet",
+            &[
+                p("layout", "0"),
+                p("width", &width.to_string()),
+                p("offset", &offset.to_string()),
+            ],
+            1,
+        )
+        .unwrap();
+        let groups = sc.groups();
+        assert_eq!(groups.len(), 2);
+        let ((s0, g0), (s1, g1)) = (ends(&groups[0]), ends(&groups[1]));
+        assert_eq!((s0.y, g0.y), (0.0, 0.0));
+        assert_eq!(s1.y, g1.y);
+        let shift = offset * (width - 2.0 - 0.4) / 2.0;
+        assert!((s1.y - shift).abs() < 1e-4, "{} vs {shift}", s1.y);
+        assert_eq!((s0.x, g0.x, s1.x, g1.x), (-7.0, 7.0, 7.0, -7.0));
+        assert_eq!(groups[0].start.heading_deg, 0.0);
+        assert_eq!(groups[1].start.heading_deg, 180.0);
+        let world = build_world(&sc);
+        let across =
+            free(&world, Vec2::ZERO, v2(0.0, 1.0)) + free(&world, Vec2::ZERO, v2(0.0, -1.0));
+        assert!((across - width).abs() < 1e-9, "{across} vs {width}");
+    }
+}
+
+/// `meet` crossing and k-way: every path passes the meeting point (or its
+/// documented shift), crossing at `angle_deg`; k-way has `formations`
+/// formations evenly around the circle; a post sits at the centre.
+#[test]
+fn meet_paths_cross_at_the_angle_and_pass_the_centre() {
+    let sc = scenario::generate(
+        "meet",
+        &[
+            p("layout", "1"),
+            p("angle_deg", "60"),
+            p("post_radius", "0.5"),
+        ],
+        1,
+    )
+    .unwrap();
+    let groups = sc.groups();
+    let ((s0, g0), (s1, g1)) = (ends(&groups[0]), ends(&groups[1]));
+    let (d0, d1) = ((g0 - s0).normalize(), (g1 - s1).normalize());
+    assert!((d0.dot(d1) - 60f64.to_radians().cos()).abs() < 1e-4);
+    assert!(((s1 + g1) / 2.0).length() < 1e-4);
+    assert!(build_world(&sc).inside_obstacle(v2(0.45, 0.0)));
+    for k in [2, 3, 4, 6] {
+        let sc = scenario::generate(
+            "meet",
+            &[p("layout", "2"), p("formations", &k.to_string())],
+            1,
+        )
+        .unwrap();
+        let groups = sc.groups();
+        assert_eq!(groups.len(), k);
+        for (i, g) in groups.iter().enumerate() {
+            let (s, e) = ends(g);
+            assert!(((s + e) / 2.0).length() < 1e-4, "way {i} passes the centre");
+            assert!((s.length() - 7.0).abs() < 1e-3);
+            let bearing = (-s).y.atan2((-s).x).to_degrees().rem_euclid(360.0);
+            assert!(
+                (bearing - 360.0 * i as f64 / k as f64).abs() < 0.01,
+                "{bearing}"
+            );
+        }
+        assert!(
+            !build_world(&sc).inside_obstacle(Vec2::ZERO),
+            "no post by default"
+        );
+    }
+}
+
+/// `meet` merge: the branches converge on the mouth of a corridor exactly
+/// `width` wide, and the goals lie beyond it side by side.
+#[test]
+fn meet_merge_branches_into_a_corridor_of_the_width() {
+    for (k, width) in [(2, 2.4), (3, 3.0)] {
+        let sc = scenario::generate(
+            "meet",
+            &[
+                p("layout", "3"),
+                p("formations", &k.to_string()),
+                p("width", &width.to_string()),
+            ],
+            1,
+        )
+        .unwrap();
+        let groups = sc.groups();
+        assert_eq!(groups.len(), k);
+        let world = build_world(&sc);
+        let mid = v2(2.0, 0.0);
+        let across = free(&world, mid, v2(0.0, 1.0)) + free(&world, mid, v2(0.0, -1.0));
+        assert!((across - width).abs() < 1e-9, "{across} vs {width}");
+        assert!(world.inside_obstacle(v2(2.0, width / 2.0 + 0.1)));
+        for g in &groups {
+            let (s, e) = ends(g);
+            assert!(s.x < 0.0 && (s.length() - 7.0).abs() < 1e-3, "start {s}");
+            assert!(e.x > 4.0, "goal {e} beyond the corridor");
+            // Headed at the mouth.
+            let h = g.start.heading_deg.to_radians();
+            assert!(v2(h.cos(), h.sin()).dot(-s.normalize()) > 0.9999);
+        }
+    }
+}
+
+/// `meet`'s rules refuse what would not fit, naming both parameters.
+#[test]
+fn meet_refuses_layouts_that_do_not_fit() {
+    for params in [
+        vec![
+            p("layout", "0"),
+            p("width", "2.4"),
+            p("per_formation", "30"),
+        ],
+        vec![p("layout", "1"), p("angle_deg", "30"), p("travel", "5")],
+        vec![p("layout", "3"), p("formations", "6"), p("angle_deg", "30")],
+        vec![p("layout", "3"), p("travel", "5"), p("angle_deg", "150")],
+    ] {
+        match scenario::generate("meet", &params, 1) {
+            Err(ScenarioError::BadParam { reason, .. }) => {
+                assert!(reason.contains("break the rule"), "{reason}")
+            }
+            other => panic!("{params:?}: {other:?}"),
+        }
+    }
 }

@@ -52,7 +52,7 @@ fn built_ins_are_single_group_scenarios() {
         let groups = sc.groups();
         if !sc.groups.is_empty() {
             // The multi-group built-ins.
-            assert!(["swarm", "crossing"].contains(&info.name), "{}", info.name);
+            assert!(["swarm", "meet", "crossing"].contains(&info.name), "{}", info.name);
             assert_eq!(groups.len(), sc.groups.len());
             assert!(sc.start.is_none() && sc.goal.is_none());
             continue;

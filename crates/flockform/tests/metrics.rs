@@ -394,3 +394,113 @@ fn min_clearance_matches_the_definition() {
         }
     }
 }
+
+/// Brute-force recount of the meeting measures (docs/METRICS.md
+/// "Meetings") at one observation: all pairs for nearness, and a hull
+/// found as the pairs of agents with every other agent on their left.
+#[derive(Default)]
+struct MeetingRecount {
+    waiting_agent_s: Vec<Real>,
+    intruder_agent_s: Vec<Real>,
+    t_prev: Option<Real>,
+}
+
+impl MeetingRecount {
+    fn observe(&mut self, sim: &Simulation, d: Real, moving: Real) {
+        let groups = sim.groups();
+        let dt = self.t_prev.map_or(0.0, |t0| sim.time() - t0);
+        self.t_prev = Some(sim.time());
+        self.waiting_agent_s.resize(groups.len(), 0.0);
+        self.intruder_agent_s.resize(groups.len(), 0.0);
+        let p: Vec<_> = sim.poses().iter().map(|q| q.p).collect();
+        for (gi, g) in groups.iter().enumerate() {
+            let own = g.agents.clone();
+            let others = (0..p.len()).filter(|j| !own.contains(j));
+            let near = others
+                .clone()
+                .any(|j| own.clone().any(|i| (p[i] - p[j]).length() <= d));
+            if near {
+                let stopped = own
+                    .clone()
+                    .filter(|&i| !sim.arrived()[i] && sim.speeds()[i] <= moving)
+                    .count();
+                self.waiting_agent_s[gi] += stopped as Real * dt;
+            }
+            let mut edges = Vec::new();
+            for a in own.clone() {
+                for b in own.clone() {
+                    let (pa, pb) = (p[a], p[b]);
+                    if pa != pb
+                        && own.clone().all(|c| {
+                            let x = (pb - pa).perp_dot(p[c] - pa);
+                            x > 0.0 || (x == 0.0 && (p[c] - pa).dot(p[c] - pb) <= 0.0)
+                        })
+                    {
+                        edges.push((pa, pb));
+                    }
+                }
+            }
+            if edges.len() >= 3 {
+                let inside = others
+                    .filter(|&j| edges.iter().all(|&(a, b)| (b - a).perp_dot(p[j] - a) > 0.0))
+                    .count();
+                self.intruder_agent_s[gi] += inside as Real * dt;
+            }
+        }
+    }
+}
+
+/// The meeting measures — time lost waiting while another group is near,
+/// and agents inside another group's hull — equal a brute-force recount on
+/// a head-on meeting, where both happen; a single group measures neither.
+#[test]
+fn meeting_measures_match_a_brute_force_recount() {
+    let mut sc = scenario::generate(
+        "meet",
+        &[
+            ("per_formation".into(), "6".into()),
+            ("width".into(), "3".into()),
+            ("travel".into(), "5".into()),
+        ],
+        1,
+    )
+    .unwrap();
+    sc.time_limit = 200.0;
+    let mut sim = sc.build().expect("valid");
+    let params = MetricsParams::default();
+    let (d, moving) = (params.meeting_distance_m, params.moving_speed_mps);
+    let mut collector = MetricsCollector::new(params);
+    let mut recount = MeetingRecount::default();
+    sim.run(|s| {
+        collector.observe(s);
+        recount.observe(s, d, moving);
+    });
+    let m = collector.finish(&sim);
+    let mut intruders = 0.0;
+    for (g, gm) in m.groups.iter().enumerate() {
+        let n = gm.agents as Real;
+        assert!(
+            (gm.waiting_s - recount.waiting_agent_s[g] / n).abs() < 1e-9,
+            "group {g}: {} vs {}",
+            gm.waiting_s,
+            recount.waiting_agent_s[g] / n
+        );
+        assert!((gm.intruders_agent_s - recount.intruder_agent_s[g]).abs() < 1e-9);
+        assert!(gm.waiting_fraction.is_some());
+        assert!(gm.interpenetrated_s <= gm.near_other_group_s + 1e-9);
+        intruders += gm.intruders_agent_s;
+    }
+    assert!((m.interpenetration_agent_s - intruders).abs() < 1e-9);
+    // The scene exercises both measures.
+    assert!(
+        recount.waiting_agent_s.iter().sum::<Real>() > 0.0,
+        "someone waited"
+    );
+    assert!(intruders > 0.0, "someone went through the other's hull");
+    assert!(m.waiting_fraction.unwrap() > 0.0);
+
+    let (_, single, _) = run("corridor", "mdrrf-ls", MetricsParams::default());
+    assert_eq!(single.waiting_fraction, None);
+    assert_eq!(single.interpenetration_agent_s, 0.0);
+    assert_eq!(single.groups[0].waiting_fraction, None);
+}

@@ -234,6 +234,14 @@ pub const TABLE_METRICS: &[(&str, &str)] = &[
         "angular acceleration p99 (rad/s²)",
     ),
     ("path_ratio_mean", "path length / route length (mean)"),
+    (
+        "waiting_fraction",
+        "agent-steps waiting for another group (fraction)",
+    ),
+    (
+        "interpenetration_agent_s",
+        "agent-seconds inside another group's hull",
+    ),
     ("crossing_front_max_m", "LS crossing offset, front (max, m)"),
     ("crossing_rear_max_m", "LS crossing offset, rear (max, m)"),
     ("step_mean_ms", "compute per step (ms)"),
@@ -390,6 +398,18 @@ pub const GROUP_TABLE_METRICS: &[(&str, &str)] = &[
     ),
     ("accel_p99_mps2", "acceleration p99 (m/s²)"),
     ("path_ratio_mean", "path length / route length (mean)"),
+    (
+        "waiting_s",
+        "time lost waiting for another group (s per agent)",
+    ),
+    (
+        "intruders_agent_s",
+        "agent-seconds of other groups inside its hull",
+    ),
+    (
+        "interpenetrated_s",
+        "time with another group inside its hull (s)",
+    ),
 ];
 
 /// Aggregated table: for each metric of [`TABLE_METRICS`], one [`Stat`] per method.

@@ -461,3 +461,40 @@ pub fn ellipse_in_unit_frame(e: &Ellipse, frame: &Ellipse) -> Ellipse {
         rot: 0.5 * (2.0 * m12).atan2(m11 - m22),
     }
 }
+
+/// Convex hull of `pts` into `out`, counter-clockwise, without collinear
+/// points (Andrew's monotone chain, O(n log n); `out` is reused). Fewer
+/// than 3 distinct points, or all on one line, give an empty `out`.
+pub fn convex_hull(pts: &[Vec2], out: &mut Vec<Vec2>) {
+    let mut sorted = std::mem::take(out);
+    sorted.clear();
+    sorted.extend_from_slice(pts);
+    sorted.sort_unstable_by(|a, b| a.x.total_cmp(&b.x).then(a.y.total_cmp(&b.y)));
+    sorted.dedup();
+    let mut hull: Vec<Vec2> = Vec::with_capacity(sorted.len() + 1);
+    if sorted.len() >= 3 {
+        let turn = |o: Vec2, a: Vec2, b: Vec2| (a - o).perp_dot(b - o);
+        // Lower chain left to right, then upper chain right to left; each
+        // chain's last point is the next one's first.
+        let chain = |hull: &mut Vec<Vec2>, p: Vec2, start: usize| {
+            while hull.len() >= start + 2
+                && turn(hull[hull.len() - 2], hull[hull.len() - 1], p) <= 0.0
+            {
+                hull.pop();
+            }
+            hull.push(p);
+        };
+        for &p in &sorted {
+            chain(&mut hull, p, 0);
+        }
+        let lower = hull.len();
+        for &p in sorted.iter().rev().skip(1) {
+            chain(&mut hull, p, lower - 1);
+        }
+        hull.pop();
+    }
+    if hull.len() < 3 {
+        hull.clear();
+    }
+    *out = hull;
+}

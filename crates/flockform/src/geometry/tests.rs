@@ -1001,4 +1001,45 @@ proptest! {
         }
         prop_assert!((polygon_area(&poly.pts) - 4.0 * h * h).abs() < 1e-12);
     }
+
+    #[test]
+    fn prop_convex_hull_holds_every_point_counter_clockwise(
+        pts in proptest::collection::vec(vec_in(1.0), 0..40),
+    ) {
+        let mut hull = Vec::new();
+        convex_hull(&pts, &mut hull);
+        if hull.len() >= 3 {
+            for k in 0..hull.len() {
+                let (a, b, c) = (hull[k], hull[(k + 1) % hull.len()], hull[(k + 2) % hull.len()]);
+                prop_assert!((b - a).perp_dot(c - b) > 0.0, "a strict left turn at every corner");
+                for &p in &pts {
+                    prop_assert!((b - a).perp_dot(p - a) >= -1e-12, "{p} left of every edge");
+                }
+            }
+            prop_assert!(hull.iter().all(|h| pts.contains(h)));
+        } else {
+            prop_assert!(hull.is_empty());
+        }
+    }
+}
+
+#[test]
+fn convex_hull_of_a_square_with_inner_and_edge_points() {
+    let pts = [
+        v2(0.0, 0.0),
+        v2(1.0, 0.0),
+        v2(0.5, 0.0),
+        v2(1.0, 1.0),
+        v2(0.5, 0.5),
+        v2(0.0, 1.0),
+        v2(0.0, 1.0),
+    ];
+    let mut hull = vec![v2(9.0, 9.0)];
+    convex_hull(&pts, &mut hull);
+    assert_eq!(
+        hull,
+        vec![v2(0.0, 0.0), v2(1.0, 0.0), v2(1.0, 1.0), v2(0.0, 1.0)]
+    );
+    convex_hull(&[v2(0.0, 0.0), v2(1.0, 1.0), v2(2.0, 2.0)], &mut hull);
+    assert!(hull.is_empty(), "collinear points have no area");
 }

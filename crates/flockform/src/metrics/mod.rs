@@ -26,6 +26,7 @@
 //! reused on recorded data.
 
 pub mod formation;
+pub mod meeting;
 #[cfg(test)]
 mod tests;
 
@@ -87,6 +88,11 @@ crate::declare_params! {
         /// nearest-neighbour distance, when `comm_radius_m` is not set (at 1
         /// or below the nominal pattern itself may count as split).
         comm_radius_factor: Real = 2.0, unit "1", gt 1, inf;
+        /// Meetings: another group is *near* a group when one of its agents
+        /// is within this distance (centre to centre) of one of the group's
+        /// agents; the group's stopped agents then count as waiting
+        /// ([`meeting`]).
+        meeting_distance_m: Real = 1.5, unit "m", gt 0, inf;
     }
 }
 
@@ -296,6 +302,16 @@ pub struct RunMetrics {
     /// Longest step, ms.
     pub step_max_ms: Option<Real>,
 
+    /// Meetings ([`meeting`]; `None` with one group): the fraction of
+    /// agent-steps off the goal circle spent waiting — stopped while
+    /// another group is within `meeting_distance_m` —, pooled over groups.
+    #[serde(default)]
+    pub waiting_fraction: Option<Real>,
+    /// Meetings: agent-seconds that agents spent inside another group's
+    /// footprint (the convex hull of its agents), summed over groups, s.
+    #[serde(default)]
+    pub interpenetration_agent_s: Real,
+
     /// The same core figures for each group (formation), by group id.
     pub groups: Vec<GroupMetrics>,
 }
@@ -369,6 +385,28 @@ pub struct GroupMetrics {
     pub angular_accel_p99_radps2: Option<Real>,
     /// Mean over the group's agents of path length / route length.
     pub path_ratio_mean: Option<Real>,
+    /// Fraction of the group's agent-steps off its goal circle spent
+    /// waiting: stopped while another group is near ([`meeting`]; `None`
+    /// with one group).
+    #[serde(default)]
+    pub waiting_fraction: Option<Real>,
+    /// Time lost waiting: agent-seconds waiting over the group's agents,
+    /// s per agent.
+    #[serde(default)]
+    pub waiting_s: Real,
+    /// Time another group was near, s.
+    #[serde(default)]
+    pub near_other_group_s: Real,
+    /// Agent-seconds of other groups' agents inside this group's footprint
+    /// (the convex hull of its agents), s.
+    #[serde(default)]
+    pub intruders_agent_s: Real,
+    /// Time with at least one agent of another group inside the footprint, s.
+    #[serde(default)]
+    pub interpenetrated_s: Real,
+    /// Most agents of other groups inside the footprint at once.
+    #[serde(default)]
+    pub intruders_max: usize,
 }
 
 /// One row of the time series: the state at one observation.
@@ -1146,6 +1184,7 @@ pub struct MetricsCollector {
     group_order: Vec<Stat>,
     group_area: Vec<Stat>,
     tracks: Vec<GroupTrack>,
+    meetings: meeting::MeetingTracker,
     run_accel: QuantileSketch,
     run_alpha: QuantileSketch,
 }
@@ -1166,6 +1205,7 @@ impl MetricsCollector {
                 params.entrapment_sample_s,
             ),
             exits: ExitTracker::new(params.exit_refine),
+            meetings: meeting::MeetingTracker::new(params.meeting_distance_m),
             params,
             arrivals: ArrivalTracker::default(),
             neighbours: Neighbours::new(1.0),
@@ -1311,6 +1351,7 @@ impl MetricsCollector {
         }
 
         self.observe_formations(sim);
+        self.meetings.observe(sim, moving);
         self.samples.resize_with(groups.len(), GroupSample::default);
         let inside = self.exits.observe(t, groups, poses, arrived);
         let mut area_ratio = Vec::with_capacity(groups.len());
@@ -1604,6 +1645,19 @@ impl MetricsCollector {
             step_mean_ms,
             step_p95_ms,
             step_max_ms,
+            waiting_fraction: {
+                let m = self.meetings.groups();
+                let (w, e) = m
+                    .iter()
+                    .fold((0, 0), |(w, e), g| (w + g.waiting, e + g.eligible));
+                (e > 0).then(|| w as Real / e as Real)
+            },
+            interpenetration_agent_s: self
+                .meetings
+                .groups()
+                .iter()
+                .map(|g| g.intruder_agent_s)
+                .sum(),
             groups: self.group_metrics(sim),
         }
     }
@@ -1641,6 +1695,7 @@ impl MetricsCollector {
                 let arrived = sim.arrived()[r.clone()].iter().filter(|&&a| a).count();
                 let ts = &times[r];
                 let tr = self.tracks.get(gi);
+                let meet = self.meetings.groups().get(gi);
                 let time_to_goal_s = if n > 0 && ts.iter().all(|t| t.is_some()) {
                     ts.iter().flatten().copied().reduce(Real::max)
                 } else {
@@ -1687,6 +1742,18 @@ impl MetricsCollector {
                     accel_p99_mps2: tr.and_then(|t| t.accel.quantile(0.99)),
                     angular_accel_p99_radps2: tr.and_then(|t| t.alpha.quantile(0.99)),
                     path_ratio_mean: tr.and_then(GroupTrack::path_ratio_mean),
+                    waiting_fraction: meet.and_then(|m| m.waiting_fraction()),
+                    waiting_s: meet.map_or(0.0, |m| {
+                        if n == 0 {
+                            0.0
+                        } else {
+                            m.waiting_agent_s / n as Real
+                        }
+                    }),
+                    near_other_group_s: meet.map_or(0.0, |m| m.near_s),
+                    intruders_agent_s: meet.map_or(0.0, |m| m.intruder_agent_s),
+                    interpenetrated_s: meet.map_or(0.0, |m| m.intruded_s),
+                    intruders_max: meet.map_or(0, |m| m.intruders_max),
                 }
             })
             .collect()

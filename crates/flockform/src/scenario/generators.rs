@@ -265,25 +265,7 @@ pub fn swarm(p: &SwarmParams, seed: u64) -> Scenario {
         };
         centres.push(from);
         centres.push(to);
-        groups.push(super::GroupSpec {
-            name: format!("f{i}"),
-            agents: None,
-            start: PoseSpec {
-                position: pt(from),
-                heading_deg: heading,
-            },
-            goal: GoalSpec {
-                position: pt(to),
-                heading_deg: heading,
-                radius: 0.05,
-            },
-            formation: None,
-            jitter: None,
-            robot: None,
-            planner: None,
-            method: None,
-            guidance: None,
-        });
+        groups.push(group_entry(format!("f{i}"), from, to, heading));
     }
     let margin = a_f.max(b_f) + 1.5;
     let min = [round(-a_f - margin), round(-b_f - margin)];
@@ -347,6 +329,251 @@ pub fn swarm(p: &SwarmParams, seed: u64) -> Scenario {
     sc.goal = None;
     sc.agents = m;
     sc.guidance.mode = crate::guidance::GuidanceMode::None;
+    sc.groups = groups;
+    sc
+}
+
+params! {
+    /// `meet`: formations that meet (issue 30). Every formation is one
+    /// `[[groups]]` entry of `per_formation` agents with route guidance;
+    /// `layout` chooses how their paths meet:
+    /// 0 = head-on (two formations face each other along a field `width`
+    /// wide), 1 = crossing (two paths cross at `angle_deg` in an open
+    /// field), 2 = k-way (`formations` formations evenly around a circle of
+    /// radius `travel`, each through the centre to the far side), 3 = merge
+    /// (`formations` branches spread over `angle_deg` converge into one
+    /// corridor `width` wide and 4 m long, then to goals side by side in a
+    /// room).
+    pub struct MeetParams {
+        /// Layout: 0 = head-on, 1 = crossing, 2 = k-way, 3 = merge.
+        layout: u32 = 0, "code", [0, 3];
+        /// Number of formations for k-way and merge (head-on and crossing always have 2).
+        formations: u32 = 2, "count", [2, 6];
+        /// Agents per formation (the formation's size follows it, ALGORITHM's density rule: 1.10 x 1.00 m up to 15 agents).
+        per_formation: u32 = 15, "count", [3, 30];
+        /// Crossing: the angle between the two paths; merge: the spread of the branches around the corridor's axis (unused by head-on and k-way).
+        angle_deg: f64 = 90.0, "deg", [30.0, 150.0];
+        /// Head-on: the field's width; merge: the shared corridor's width (unused by crossing and k-way, whose field is the box around every start and goal plus max(a_f, b_f) + 1.5 m).
+        width: f64 = 5.0, "m", [2.4, 12.0];
+        /// Distance from each start to the meeting point (the field's centre, or the corridor's mouth).
+        travel: f64 = 7.0, "m", [5.0, 20.0];
+        /// Asymmetry, a fraction: head-on, the second path's sideways shift as a fraction of the room the field leaves beside the formation ((width - 2 b_f - 0.4) / 2); crossing, the second path's crossing point moved along the first by offset x a_f; k-way, every path shifted sideways (the same way round) by offset x b_f / 2; merge: unused.
+        offset: f64 = 0.0, "fraction", [-1.0, 1.0];
+        /// Radius of a post at the meeting point; 0 for none (merge: unused, the corridor is the obstacle).
+        post_radius: f64 = 0.0, "m", [0.0, 1.0];
+    }
+}
+
+/// Rules of `meet`.
+const MEET_RULES: &[Rule] = &[
+    Rule {
+        params: ["width", "per_formation"],
+        text: "head-on: the formation fits the field: width >= 2 * b_f + 0.4, b_f = 1.0 m * sqrt(max(per_formation, 15) / 15) (a wider field or fewer agents)",
+    },
+    Rule {
+        params: ["angle_deg", "travel"],
+        text: "crossing: the two starts (and goals) are apart: 2 * travel * sin(angle_deg / 2) >= 2 * max(a_f, b_f) + 0.5 (a wider angle or a longer travel)",
+    },
+    Rule {
+        params: ["formations", "angle_deg"],
+        text: "merge: neighbouring starts are apart: 2 * travel * sin(angle_deg / (2 * (formations - 1))) >= 2 * max(a_f, b_f) + 0.5 (fewer formations, a wider spread or a longer travel)",
+    },
+    Rule {
+        params: ["travel", "angle_deg"],
+        text: "merge: every start lies before the corridor's mouth: travel * cos(angle_deg / 2) >= max(a_f, b_f) + 0.4 (a longer travel or a narrower spread)",
+    },
+];
+
+/// Length of `meet`'s merge corridor, m.
+const MEET_CORRIDOR: f64 = 4.0;
+
+impl GenParams for MeetParams {
+    const NAME: &'static str = "meet";
+    const PARAMS: &'static [ParamDoc] = MeetParams::PARAMS;
+
+    fn check(&self) -> Result<(), (&'static str, String)> {
+        let (a_f, b_f) = FormationSpec::default().size(self.per_formation as usize);
+        let reach = a_f.max(b_f);
+        let half = (self.angle_deg / 2.0).to_radians();
+        let rule = |i: usize, detail: String| Err(broken(&MEET_RULES[i], detail));
+        match self.layout {
+            0 if self.width < 2.0 * b_f + 0.4 => rule(
+                0,
+                format!("width {} m < {:.2} m", self.width, 2.0 * b_f + 0.4),
+            ),
+            1 if 2.0 * self.travel * half.sin() < 2.0 * reach + 0.5 => {
+                rule(1, "the starts overlap".into())
+            }
+            3 if 2.0 * self.travel * (half / (self.formations - 1) as f64).sin()
+                < 2.0 * reach + 0.5 =>
+            {
+                rule(2, "neighbouring starts overlap".into())
+            }
+            3 if self.travel * half.cos() < reach + 0.4 => {
+                rule(3, "the outer starts reach the corridor's walls".into())
+            }
+            _ => Ok(()),
+        }
+    }
+
+    fn scenario(&self, _seed: u64, pert: Perturb) -> Scenario {
+        let mut sc = meet(self);
+        pert.obstacles(&mut sc.world.obstacles);
+        sc
+    }
+}
+
+/// One `[[groups]]` entry: `name` from `from` to `to`, both headed along
+/// `heading_deg`, every table inherited from the top level.
+fn group_entry(name: String, from: Vec2, to: Vec2, heading_deg: f64) -> super::GroupSpec {
+    super::GroupSpec {
+        name,
+        agents: None,
+        start: PoseSpec {
+            position: pt(from),
+            heading_deg: round(heading_deg),
+        },
+        goal: GoalSpec {
+            position: pt(to),
+            heading_deg: round(heading_deg),
+            radius: 0.05,
+        },
+        formation: None,
+        jitter: None,
+        robot: None,
+        planner: None,
+        method: None,
+        guidance: None,
+    }
+}
+
+/// The `meet` scenario (see [`MeetParams`]): the meeting point at the
+/// origin, every group's start `travel` m from it.
+pub fn meet(p: &MeetParams) -> Scenario {
+    let m = p.per_formation.max(1) as usize;
+    let (a_f, b_f) = FormationSpec::default().size(m);
+    let reach = a_f.max(b_f);
+    let t = p.travel;
+    let dir = |deg: f64| v2(deg.to_radians().cos(), deg.to_radians().sin());
+    let heading = |d: Vec2| d.y.atan2(d.x).to_degrees();
+    let mut groups = Vec::new();
+    let mut obstacles = Vec::new();
+    let mut path = 2.0 * t;
+    let post = p.post_radius > 0.0 && p.layout != 3;
+    let (what, bounds) = match p.layout {
+        0 => {
+            let room = (p.width - 2.0 * b_f - 0.4).max(0.0) / 2.0;
+            let y = round(p.offset * room);
+            groups.push(group_entry("west".into(), v2(-t, 0.0), v2(t, 0.0), 0.0));
+            groups.push(group_entry("east".into(), v2(t, y), v2(-t, y), 180.0));
+            let x = t + a_f + 1.5;
+            (
+                format!("head-on in a {} m wide field", p.width),
+                Some(([-x, -p.width / 2.0], [x, p.width / 2.0])),
+            )
+        }
+        1 => {
+            let d = dir(p.angle_deg);
+            let c = v2(p.offset * a_f, 0.0);
+            groups.push(group_entry("a".into(), v2(-t, 0.0), v2(t, 0.0), 0.0));
+            groups.push(group_entry("b".into(), c - d * t, c + d * t, heading(d)));
+            (format!("two paths crossing at {}°", p.angle_deg), None)
+        }
+        2 => {
+            let k = p.formations as usize;
+            for i in 0..k {
+                let d = dir(360.0 * i as f64 / k as f64);
+                let side = v2(-d.y, d.x) * (p.offset * b_f / 2.0);
+                groups.push(group_entry(
+                    format!("w{i}"),
+                    side - d * t,
+                    side + d * t,
+                    heading(d),
+                ));
+            }
+            (format!("{k}-way meeting"), None)
+        }
+        _ => {
+            let k = p.formations as usize;
+            let half = p.angle_deg / 2.0;
+            let pitch = 2.0 * b_f + 1.7;
+            let goal_x = MEET_CORRIDOR + a_f + 1.5;
+            for i in 0..k {
+                let psi = 180.0 - half + p.angle_deg * i as f64 / (k - 1) as f64;
+                let from = dir(psi) * t;
+                let to = v2(goal_x, (i as f64 - (k - 1) as f64 / 2.0) * pitch);
+                groups.push(group_entry(format!("m{i}"), from, to, 0.0));
+                // Start headed at the mouth.
+                groups[i].start.heading_deg = round(heading(-from));
+            }
+            path = t + goal_x;
+            let room_y = (k as f64 * pitch) / 2.0 + 0.5;
+            let start_y = t * half.to_radians().sin() + reach + 1.5;
+            // The field's half-height, rounded up to 0.1 m (so the walls' edges
+            // sit exactly `width` apart).
+            let y = (room_y.max(start_y).max(p.width / 2.0 + 1.0) * 10.0).ceil() / 10.0;
+            let x0 = -(t + reach + 1.5);
+            let x1 = goal_x + a_f + 1.5;
+            let block = y - p.width / 2.0;
+            for s in [1.0, -1.0] {
+                obstacles.push(ObstacleSpec::Rectangle {
+                    center: [
+                        round(MEET_CORRIDOR / 2.0),
+                        round(s * (p.width / 2.0 + block / 2.0)),
+                    ],
+                    size: [MEET_CORRIDOR, round(block)],
+                    angle_deg: 0.0,
+                });
+            }
+            (
+                format!("{k} branches merging into a {} m corridor", p.width),
+                Some(([x0, -y], [x1, y])),
+            )
+        }
+    };
+    if post {
+        obstacles.push(ObstacleSpec::Circle {
+            center: [0.0, 0.0],
+            radius: p.post_radius,
+        });
+    }
+    // Open fields: the box around every start and goal, rounded outwards
+    // to 0.1 m.
+    let out = |x: f64, s: f64| s * (s * x * 10.0).ceil() / 10.0;
+    let (min, max) = bounds.unwrap_or_else(|| {
+        let ends: Vec<[f64; 2]> = groups
+            .iter()
+            .flat_map(|g| [g.start.position, g.goal.position])
+            .collect();
+        let (lo, hi) = bounds_of(&ends, reach + 1.5);
+        (
+            [out(lo[0], -1.0), out(lo[1], -1.0)],
+            [out(hi[0], 1.0), out(hi[1], 1.0)],
+        )
+    });
+    let mut sc = scenario(
+        "meet",
+        format!(
+            "meet: {what}, {} formations x {m} agents, {t} m to the meeting point{}",
+            groups.len(),
+            if post {
+                format!(", a post of radius {} m there", p.post_radius)
+            } else {
+                String::new()
+            }
+        ),
+        time_limit(1.5 * path),
+        [round(min[0]), round(min[1])],
+        [round(max[0]), round(max[1])],
+        obstacles,
+        Vec2::ZERO,
+        0.0,
+        Vec2::ZERO,
+        0.0,
+    );
+    sc.start = None;
+    sc.goal = None;
+    sc.agents = m;
     sc.groups = groups;
     sc
 }
@@ -754,6 +981,13 @@ pub const GENERATORS: &[Generator] = &[
         params: SwarmParams::PARAMS,
         rules: SWARM_RULES,
         build: run::<SwarmParams>,
+    },
+    Generator {
+        name: "meet",
+        description: "formations that meet: head-on in a 5 m field, crossing, k-way or merging into a corridor (layout, formations, per_formation, angle_deg, width, travel, offset, post_radius)",
+        params: MeetParams::PARAMS,
+        rules: MEET_RULES,
+        build: run::<MeetParams>,
     },
 ];
 
