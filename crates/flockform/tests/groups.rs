@@ -52,7 +52,11 @@ fn built_ins_are_single_group_scenarios() {
         let groups = sc.groups();
         if !sc.groups.is_empty() {
             // The multi-group built-ins.
-            assert!(["swarm", "meet", "crossing"].contains(&info.name), "{}", info.name);
+            assert!(
+                ["swarm", "meet", "crossing"].contains(&info.name),
+                "{}",
+                info.name
+            );
             assert_eq!(groups.len(), sc.groups.len());
             assert!(sc.start.is_none() && sc.goal.is_none());
             continue;
@@ -280,4 +284,82 @@ goal = {{ position = [1.0, 4.0], heading_deg = 180.0 }}
     assert!(table.to_markdown().contains("group g1: arrival fraction"));
     let v = experiment::metric_value(&runs[0].metrics, "g1.arrival_fraction").unwrap();
     assert_eq!(v, runs[0].metrics.groups[1].arrival_fraction);
+}
+
+/// Formations that see formations (issue 30, ALGORITHM §9): in the `meet`
+/// generator's head-on field both formations keep to their own right, so
+/// they pass each other on opposite sides, without interpenetrating; in
+/// the sensing-only mode (`[method.mdrrf.meet] see_formations = false`)
+/// the layer is off and the run differs.
+#[test]
+fn head_on_formations_pass_each_other_on_their_right() {
+    let sc = scenario::generate("meet", &[], 1).unwrap();
+    let mut sim = sc.build().expect("valid");
+    let mut passed = None;
+    let mut collector = flockform::metrics::MetricsCollector::default();
+    sim.run(|s| {
+        collector.observe(s);
+        let c: Vec<_> = s
+            .groups()
+            .iter()
+            .map(|g| {
+                let p = &s.poses()[g.agents.clone()];
+                p.iter().map(|q| q.p).sum::<flockform::math::Vec2>() / p.len() as f64
+            })
+            .collect();
+        if passed.is_none() && c[0].x >= c[1].x {
+            passed = Some((c[0], c[1]));
+        }
+    });
+    let m = collector.finish(&sim);
+    let (west, east) = passed.expect("the formations pass each other");
+    assert!(
+        west.y < east.y - 1.0,
+        "west {west} passes right of east {east}"
+    );
+    assert_eq!(m.arrived_at_end, m.agents);
+    assert_eq!(m.agent_agent_collisions, 0);
+    assert!(
+        m.interpenetration_agent_s < 1.0,
+        "{}",
+        m.interpenetration_agent_s
+    );
+
+    let mut off = sc.clone();
+    off.method.mdrrf.meet.see_formations = false;
+    let mut a = sc.build().unwrap();
+    let mut b = off.build().unwrap();
+    for _ in 0..1500 {
+        a.step();
+        b.step();
+    }
+    assert_ne!(a.state_hash(), b.state_hash(), "the layer acts here");
+}
+
+/// Where no other formation comes within the layer's range, the layer
+/// changes nothing: two formations in lanes 14 m apart give the same bits
+/// with the layer on and off.
+#[test]
+fn formations_far_apart_are_bit_identical_with_and_without_the_layer() {
+    let sc = parse(&format!(
+        r#"{FIELD}
+[[groups]]
+name = "a"
+start = {{ position = [-5.0, -7.0] }}
+goal = {{ position = [5.0, -7.0] }}
+[[groups]]
+name = "b"
+start = {{ position = [5.0, 7.0], heading_deg = 180.0 }}
+goal = {{ position = [-5.0, 7.0], heading_deg = 180.0 }}
+"#
+    ));
+    let mut off = sc.clone();
+    off.method.mdrrf.meet.see_formations = false;
+    let mut a = sc.build().unwrap();
+    let mut b = off.build().unwrap();
+    for _ in 0..600 {
+        a.step();
+        b.step();
+    }
+    assert_eq!(a.state_hash(), b.state_hash());
 }

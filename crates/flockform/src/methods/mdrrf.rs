@@ -11,6 +11,7 @@
 //! agent's reference point on pivot lines that end on that boundary.
 
 use super::drive::{DriveParams, turn_rate};
+use super::meeting::{Avoidance, MeetParams, avoid};
 use super::{BoundaryKind, GroupContext, GroupMethod, GroupSample};
 use crate::formation::{
     BoundParams, LsBoundary, MorphParams, PolylineBoundary, SplineExit, SplineParams,
@@ -136,6 +137,10 @@ crate::declare_params! {
         /// has one formation and walls only). The formation's own robots are
         /// never sensed. No effect with one group. Default true.
         sense_other_groups: bool = true;
+        /// Formations that see formations: the group-level avoidance layer
+        /// between formation frames (keep right head-on, priority at
+        /// crossings and merges; ALGORITHM §9, [`super::meeting`]).
+        @table meet: MeetParams = MeetParams::default();
         /// With range dropout (`robot.range_dropout` > 0): a formation sensor
         /// that had a hit and reads nothing keeps its last hit for up to this
         /// long, as a robot that knows its sensor drops out would (our
@@ -211,6 +216,8 @@ pub struct Mdrrf {
     cand: crate::spatial::Scratch<Candidates>,
     /// Scratch of the other-robot query.
     near: crate::spatial::Scratch<Vec<u32>>,
+    /// Scratch of the avoidance layer: the groups near the frame.
+    near_groups: crate::spatial::Scratch<Vec<u32>>,
 }
 
 impl Mdrrf {
@@ -264,6 +271,7 @@ impl Mdrrf {
             trail: std::collections::VecDeque::new(),
             cand: crate::spatial::Scratch::default(),
             near: crate::spatial::Scratch::default(),
+            near_groups: crate::spatial::Scratch::default(),
             p,
         };
         m.fit_boundary();
@@ -468,9 +476,43 @@ impl Mdrrf {
         self.goal.p
     }
 
+    /// The group-level avoidance layer's request this step (ALGORITHM §9):
+    /// the other formations with an agent within `meet.range` of the
+    /// frame's centre, against the unit direction to the aim (or the goal).
+    /// `None` with one group, in the sensing-only mode, or without a
+    /// conflict.
+    fn avoidance(&mut self, ctx: &GroupContext<'_>) -> Option<Avoidance> {
+        let m = &self.p.meet;
+        let others = ctx
+            .others
+            .as_ref()
+            .filter(|o| m.see_formations && !o.formations.is_empty())?;
+        let own = others.bodies.group_of[others.own.start] as usize;
+        let near: &mut Vec<u32> = &mut self.near;
+        others
+            .index
+            .near(crate::math::Aabb::around(self.frame.p, m.range), near);
+        let groups: &mut Vec<u32> = &mut self.near_groups;
+        groups.clear();
+        groups.extend(
+            near.iter()
+                .filter(|&&j| (others.poses[j as usize].p - self.frame.p).length() <= m.range)
+                .map(|&j| others.bodies.group_of[j as usize])
+                .filter(|&g| g as usize != own),
+        );
+        if groups.is_empty() {
+            return None;
+        }
+        groups.sort_unstable();
+        groups.dedup();
+        let target = ctx.aim.unwrap_or(self.goal.p);
+        let desired = normalize_or(target - self.frame.p, self.frame.heading());
+        avoid(own, desired, self.v_f, others.formations, groups, m)
+    }
+
     /// Moves the virtual unicycle one step (ALGORITHM §3 "Formation steering").
     #[allow(clippy::needless_range_loop)] // sensors are indexed 0..8 across several arrays
-    fn steer(&mut self, dt: Real, aim: Option<Vec2>) {
+    fn steer(&mut self, dt: Real, aim: Option<Vec2>, avoidance: Option<Avoidance>) {
         // With route guidance the look-ahead point replaces the goal (and
         // the waypoints, which the route already passes through).
         let (target, waypoints_done) = match aim {
@@ -578,6 +620,11 @@ impl Mdrrf {
         } else {
             g + f_obs
         };
+        // The group-level layer between formations (ALGORITHM §9).
+        let steer = match avoidance {
+            Some(a) => steer + a.steer,
+            None => steer,
+        };
         // Turning moves the outer reference points at |ψ̇|·ρ; when the frame
         // has expanded (ρ up to 1.5·r_nom) ψ̇_max·ρ can exceed 0.95·v_a and
         // the speed cap below would freeze the formation for good (measured:
@@ -604,6 +651,9 @@ impl Mdrrf {
             v = v.min((cap * cap - v_lat * v_lat).max(0.0).sqrt());
         }
         v = v.min(cap).min(self.drive.approach_gain * dist_goal);
+        if let Some(a) = avoidance {
+            v = v.min(a.speed_cap * self.v_f);
+        }
         self.frame.p += psi_hat * (v * dt) + tangent * (v_lat * dt);
         self.frame.theta = wrap_angle(self.frame.theta + psi_rate * dt);
     }
@@ -773,7 +823,8 @@ impl GroupMethod for Mdrrf {
         self.pinched = status.pinched;
         self.area_ratio = status.area_ratio;
         if !self.settled {
-            self.steer(ctx.dt, ctx.aim);
+            let avoidance = self.avoidance(ctx);
+            self.steer(ctx.dt, ctx.aim, avoidance);
         }
         self.fit_boundary();
         self.prev_refs.clone_from(&self.refs);
@@ -992,6 +1043,7 @@ mod tests {
                 index: o.1,
                 bodies: o.2,
                 own: o.3,
+                formations: &[],
             }),
             noise_key: key,
         }

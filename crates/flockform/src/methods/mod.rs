@@ -10,6 +10,7 @@ pub mod boids;
 pub mod drive;
 pub mod frf;
 pub mod mdrrf;
+pub mod meeting;
 pub mod olfati_saber;
 pub mod orca;
 mod sample;
@@ -29,6 +30,7 @@ use crate::world::World;
 pub use boids::Boids;
 pub use frf::Frf;
 pub use mdrrf::{BoundaryMode, Mdrrf, MdrrfParams};
+pub use meeting::FormationView;
 pub use olfati_saber::OlfatiSaber;
 pub use orca::{Orca, OrcaParams};
 pub use sample::{BoundaryKind, GroupSample};
@@ -88,6 +90,9 @@ pub struct OtherRobots<'a> {
     pub bodies: Bodies<'a>,
     /// This group's agent ids (not sensed).
     pub own: std::ops::Range<usize>,
+    /// Every group's [`FormationView`] this step, by group id (from the
+    /// shared world state: its agents' poses and speeds).
+    pub formations: &'a [FormationView],
 }
 
 impl OtherRobots<'_> {

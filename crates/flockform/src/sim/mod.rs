@@ -13,7 +13,7 @@ mod sense;
 use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, QuantileSketch, Real, Vec2};
-use crate::methods::{AgentView, GroupContext, GroupMethod, OtherRobots};
+use crate::methods::{AgentView, FormationView, GroupContext, GroupMethod, OtherRobots};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
@@ -312,6 +312,8 @@ pub struct Simulation {
     rot: Vec<Vec2>,
     /// Obstacle overlap now (scratch of the contact pass).
     hit_now: Vec<bool>,
+    /// Every group's view of this step (phase 0 scratch; several groups only).
+    views: Vec<FormationView>,
     // Phase-one outputs and scratch.
     guidance: Vec<Guidance>,
     commands: Vec<Command>,
@@ -392,8 +394,9 @@ struct Phase0<'a> {
     /// Whether methods may run their per-agent work in parallel.
     parallel: bool,
     /// The agent index over `poses` and every body, when there are
-    /// several groups (for the methods' own sensors).
-    others: Option<(&'a AgentIndex, Bodies<'a>)>,
+    /// several groups (for the methods' own sensors), and every group's
+    /// view.
+    others: Option<(&'a AgentIndex, Bodies<'a>, &'a [FormationView])>,
     /// The noise seed (of the formation-sensor stream) and the step number.
     noise: (u64, u64),
 }
@@ -437,11 +440,12 @@ fn update_groups(
             index: s.index,
             first: r.start,
             parallel: s.parallel,
-            others: s.others.map(|(index, bodies)| OtherRobots {
+            others: s.others.map(|(index, bodies, formations)| OtherRobots {
                 poses: s.poses,
                 index,
                 bodies,
                 own: r.clone(),
+                formations,
             }),
             noise_key: [s.noise.0, s.noise.1, r.start as u64],
         };
@@ -524,6 +528,7 @@ impl Simulation {
             goal: goals,
             goal_radius,
             hit_now: vec![false; n],
+            views: Vec::new(),
             guidance: vec![Guidance::default(); n],
             commands: vec![Command::default(); n],
             rot: poses.iter().map(|p| inverse_rotation(p.theta)).collect(),
@@ -588,6 +593,21 @@ impl Simulation {
     /// guidance).
     fn plan_groups(&mut self) {
         let parallel = self.parallel();
+        // Every group's view, from this step's poses and speeds (several
+        // groups only).
+        self.views.clear();
+        if self.state.groups.len() > 1 {
+            let (poses, speeds) = (&self.state.poses, &self.state.speed);
+            self.views.extend(self.state.groups.iter().map(|g| {
+                let r = g.agents.clone();
+                FormationView::of(
+                    &poses[r.clone()],
+                    &speeds[r],
+                    self.body_reach,
+                    g.method.settled(),
+                )
+            }));
+        }
         let shared = Phase0 {
             world: &self.world,
             t: self.state.t,
@@ -603,6 +623,7 @@ impl Simulation {
                     group_of: &self.group_of,
                     reach: self.body_reach,
                 },
+                &self.views[..],
             )),
             noise: (
                 self.cfg.noise_seed ^ FORMATION_SENSOR_STREAM,
