@@ -286,7 +286,7 @@ goal = {{ position = [1.0, 4.0], heading_deg = 180.0 }}
     assert_eq!(v, runs[0].metrics.groups[1].arrival_fraction);
 }
 
-/// Formations that see formations (issue 30, ALGORITHM §9): in the `meet`
+/// Formations that see formations (issue 30, ALGORITHM §10): in the `meet`
 /// generator's head-on field both formations keep to their own right, so
 /// they pass each other on opposite sides, without interpenetrating; in
 /// the sensing-only mode (`[method.mdrrf.meet] see_formations = false`)

@@ -139,7 +139,7 @@ crate::declare_params! {
         sense_other_groups: bool = true;
         /// Formations that see formations: the group-level avoidance layer
         /// between formation frames (keep right head-on, priority at
-        /// crossings and merges; ALGORITHM §9, [`super::meeting`]).
+        /// crossings and merges; ALGORITHM §10, `methods::meeting`).
         @table meet: MeetParams = MeetParams::default();
         /// With range dropout (`robot.range_dropout` > 0): a formation sensor
         /// that had a hit and reads nothing keeps its last hit for up to this
@@ -476,7 +476,7 @@ impl Mdrrf {
         self.goal.p
     }
 
-    /// The group-level avoidance layer's request this step (ALGORITHM §9):
+    /// The group-level avoidance layer's request this step (ALGORITHM §10):
     /// the other formations with an agent within `meet.range` of the
     /// frame's centre, against the unit direction to the aim (or the goal).
     /// `None` with one group, in the sensing-only mode, or without a
@@ -620,7 +620,7 @@ impl Mdrrf {
         } else {
             g + f_obs
         };
-        // The group-level layer between formations (ALGORITHM §9).
+        // The group-level layer between formations (ALGORITHM §10).
         let steer = match avoidance {
             Some(a) => steer + a.steer,
             None => steer,

@@ -1,4 +1,4 @@
-//! Formations that see formations (issue 30; ALGORITHM §9): what a group
+//! Formations that see formations (issue 30; ALGORITHM §10): what a group
 //! knows of the other groups near it ([`FormationView`], from the shared
 //! world state: the other groups' agents' poses and speeds and which group
 //! each belongs to, as a V2V broadcast would give), and a group-level
@@ -29,7 +29,7 @@ use crate::math::{Pose, Real, Vec2, cross, perp, unit};
 
 crate::declare_params! {
     /// The group-level avoidance layer between formations
-    /// (`[method.mdrrf.meet]`; ALGORITHM §9).
+    /// (`[method.mdrrf.meet]`; ALGORITHM §10).
     #[derive(Copy)]
     #[serde(default, deny_unknown_fields)]
     pub struct MeetParams {

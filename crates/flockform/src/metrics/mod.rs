@@ -91,7 +91,7 @@ crate::declare_params! {
         /// Meetings: another group is *near* a group when one of its agents
         /// is within this distance (centre to centre) of one of the group's
         /// agents; the group's stopped agents then count as waiting
-        /// ([`meeting`]).
+        /// (`metrics::meeting`, docs/METRICS.md "Meetings").
         meeting_distance_m: Real = 1.5, unit "m", gt 0, inf;
     }
 }
