@@ -240,7 +240,7 @@ pub const TABLE_METRICS: &[(&str, &str)] = &[
     ),
     (
         "interpenetration_agent_s",
-        "agent-seconds inside another group's hull",
+        "agent-seconds inside the hull of another group",
     ),
     ("crossing_front_max_m", "LS crossing offset, front (max, m)"),
     ("crossing_rear_max_m", "LS crossing offset, rear (max, m)"),
