@@ -465,7 +465,7 @@ fn meeting_measures_match_a_brute_force_recount() {
         1,
     )
     .unwrap();
-    sc.time_limit = 200.0;
+    sc.time_limit = Some(200.0);
     let mut sim = sc.build().expect("valid");
     let params = MetricsParams::default();
     let (d, moving) = (params.meeting_distance_m, params.moving_speed_mps);
