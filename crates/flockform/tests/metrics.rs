@@ -452,7 +452,8 @@ impl MeetingRecount {
 
 /// The meeting measures — time lost waiting while another group is near,
 /// and agents inside another group's hull — equal a brute-force recount on
-/// a head-on meeting, where both happen; a single group measures neither.
+/// a head-on meeting in the sensing-only mode, where both happen; a single
+/// group measures neither.
 #[test]
 fn meeting_measures_match_a_brute_force_recount() {
     let mut sc = scenario::generate(
@@ -466,6 +467,10 @@ fn meeting_measures_match_a_brute_force_recount() {
     )
     .unwrap();
     sc.time_limit = Some(200.0);
+    // Sensing-only (no group-level layer): with the layer the head-on pair
+    // keeps right and never enters the other's hull, so the scene would
+    // not exercise the interpenetration count.
+    sc.method.mdrrf.meet.see_formations = false;
     let mut sim = sc.build().expect("valid");
     let params = MetricsParams::default();
     let (d, moving) = (params.meeting_distance_m, params.moving_speed_mps);
