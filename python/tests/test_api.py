@@ -123,14 +123,15 @@ def test_formations_and_rays():
         # The centre is inside the control polygon's bounding box.
         lo, hi = f["nodes"].min(axis=0), f["nodes"].max(axis=0)
         assert np.all(lo <= f["center"]) and np.all(f["center"] <= hi)
-    fresh = Scenario.builtin("crossing", seed=1).build()
-    reach = fresh.rays()  # nothing within reach at the start: every ray its reach
+    # Rays: in the U-gap at 75 s the formation squeezes past the cup.
+    sim = Scenario.builtin("u-gap", seed=1).build()
+    reach = sim.rays()  # nothing within reach at the start: every ray its reach
     assert reach.shape == (sim.agents, 32) and np.all(np.isfinite(reach))
-    sim.step(1500 - sim.steps)  # the formations pass each other
+    sim.step(1500)
     r = sim.rays()
     assert r.shape == reach.shape and np.all(r >= 0)
     assert np.all(r <= reach + 1e-12)
-    assert np.any(r < reach - 1e-9), "someone sees the other formation or a post"
+    assert np.any(r < reach - 1e-9), "someone sees a wall or a neighbour"
     # Reading the rays does not change the run.
     h = sim.state_hash
     sim.rays()
