@@ -27,6 +27,8 @@ use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::sync::{Arc, Mutex};
 
+mod env;
+
 create_exception!(
     flockform,
     ScenarioError,
@@ -181,22 +183,13 @@ impl PyScenario {
         if let Some(p) = &self.prepared {
             return Ok(p.clone());
         }
-        let mut p =
-            CoreScenario::prepare(&self.source, &self.overrides).map_err(|e| scenario_error(&e))?;
-        if !self.fields.is_empty() {
-            let sc = p
-                .scenario
-                .set_fields(&self.fields, &p.label, self.base.as_deref())
-                .map_err(|e| scenario_error(&e))?;
-            let source = Source::Scenario {
-                scenario: Box::new(sc),
-                label: p.label.clone(),
-            };
-            let warnings = std::mem::take(&mut p.warnings);
-            p = CoreScenario::prepare(&source, &Overrides::default())
-                .map_err(|e| scenario_error(&e))?;
-            p.warnings = warnings;
-        }
+        let p = CoreScenario::prepare_with_fields(
+            &self.source,
+            &self.overrides,
+            &self.fields,
+            self.base.as_deref(),
+        )
+        .map_err(|e| scenario_error(&e))?;
         let p = Arc::new(p);
         self.prepared = Some(p.clone());
         Ok(p)
@@ -204,6 +197,17 @@ impl PyScenario {
 
     fn changed(&mut self) {
         self.prepared = None;
+    }
+
+    /// What makes this scene for a learning environment's episodes.
+    fn maker(&self, randomize: bool) -> flockform::learn::SceneMaker {
+        flockform::learn::SceneMaker {
+            source: self.source.clone(),
+            overrides: self.overrides.clone(),
+            fields: self.fields.clone(),
+            base: self.base.clone(),
+            randomize,
+        }
     }
 }
 
@@ -1139,5 +1143,6 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(_sweep_job, m)?)?;
     m.add_function(wrap_pyfunction!(_sweep_local, m)?)?;
     m.add_function(wrap_pyfunction!(version, m)?)?;
+    env::register(m)?;
     Ok(())
 }

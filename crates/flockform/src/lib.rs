@@ -14,7 +14,7 @@
 //! `math` < `rng` < `params` < `geometry` < {`world`, `robot`,
 //! `formation`, `orca`} < `planner` < `guidance` < `spatial` < `methods` <
 //! `sim` < `output` < `metrics` < `render` < `scenario` < `run` <
-//! `experiment` < `bench`
+//! {`experiment`, `learn`} < `bench`
 //!
 //! `planner` sits above `robot` because the agent planner plans for the
 //! robot it drives (its ray fan and limits); `experiment` (many runs) runs
@@ -26,6 +26,7 @@ pub mod experiment;
 pub mod formation;
 pub mod geometry;
 pub mod guidance;
+pub mod learn;
 pub mod math;
 pub mod methods;
 pub mod metrics;

@@ -42,7 +42,7 @@ const LAYERS: &[&[&str]] = &[
     &["render"],
     &["scenario"],
     &["run"],
-    &["experiment"],
+    &["experiment", "learn"],
     &["bench"],
 ];
 

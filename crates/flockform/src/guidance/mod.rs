@@ -434,6 +434,23 @@ impl RouteGuide {
             self.route.point_at(s + self.lookahead)
         }
     }
+
+    /// [`aim_for`](Self::aim_for)'s look-ahead point for an agent at `p`
+    /// and the distance still to go from it to the agent's goal, m: along
+    /// the route to its end and on to `own_goal` (0 once the aim is the
+    /// goal itself). `|p − aim| + remaining` is the agent's distance to go
+    /// along the route (a learning environment's progress potential).
+    pub fn aim_and_remaining(&self, p: Vec2, own_goal: Vec2) -> (Vec2, Real) {
+        let (s, _) = self.route.project(p, self.s - 3.0, self.s + 3.0);
+        let len = self.route.length();
+        if len - s <= self.lookahead {
+            (own_goal, 0.0)
+        } else {
+            let end = self.route.point_at(len);
+            let rest = len - (s + self.lookahead) + (own_goal - end).length();
+            (self.route.point_at(s + self.lookahead), rest)
+        }
+    }
 }
 
 #[cfg(test)]

@@ -12,7 +12,7 @@
 
 use super::drive::{DriveParams, turn_rate};
 use super::meeting::{Avoidance, MeetParams, avoid};
-use super::{BoundaryKind, GroupContext, GroupMethod, GroupSample};
+use super::{BoundaryKind, FramePilot, GroupContext, GroupMethod, GroupSample};
 use crate::formation::{
     BoundParams, LsBoundary, MorphParams, PolylineBoundary, SplineExit, SplineParams,
     bounding_force, morph_step, nominal_nodes, pivot_counts, reference_points, sensor_reach,
@@ -218,6 +218,10 @@ pub struct Mdrrf {
     near: crate::spatial::Scratch<Vec<u32>>,
     /// Scratch of the avoidance layer: the groups near the frame.
     near_groups: crate::spatial::Scratch<Vec<u32>>,
+    /// The external pilot flying the frame, if any ([`FramePilot`]).
+    pilot: Option<FramePilot>,
+    /// The scenario's nominal nodes (a pilot's `scale` multiplies them).
+    base_nominal: [Vec2; 8],
 }
 
 impl Mdrrf {
@@ -272,6 +276,8 @@ impl Mdrrf {
             cand: crate::spatial::Scratch::default(),
             near: crate::spatial::Scratch::default(),
             near_groups: crate::spatial::Scratch::default(),
+            pilot: None,
+            base_nominal: nominal,
             p,
         };
         m.fit_boundary();
@@ -658,6 +664,25 @@ impl Mdrrf {
         self.frame.theta = wrap_angle(self.frame.theta + psi_rate * dt);
     }
 
+    /// Moves the frame one step as its pilot commands, within the limits
+    /// of [`FramePilot`].
+    fn fly(&mut self, dt: Real, pilot: FramePilot) {
+        let lim = self.drive.psi_rate_max;
+        let psi_rate = if pilot.omega.is_finite() {
+            pilot.omega.clamp(-lim, lim)
+        } else {
+            0.0
+        };
+        let cap = (0.95 * self.v_a - psi_rate.abs() * self.rho()).max(0.0);
+        let v = if pilot.v.is_finite() {
+            pilot.v.clamp(0.0, self.v_f).min(cap)
+        } else {
+            0.0
+        };
+        self.frame.p += self.frame.heading() * (v * dt);
+        self.frame.theta = wrap_angle(self.frame.theta + psi_rate * dt);
+    }
+
     /// Adds the frame's centre to its trail once it is `trail_spacing` m
     /// from the last trail point, keeping the last `trail_length` m.
     fn record_trail(&mut self) {
@@ -823,8 +848,15 @@ impl GroupMethod for Mdrrf {
         self.pinched = status.pinched;
         self.area_ratio = status.area_ratio;
         if !self.settled {
-            let avoidance = self.avoidance(ctx);
-            self.steer(ctx.dt, ctx.aim, avoidance);
+            match self.pilot {
+                Some(pilot) if (self.goal.p - self.frame.p).length() >= self.drive.align_radius => {
+                    self.fly(ctx.dt, pilot)
+                }
+                _ => {
+                    let avoidance = self.avoidance(ctx);
+                    self.steer(ctx.dt, ctx.aim, avoidance);
+                }
+            }
         }
         self.fit_boundary();
         self.prev_refs.clone_from(&self.refs);
@@ -869,6 +901,21 @@ impl GroupMethod for Mdrrf {
         (self.handover == 0.0).then_some(self as &dyn Shaping)
     }
     fn has_boundary(&self) -> bool {
+        true
+    }
+    fn pilot_limits(&self) -> Option<(Real, Real)> {
+        Some((self.v_f, self.drive.psi_rate_max))
+    }
+    fn set_pilot(&mut self, pilot: Option<FramePilot>) -> bool {
+        let scale = pilot.map_or(1.0, |p| {
+            if p.scale.is_finite() {
+                p.scale.clamp(0.5, 1.5)
+            } else {
+                1.0
+            }
+        });
+        self.nominal = self.base_nominal.map(|q| q * scale);
+        self.pilot = pilot;
         true
     }
     fn outside(&self, p: Vec2) -> Option<bool> {

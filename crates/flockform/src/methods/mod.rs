@@ -228,6 +228,18 @@ pub trait GroupMethod: Send + Sync + std::fmt::Debug {
     fn guide_point(&self, poses: &[Pose]) -> Vec2 {
         centroid(poses)
     }
+    /// Hands the formation's frame to an external pilot (`Some`) or back
+    /// to the method's own steering (`None`); whether the method has a
+    /// frame to pilot (MDRRF: `true`; the default: `false`, and nothing
+    /// changes). See [`FramePilot`].
+    fn set_pilot(&mut self, _pilot: Option<FramePilot>) -> bool {
+        false
+    }
+    /// A pilot's limits (v_f m/s, ψ̇_max rad/s) for methods with a frame
+    /// to pilot ([`GroupMethod::set_pilot`]); `None` otherwise.
+    fn pilot_limits(&self) -> Option<(Real, Real)> {
+        None
+    }
     /// Copies the drawable state into `out` (for recording only).
     fn sample(&self, out: &mut GroupSample);
     /// A copy of the method in its current state (checkpoints,
@@ -248,6 +260,25 @@ pub trait GroupMethod: Send + Sync + std::fmt::Debug {
     fn spline_exit(&self, _p: Vec2, _before: Vec2, _refine: usize) -> Option<SplineExit> {
         None
     }
+}
+
+/// An external command for a formation's frame (a learned formation-level
+/// policy): the frame moves at `v` along its heading and turns at `omega`,
+/// within the method's limits — 0 ≤ v ≤ v_f, |ω| ≤ ψ̇_max, and the cap
+/// that keeps the outer reference points slower than 0.95·v_a while
+/// turning (ALGORITHM §3) — and its nominal size is `scale` × the
+/// scenario's (a_f, b_f), clamped to [0.5, 1.5]. The node morphing, the
+/// boundary, the reference points and the agents' planners run as usual;
+/// within `align_radius` of the goal the method's own final approach
+/// takes over so the formation can settle.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FramePilot {
+    /// Commanded forward speed of the frame, m/s.
+    pub v: Real,
+    /// Commanded turn rate of the frame, rad/s.
+    pub omega: Real,
+    /// Nominal size over the scenario's, 1 (default 1; range [0.5, 1.5]).
+    pub scale: Real,
 }
 
 /// Centroid of the agents' positions, m (the origin for none).

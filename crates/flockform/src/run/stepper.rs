@@ -118,6 +118,32 @@ impl Stepper {
         true
     }
 
+    /// Every agent's command for the coming step, decided now
+    /// ([`Simulation::decide_now`]).
+    pub fn decide_now(&mut self) -> &[crate::planner::Command] {
+        self.sim.decide_now()
+    }
+
+    /// One step whose decided commands `f` may replace
+    /// ([`Simulation::step_with`]), observed like any step, unless the run
+    /// is over; whether a step was taken.
+    pub fn step_with(&mut self, f: impl FnOnce(&mut [crate::planner::Command])) -> bool {
+        if self.done() {
+            return false;
+        }
+        self.sim.step_with(f);
+        if self.measured {
+            self.collector.observe(&self.sim);
+        }
+        self.drop_series();
+        true
+    }
+
+    /// Hands group `g`'s frame to a pilot, or back ([`Simulation::set_pilot`]).
+    pub fn set_pilot(&mut self, g: usize, pilot: Option<crate::methods::FramePilot>) -> bool {
+        self.sim.set_pilot(g, pilot)
+    }
+
     /// Takes up to `n` steps, stopping early when the run is over; the
     /// steps taken.
     pub fn step(&mut self, n: u64) -> u64 {

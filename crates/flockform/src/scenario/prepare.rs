@@ -109,6 +109,31 @@ impl Scenario {
         Self::prepare_as(source, overrides, Some(OVERRIDES_CONTEXT))
     }
 
+    /// [`Scenario::prepare`], then dotted `fields` set on the result
+    /// ([`Scenario::set_fields`], a relative `[world] map` read from
+    /// `base`) and the result prepared again; the source's warnings are
+    /// kept. No fields: [`Scenario::prepare`].
+    pub fn prepare_with_fields(
+        source: &Source,
+        overrides: &Overrides,
+        fields: &[(String, toml::Value)],
+        base: Option<&Path>,
+    ) -> Result<Prepared, ScenarioError> {
+        let mut p = Self::prepare(source, overrides)?;
+        if fields.is_empty() {
+            return Ok(p);
+        }
+        let sc = p.scenario.set_fields(fields, &p.label, base)?;
+        let source = Source::Scenario {
+            scenario: Box::new(sc),
+            label: p.label.clone(),
+        };
+        let warnings = std::mem::take(&mut p.warnings);
+        let mut p = Self::prepare(&source, &Overrides::default())?;
+        p.warnings = warnings;
+        Ok(p)
+    }
+
     /// [`Scenario::prepare`], naming the scene checked after the overrides
     /// `LABEL (CONTEXT)` (e.g. `compare`'s `method M, seed S`), or just
     /// `LABEL` when `context` is `None` (`validate`).

@@ -13,7 +13,9 @@ mod sense;
 use crate::geometry::ellipses_overlap;
 use crate::guidance::{RouteGuide, RouteSample, RouteStats};
 use crate::math::{Aabb, Fnv1a, Pose, QuantileSketch, Real, Vec2};
-use crate::methods::{AgentView, FormationView, GroupContext, GroupMethod, OtherRobots};
+use crate::methods::{
+    AgentView, FormationView, FramePilot, GroupContext, GroupMethod, OtherRobots,
+};
 use crate::planner::{AgentMemory, Command, Guidance, PlannerParams, Rays, plan_rays};
 use crate::rng::{gaussian_at, unit_at};
 use crate::robot::{RayFan, RobotParams, integrate};
@@ -321,6 +323,10 @@ pub struct Simulation {
     /// Phase-one and contact scratch, one per chunk of agents (reused every step).
     sense: Vec<SenseScratch>,
     touching_next: Vec<(u32, u32)>,
+    /// Whether phases 0 and 1 have run for the current state
+    /// ([`decide_now`](Simulation::decide_now)): the coming step commits
+    /// `commands` without deciding again.
+    decided: bool,
     /// Instrumentation (not state).
     step_times: StepTimes,
 }
@@ -553,6 +559,7 @@ impl Simulation {
             },
             sense: Vec::new(),
             touching_next: Vec::new(),
+            decided: false,
             step_times: StepTimes::default(),
         };
         sim.rebuild_index();
@@ -571,9 +578,48 @@ impl Simulation {
     /// findings become counters and events in id order
     /// ([`record_events`](Self::record_events)).
     pub fn step(&mut self) {
+        self.step_with(|_| ());
+    }
+
+    /// Runs phases 0 and 1 for the current state, once (later calls before
+    /// the step return the same): every agent's [`Command`] as its method
+    /// and planner decide it now, by id. The group methods' plans and the
+    /// planners' memory advance as in [`step`](Self::step), so deciding
+    /// early and then stepping gives the same bits as stepping; a learning
+    /// environment reads these as the expert's actions, and
+    /// [`guidance`](Self::guidance) as the references behind them.
+    pub fn decide_now(&mut self) -> &[Command] {
+        if !self.decided {
+            self.plan_groups();
+            self.decide();
+            self.decided = true;
+        }
+        &self.commands
+    }
+
+    /// Each agent's phase-0 [`Guidance`] for the coming step, by id
+    /// (MDRRF: its reference point and velocity); current once
+    /// [`decide_now`](Self::decide_now) has run for this state, the last
+    /// step's otherwise.
+    pub fn guidance(&self) -> &[Guidance] {
+        &self.guidance
+    }
+
+    /// One step whose commands `f` may change before they are committed:
+    /// phases 0 and 1 run (unless [`decide_now`](Self::decide_now) already
+    /// ran them), `f` gets every agent's decided command by id and may
+    /// replace any (an external controller, a learned policy), then the
+    /// step commits and measures as [`step`](Self::step). A replaced
+    /// command goes through the robot's limits and noise like any other
+    /// (ALGORITHM §2); `heading` must stay `None` for a unicycle.
+    pub fn step_with(&mut self, f: impl FnOnce(&mut [Command])) {
         let clock = std::time::Instant::now();
-        self.plan_groups();
-        self.decide();
+        if !self.decided {
+            self.plan_groups();
+            self.decide();
+        }
+        self.decided = false;
+        f(&mut self.commands);
         self.commit();
         self.rebuild_index();
         let chunks = self.find_contacts();
@@ -1078,11 +1124,31 @@ impl Simulation {
             ));
         }
         self.state = state;
+        self.decided = false;
         for (r, p) in self.rot.iter_mut().zip(&self.state.poses) {
             *r = inverse_rotation(p.theta);
         }
         self.index.rebuild(&self.state.poses);
         Ok(())
+    }
+
+    /// Hands group `g`'s frame to an external pilot (`Some`: from the next
+    /// decision on, the frame moves at the pilot's commanded speed and turn
+    /// rate, within the method's own limits) or back to the method (`None`).
+    /// A decision already made for this state ([`decide_now`](Self::decide_now))
+    /// stands; the pilot flies from the next one.
+    /// Whether the group's method has a frame to pilot (MDRRF); `false`
+    /// for every other method and for a group that does not exist.
+    pub fn set_pilot(&mut self, g: usize, pilot: Option<FramePilot>) -> bool {
+        self.state
+            .groups
+            .get_mut(g)
+            .is_some_and(|grp| grp.method.set_pilot(pilot))
+    }
+
+    /// Group `g`'s ray table (ALGORITHM §2).
+    pub fn ray_fan(&self, g: usize) -> &RayFan {
+        &self.fans[g]
     }
 
     /// The most rays of any group's robot (the width of

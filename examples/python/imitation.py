@@ -1,0 +1,135 @@
+"""Behaviour cloning of MDRRF-LS with NumPy only, evaluated against MDRRF-LS
+and ORCA on held-out tunnels.
+
+1. Roll out the MDRRF-LS expert on randomised tunnels (generator parameters
+   drawn from each seed) in a VectorEnv and record (observation, expert
+   command) pairs for every robot still out.
+2. Fit a ridge regression from a small feature map of each robot's
+   observation to its (v, ω) command.
+3. DAgger: drive the tunnels with the learned policy, label the states it
+   visits with the expert's commands (`expert_actions()`), refit.
+4. Evaluate the policy, MDRRF-LS and ORCA on held-out seeds with
+   `flockform.env.evaluate` (the metrics `compare` reports) and print
+   the table.
+
+    python3 -m venv .venv && .venv/bin/pip install "./python[env]"
+    .venv/bin/python examples/python/imitation.py [--quick]
+
+It runs in under two minutes on one core of a laptop-class machine
+(`--quick`: fewer episodes, for tests).
+"""
+
+import argparse
+import time
+
+import numpy as np
+
+from flockform import Scenario
+from flockform.env import SceneEnv, VectorEnv, evaluate
+
+
+def features(obs: np.ndarray, rays: int) -> np.ndarray:
+    """(agents, dim) observations → (agents, f) features: the raw values,
+    the bearing and distance of the look-ahead point (as cos, sin and a
+    saturating distance), the nearest reading in each of 8 ray sectors, a
+    constant, and the bearing terms multiplied by the front clearance."""
+    r = obs[:, :rays]
+    aim = obs[:, rays : rays + 2].astype(np.float64)
+    d = np.hypot(aim[:, 0], aim[:, 1])
+    c, s = aim[:, 0] / np.maximum(d, 1e-9), aim[:, 1] / np.maximum(d, 1e-9)
+    sectors = r.reshape(len(obs), 8, rays // 8).min(axis=2)
+    front = sectors[:, [0, 7]].min(axis=1)
+    return np.column_stack(
+        [obs, c, s, np.tanh(d), sectors, np.ones(len(obs)), c * front, s * front, front]
+    )
+
+
+class LinearPolicy:
+    """(v, ω) = clip(W·features(obs)), W fitted by ridge regression."""
+
+    def __init__(self, rays: int, limits: np.ndarray, ridge: float = 1e-3):
+        self.rays, self.limits, self.ridge, self.W = rays, limits, ridge, None
+
+    def fit(self, obs: np.ndarray, act: np.ndarray):
+        x = features(obs, self.rays)
+        a = x.T @ x + self.ridge * len(x) * np.eye(x.shape[1])
+        self.W = np.linalg.solve(a, x.T @ act)
+        return self
+
+    def __call__(self, obs: np.ndarray, env=None) -> np.ndarray:
+        a = features(obs, self.rays) @ self.W
+        v = np.clip(a[:, 0], 0.0, self.limits[:, 0])
+        w = np.clip(a[:, 1], -self.limits[:, 1], self.limits[:, 1])
+        return np.column_stack([v, w])
+
+
+def collect(venv: VectorEnv, steps: int, policy=None, beta: float = 1.0, rng=None):
+    """Observations and expert labels over `steps` vector steps; the
+    robots are driven by the expert (beta = 1) or, per copy and step, by
+    `policy` with probability 1 − beta."""
+    obs, _ = venv.reset(seed=int(rng.integers(1_000, 2**20)))
+    xs, ys = [], []
+    live = np.ones(obs.shape[:2], dtype=bool)
+    for _ in range(steps):
+        expert = venv.expert_actions()
+        xs.append(obs[live])
+        ys.append(expert[live])
+        act = expert
+        if policy is not None:
+            own = np.stack([policy(o) for o in obs])
+            pick = rng.random(len(obs)) >= beta
+            act = np.where(pick[:, None, None], own, expert)
+        obs, _, _, _, info = venv.step(act)
+        live = ~info["agent_terminated"] | info["autoreset"][:, None]
+    return np.concatenate(xs), np.concatenate(ys)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer episodes (a smoke test)")
+    ap.add_argument("--copies", type=int, default=8, help="tunnels stepped together")
+    args = ap.parse_args()
+    clock = time.perf_counter()
+    rng = np.random.default_rng(7)
+    steps = 600 if args.quick else 2400
+    scene = Scenario.builtin("tunnel")
+    venv = VectorEnv(scene, args.copies, randomize=True, threads=1)
+    rays = venv.native.rays
+    limits = venv.native.limits()
+
+    x, y = collect(venv, steps, rng=rng)
+    policy = LinearPolicy(rays, limits).fit(x, y)
+    print(f"behaviour cloning: {len(x):,} samples, fit in {time.perf_counter() - clock:.1f} s")
+    for k, beta in enumerate((0.5, 0.0)):
+        dx, dy = collect(venv, steps // 2, policy=policy, beta=beta, rng=rng)
+        x, y = np.concatenate([x, dx]), np.concatenate([y, dy])
+        policy = LinearPolicy(rays, limits).fit(x, y)
+        err = np.abs(policy(dx) - dy).mean(axis=0)
+        print(f"DAgger round {k + 1} (beta {beta}): {len(x):,} samples, mean |error| v {err[0]:.4f} m/s, ω {err[1]:.3f} rad/s")
+
+    held_out = [9001, 9002] if args.quick else [9001, 9002, 9003, 9004]
+    table = []
+    for name, pol in (("bc+dagger", policy), ("mdrrf-ls", "mdrrf-ls"), ("orca", "orca")):
+        rows = evaluate(
+            (lambda o, env, p=pol: p(o)) if callable(pol) else pol,
+            "tunnel",
+            held_out,
+            randomize=True,
+            name=name,
+        )
+        table.append(rows)
+    try:
+        import pandas as pd
+
+        df = pd.concat(table)
+        cols = ["arrived", "time_to_goal_s", "p90_arrival_s", "collisions", "shape_error_m"]
+        print(df.groupby("policy", sort=False)[cols].mean().round(3).to_string())
+    except ImportError:
+        for rows in table:
+            for r in rows:
+                print(r)
+    print(f"total {time.perf_counter() - clock:.1f} s")
+
+
+if __name__ == "__main__":
+    main()
