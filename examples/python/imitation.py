@@ -5,7 +5,8 @@ and ORCA on held-out tunnels.
    drawn from each seed) in a VectorEnv and record (observation, expert
    command) pairs for every robot still out.
 2. Fit a ridge regression from a small feature map of each robot's
-   observation to its (v, ω) command.
+   observation (its readings, the reference point MDRRF places for it,
+   the look-ahead point) to its (v, ω) command.
 3. DAgger: drive the tunnels with the learned policy, label the states it
    visits with the expert's commands (`expert_actions()`), refit.
 4. Evaluate the policy, MDRRF-LS and ORCA on held-out seeds with
@@ -29,18 +30,37 @@ from flockform.env import SceneEnv, VectorEnv, evaluate
 
 
 def features(obs: np.ndarray, rays: int) -> np.ndarray:
-    """(agents, dim) observations → (agents, f) features: the raw values,
-    the bearing and distance of the look-ahead point (as cos, sin and a
-    saturating distance), the nearest reading in each of 8 ray sectors, a
-    constant, and the bearing terms multiplied by the front clearance."""
-    r = obs[:, :rays]
+    """(agents, dim) observations → (agents, f) features: the raw values;
+    the bearing e and distance d of the robot's reference point (what the
+    MDRRF planner tracks) with e's sine and cosine, max(cos e, 0) and its
+    products with d and with the reference's speed; the same bearing terms
+    for the look-ahead point; the nearest reading in each of 8 ray
+    sectors; and a constant."""
+    r = obs[:, :rays].astype(np.float64)
     aim = obs[:, rays : rays + 2].astype(np.float64)
-    d = np.hypot(aim[:, 0], aim[:, 1])
-    c, s = aim[:, 0] / np.maximum(d, 1e-9), aim[:, 1] / np.maximum(d, 1e-9)
+    ref = obs[:, rays + 4 : rays + 6].astype(np.float64)
+    ref_speed = np.hypot(obs[:, rays + 6], obs[:, rays + 7])
+    e = np.arctan2(ref[:, 1], ref[:, 0])
+    d = np.hypot(ref[:, 0], ref[:, 1])
+    ahead = np.maximum(np.cos(e), 0.0)
+    ea = np.arctan2(aim[:, 1], aim[:, 0])
     sectors = r.reshape(len(obs), 8, rays // 8).min(axis=2)
-    front = sectors[:, [0, 7]].min(axis=1)
     return np.column_stack(
-        [obs, c, s, np.tanh(d), sectors, np.ones(len(obs)), c * front, s * front, front]
+        [
+            obs,
+            e,
+            np.sin(e),
+            np.cos(e),
+            ahead,
+            d,
+            np.minimum(d, 0.2) * ahead,
+            ref_speed * ahead,
+            ea,
+            np.sin(ea),
+            sectors,
+            sectors[:, [0, 7]].min(axis=1) * ahead,
+            np.ones(len(obs)),
+        ]
     )
 
 
@@ -48,7 +68,9 @@ class LinearPolicy:
     """(v, ω) = clip(W·features(obs)), W fitted by ridge regression."""
 
     def __init__(self, rays: int, limits: np.ndarray, ridge: float = 1e-3):
-        self.rays, self.limits, self.ridge, self.W = rays, limits, ridge, None
+        # One robot type in the tunnel: one (v_max, ω_max) for every row.
+        self.v_max, self.w_max = limits[:, 0].max(), limits[:, 1].max()
+        self.rays, self.ridge, self.W = rays, ridge, None
 
     def fit(self, obs: np.ndarray, act: np.ndarray):
         x = features(obs, self.rays)
@@ -58,8 +80,8 @@ class LinearPolicy:
 
     def __call__(self, obs: np.ndarray, env=None) -> np.ndarray:
         a = features(obs, self.rays) @ self.W
-        v = np.clip(a[:, 0], 0.0, self.limits[:, 0])
-        w = np.clip(a[:, 1], -self.limits[:, 1], self.limits[:, 1])
+        v = np.clip(a[:, 0], 0.0, self.v_max)
+        w = np.clip(a[:, 1], -self.w_max, self.w_max)
         return np.column_stack([v, w])
 
 

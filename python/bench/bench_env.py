@@ -4,12 +4,15 @@
 
 - flockform: `VectorEnv("tunnel", copies, threads=1)` (15 MDRRF-LS robots
   per copy) stepped with uniformly random actions within the action box;
-  each step returns every robot's observation (32 rays + 4 + 5·4
+  each step returns every robot's observation (32 rays + 8 + 5·4
   neighbour values), reward and flags. Agent-steps per second =
   copies × 15 × steps / wall time, observation building and the NumPy
   round trip included. Median of `--rounds` rounds after one warm-up
   round.
 - The same with the expert's own commands (`expert_actions()` each step).
+- The bare step for scale: the same copies as plain `Simulation`s
+  (`build(serial=True, measure=False)`, no observation, no reward)
+  stepped with `sim.step(steps)`.
 - VMAS (`vmas.make_env("flocking", num_envs=copies, n_agents=15,
   device="cpu")`), when `import vmas` works, stepped with random actions
   in the same run; otherwise reported as not installed.
@@ -25,6 +28,7 @@ import time
 
 import numpy as np
 
+import flockform
 from flockform.env import VectorEnv
 
 
@@ -82,6 +86,19 @@ def main():
             "agent_steps_per_s": args.copies * n * args.steps / med,
             "rounds_s": times,
         }
+    times = []
+    for r in range(args.rounds + 1):
+        sims = [
+            flockform.Scenario.builtin("tunnel", seed=1 + r * args.copies + b).build(serial=True, measure=False)
+            for b in range(args.copies)
+        ]
+        clock = time.perf_counter()
+        for sim in sims:
+            sim.step(args.steps)
+        if r:
+            times.append(time.perf_counter() - clock)
+    med = statistics.median(times)
+    out["bare_step"] = {"median_s": med, "agent_steps_per_s": args.copies * n * args.steps / med, "rounds_s": times}
     out["vmas"] = vmas_rounds(args.copies, n, args.steps, args.rounds)
     print(json.dumps(out, indent=2))
 

@@ -136,6 +136,7 @@ class _AgentsCore:
         actions,
         render_mode,
         render_width,
+        solid_walls,
     ):
         if actions not in ("box", "discrete"):
             raise ValueError(f'actions must be "box" or "discrete", not {actions!r}')
@@ -154,6 +155,7 @@ class _AgentsCore:
             rewards=rewards,
             experts=list(experts),
             measure=measure,
+            solid_walls=solid_walls,
         )
         self.n = self._native.agents
         self.limits = self._native.limits()
@@ -192,11 +194,15 @@ class ParallelEnv(_AgentsCore, _PZParallel):
     Agents ``robot_0`` … ``robot_{N-1}`` (by id). Action: ``Box([0, -ω_max],
     [v_max, ω_max])`` float64 (v m/s, ω rad/s), or ``Discrete(15)`` with
     ``actions="discrete"``. Observation: float32 of
-    ``rays + 4 + 5·neighbours`` values (docs/LEARNING.md). Reward terms and
+    ``rays + 8 + 5·neighbours`` values (docs/LEARNING.md). Reward terms and
     weights: ``rewards={"progress": 1, "arrival": 10, "collision": 1,
     "wall": 1, "formation": 0, "time": 0}``. An agent terminates when it
     arrives (its robot then follows its method); every agent truncates at
     the scene's time limit or when no robot progresses for its stall time.
+    Walls are solid (``solid_walls=True``): a robot commanded into an
+    obstacle or out of the world stays where it was, stopped; with
+    ``False`` it passes through, as in `flockform run`, and only the
+    overlap is counted (and penalised).
     """
 
     metadata = {"render_modes": ["rgb_array"], "name": "flockform_parallel_v0", "is_parallelizable": True}
@@ -215,12 +221,13 @@ class ParallelEnv(_AgentsCore, _PZParallel):
         actions: str = "box",
         render_mode: str | None = None,
         render_width: int = 800,
+        solid_walls: bool = True,
     ):
         if _PZParallel is object:
             raise ImportError('ParallelEnv needs pettingzoo: pip install "./python[env]"')
         self._setup(
             scenario, params, randomize, neighbours, neighbour_radius, rewards,
-            experts, measure, actions, render_mode, render_width,
+            experts, measure, actions, render_mode, render_width, solid_walls,
         )
         self.possible_agents = [f"robot_{i}" for i in range(self.n)]
         self.agents = list(self.possible_agents)
@@ -325,10 +332,11 @@ class SceneEnv(_AgentsCore, gymnasium.Env):
         render_mode: str | None = None,
         render_width: int = 800,
         seed_stride: int = 1,
+        solid_walls: bool = True,
     ):
         self._setup(
             scenario, params, randomize, neighbours, neighbour_radius, rewards,
-            experts, measure, "box", render_mode, render_width,
+            experts, measure, "box", render_mode, render_width, solid_walls,
         )
         self.observation_space = spaces.Box(
             np.broadcast_to(self._single_obs.low, (self.n, self._native.dim)).copy(),
@@ -383,6 +391,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         threads: int | None = None,
         render_mode: str | None = None,
         render_width: int = 800,
+        solid_walls: bool = True,
     ):
         self.scenario = _scenario(scenario, params)
         self._native = _native.VecEnv(
@@ -394,6 +403,7 @@ class VectorEnv(gymnasium.vector.VectorEnv):
             neighbour_radius=neighbour_radius,
             rewards=rewards,
             threads=threads,
+            solid_walls=solid_walls,
         )
         self.num_envs = num_envs
         self.render_mode = render_mode
@@ -484,6 +494,7 @@ class FormationEnv(gymnasium.Env):
         render_mode: str | None = None,
         render_width: int = 800,
         frame_skip: int = 1,
+        solid_walls: bool = True,
     ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f'render_mode must be None or "rgb_array", not {render_mode!r}')
@@ -491,7 +502,13 @@ class FormationEnv(gymnasium.Env):
             raise ValueError(f"frame_skip must be >= 1, not {frame_skip}")
         self.scenario = _scenario(scenario, params)
         self._native = _native.FormationEnv(
-            self.scenario, group=group, seed=0, randomize=randomize, rewards=rewards, measure=measure
+            self.scenario,
+            group=group,
+            seed=0,
+            randomize=randomize,
+            rewards=rewards,
+            measure=measure,
+            solid_walls=solid_walls,
         )
         self.render_mode = render_mode
         self.render_width = render_width
@@ -540,6 +557,7 @@ def evaluate(
     randomize: bool = False,
     neighbours: int = 4,
     name: str | None = None,
+    solid_walls: bool = True,
 ):
     """Runs `policy` on `scenario` for each seed and measures each run as
     ``flockform compare`` does.
@@ -547,7 +565,9 @@ def evaluate(
     `policy(obs, env)` maps the (agents, dim) observation to (agents, 2)
     commands (v m/s, ω rad/s); a method name (``"mdrrf-ls"``, ``"orca"``,
     …) runs that method itself (the scene with that method, its own
-    commands). Returns one row per seed (a pandas DataFrame when pandas is
+    commands). Every row runs with the same physics (``solid_walls``;
+    a method that never meets a wall gives `flockform run`'s numbers
+    either way). Returns one row per seed (a pandas DataFrame when pandas is
     installed, else a list of dicts) with the summary's metrics:
     ``arrived`` (share of agents home at the end), ``all_arrived``,
     ``time_to_goal_s`` (every agent home, s; NaN if not),
@@ -562,7 +582,7 @@ def evaluate(
         if isinstance(policy, str):
             sc.method = policy
             label = label or policy
-        env = SceneEnv(sc, randomize=randomize, neighbours=neighbours, measure=True)
+        env = SceneEnv(sc, randomize=randomize, neighbours=neighbours, measure=True, solid_walls=solid_walls)
         obs, _ = env.reset(seed=int(seed))
         while env.native.stop_reason is None:
             if isinstance(policy, str):

@@ -54,6 +54,7 @@ fn options(
     rewards: Option<&Bound<'_, PyDict>>,
     experts: Vec<String>,
     measure: bool,
+    solid_walls: bool,
 ) -> PyResult<EnvOptions> {
     let k = whole("neighbours", neighbours)? as usize;
     if k > 32 {
@@ -80,6 +81,7 @@ fn options(
         rewards: weights(rewards)?,
         experts,
         measure,
+        solid_walls,
     })
 }
 
@@ -141,7 +143,7 @@ impl PyAgentEnv {
 #[pymethods]
 impl PyAgentEnv {
     #[new]
-    #[pyo3(signature = (scenario, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, experts=Vec::new(), measure=false))]
+    #[pyo3(signature = (scenario, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, experts=Vec::new(), measure=false, solid_walls=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -153,8 +155,16 @@ impl PyAgentEnv {
         rewards: Option<&Bound<'_, PyDict>>,
         experts: Vec<String>,
         measure: bool,
+        solid_walls: bool,
     ) -> PyResult<Self> {
-        let opts = options(neighbours, neighbour_radius, rewards, experts, measure)?;
+        let opts = options(
+            neighbours,
+            neighbour_radius,
+            rewards,
+            experts,
+            measure,
+            solid_walls,
+        )?;
         let seed = whole("seed", seed)?;
         let maker = scenario.maker(randomize);
         let env = py
@@ -408,7 +418,7 @@ impl PyVecEnv {
 #[pymethods]
 impl PyVecEnv {
     #[new]
-    #[pyo3(signature = (scenario, copies, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, threads=None))]
+    #[pyo3(signature = (scenario, copies, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, threads=None, solid_walls=true))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -420,12 +430,20 @@ impl PyVecEnv {
         neighbour_radius: f64,
         rewards: Option<&Bound<'_, PyDict>>,
         threads: Option<i64>,
+        solid_walls: bool,
     ) -> PyResult<Self> {
         let b = whole("copies", copies)? as usize;
         if b == 0 {
             return Err(PyValueError::new_err("copies must be at least 1"));
         }
-        let opts = options(neighbours, neighbour_radius, rewards, Vec::new(), false)?;
+        let opts = options(
+            neighbours,
+            neighbour_radius,
+            rewards,
+            Vec::new(),
+            false,
+            solid_walls,
+        )?;
         let seed = whole("seed", seed)?;
         let pool = match threads {
             None => None,
@@ -615,7 +633,8 @@ impl PyFormationEnv {
 #[pymethods]
 impl PyFormationEnv {
     #[new]
-    #[pyo3(signature = (scenario, group=0, seed=0, randomize=false, rewards=None, measure=false))]
+    #[pyo3(signature = (scenario, group=0, seed=0, randomize=false, rewards=None, measure=false, solid_walls=true))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
         scenario: &PyScenario,
@@ -624,8 +643,9 @@ impl PyFormationEnv {
         randomize: bool,
         rewards: Option<&Bound<'_, PyDict>>,
         measure: bool,
+        solid_walls: bool,
     ) -> PyResult<Self> {
-        let opts = options(0, 2.0, rewards, Vec::new(), measure)?;
+        let opts = options(0, 2.0, rewards, Vec::new(), measure, solid_walls)?;
         let (group, seed) = (whole("group", group)? as usize, whole("seed", seed)?);
         let maker = scenario.maker(randomize);
         let env = py

@@ -189,3 +189,34 @@ fn a_pilot_holds_or_flies_the_formation_frame() {
         .expect("refused");
     assert!(err.to_string().contains("no frame to fly"), "{err}");
 }
+
+#[test]
+fn randomised_draws_the_checks_refuse_are_redrawn_the_same_way_every_time() {
+    let mut m = maker("tunnel");
+    m.randomize = true;
+    let g = flockform::scenario::generators::generator("tunnel").expect("a generator");
+    let mut redrawn = 0;
+    for seed in 0..120 {
+        let raw = Source::Named {
+            arg: "tunnel".into(),
+            params: g.random_params_fixing(seed, &[]),
+            perturb: None,
+        };
+        let first_ok = flockform::scenario::Scenario::prepare(
+            &raw,
+            &Overrides {
+                seed: Some(seed),
+                ..Overrides::default()
+            },
+        )
+        .is_ok();
+        let a = m.make(seed).expect("some draw of every seed prepares");
+        let b = m.make(seed).expect("again");
+        assert_eq!(a.scenario.to_toml(), b.scenario.to_toml(), "seed {seed}");
+        assert_eq!(a.scenario.seed, seed);
+        if !first_ok {
+            redrawn += 1;
+        }
+    }
+    assert!(redrawn > 0, "some first draws are refused (the redraw is exercised)");
+}

@@ -22,6 +22,7 @@
 use crate::math::{Aabb, Pose, Real, Vec2};
 use crate::methods::{FramePilot, GroupSample};
 use crate::planner::{Command, Guidance};
+use crate::rng::hash_key;
 use crate::run::Stepper;
 use crate::scenario::{Overrides, Prepared, Scenario, ScenarioError, Source, generators};
 use crate::sim::{Simulation, StopReason};
@@ -47,13 +48,21 @@ pub struct SceneMaker {
 }
 
 impl SceneMaker {
-    /// The scene of the episode with this seed, checked and planned.
+    /// The scene of the episode with this seed, checked and planned. With
+    /// `randomize`, a draw the checks refuse (a generator's parameters can
+    /// combine into a scene that cannot run, e.g. a self-crossing wall) is
+    /// replaced by the next of up to [`DRAW_ATTEMPTS`] draws keyed by
+    /// (seed, attempt), so a seed always gives the same scene; the
+    /// episode's seed (noise, placement) stays `seed`.
     pub fn make(&self, seed: u64) -> Result<Prepared, ScenarioError> {
         let overrides = Overrides {
             seed: Some(seed),
             ..self.overrides.clone()
         };
-        let source = match &self.source {
+        let prepare = |source: &Source| {
+            Scenario::prepare_with_fields(source, &overrides, &self.fields, self.base.as_deref())
+        };
+        match &self.source {
             Source::Named {
                 arg,
                 params,
@@ -65,17 +74,34 @@ impl SceneMaker {
                         "randomize draws a generator's parameters, and `{arg}` is not a generator\n  hint: use one of the generators `flockform scenarios` lists, or randomize=False"
                     ),
                 })?;
-                Source::Named {
-                    arg: arg.clone(),
-                    params: g.random_params_fixing(seed, params),
-                    perturb: *perturb,
+                let mut first = None;
+                for attempt in 0..DRAW_ATTEMPTS {
+                    let key = if attempt == 0 {
+                        seed
+                    } else {
+                        hash_key(&[seed, attempt])
+                    };
+                    let source = Source::Named {
+                        arg: arg.clone(),
+                        params: g.random_params_fixing(key, params),
+                        perturb: *perturb,
+                    };
+                    match prepare(&source) {
+                        Ok(p) => return Ok(p),
+                        Err(e) => {
+                            first.get_or_insert(e);
+                        }
+                    }
                 }
+                Err(first.expect("at least one attempt"))
             }
-            s => s.clone(),
-        };
-        Scenario::prepare_with_fields(&source, &overrides, &self.fields, self.base.as_deref())
+            s => prepare(s),
+        }
     }
 }
+
+/// Draws a randomised episode tries before giving up ([`SceneMaker::make`]).
+pub const DRAW_ATTEMPTS: u64 = 16;
 
 /// Weights of the per-agent reward terms, each per step (docs/LEARNING.md).
 /// The reward of agent i after a step is
@@ -130,6 +156,13 @@ pub struct EnvOptions {
     /// Measure the run as `flockform run` does (a summary at the end, for
     /// evaluation); `false` costs only the simulation's own step.
     pub measure: bool,
+    /// Solid walls (default `true`): a robot commanded into an obstacle or
+    /// out of the world stops where it was ([`Simulation::set_blocking`]),
+    /// so a policy cannot cut through walls; `false`: as `flockform run`,
+    /// where the overlap is only counted. The methods' own runs never
+    /// meet a wall on the built-in scenes, so expert replays are the same
+    /// either way.
+    pub solid_walls: bool,
 }
 
 impl Default for EnvOptions {
@@ -140,6 +173,7 @@ impl Default for EnvOptions {
             rewards: RewardWeights::default(),
             experts: Vec::new(),
             measure: false,
+            solid_walls: true,
         }
     }
 }
@@ -150,10 +184,13 @@ impl Default for EnvOptions {
 /// `[0, rays)`: range readings over each ray's reach (0–1; 1 past a
 /// robot's own ray count); `rays..+2`: the vector to the route's
 /// look-ahead point (its goal without a route, or near the end), m;
-/// `+2..+4`: own speed over v_max and turn rate over ω_max; then per
-/// neighbour (nearest first, within the radius) 5 values: relative
-/// position (m), relative velocity (m/s) and 1 (0 for the padding
-/// entries, which are all 0).
+/// `+2..+4`: own speed over v_max and turn rate over ω_max; `+4..+8`: the
+/// vector to the robot's reference point (m) and the point's velocity
+/// (m/s) as its method places it for the coming step (MDRRF, FRF; a
+/// method that guides by a desired velocity instead — boids,
+/// Olfati-Saber, ORCA — gives 0, 0 and that velocity); then per neighbour (nearest first,
+/// within the radius) 5 values: relative position (m), relative velocity
+/// (m/s) and 1 (0 for the padding entries, which are all 0).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct ObsLayout {
     /// Range readings per agent (the most of any group's robot).
@@ -167,7 +204,7 @@ impl ObsLayout {
     pub const PER_NEIGHBOUR: usize = 5;
     /// Values per agent.
     pub fn dim(&self) -> usize {
-        self.rays + 4 + Self::PER_NEIGHBOUR * self.neighbours
+        self.rays + 8 + Self::PER_NEIGHBOUR * self.neighbours
     }
 }
 
@@ -191,6 +228,8 @@ pub struct AgentEnv {
     shadows: Vec<(String, Simulation)>,
     layout: ObsLayout,
     phi: Vec<Real>,
+    /// Each agent's aim point and distance to go now (see `aim`).
+    aims: Vec<(Vec2, Real)>,
     done: Vec<bool>,
     readings: Vec<Real>,
     near: Vec<u32>,
@@ -229,6 +268,7 @@ impl AgentEnv {
             shadows,
             layout,
             phi: Vec::new(),
+            aims: Vec::new(),
             done: Vec::new(),
             readings: Vec::new(),
             near: Vec::new(),
@@ -251,6 +291,8 @@ impl AgentEnv {
         if !opts.measure {
             stepper = stepper.unmeasured();
         }
+        stepper.set_blocking(opts.solid_walls);
+        stepper.set_capture(true);
         let own = p.scenario.method.name.clone();
         let mut shadows = Vec::new();
         for m in &opts.experts {
@@ -265,7 +307,9 @@ impl AgentEnv {
                 scenario: Box::new(p.scenario.clone()),
                 label: format!("{} (expert {m})", p.label),
             };
-            shadows.push((m.clone(), Scenario::prepare(&src, &ov)?.build()?));
+            let mut shadow = Scenario::prepare(&src, &ov)?.build()?;
+            shadow.set_blocking(opts.solid_walls);
+            shadows.push((m.clone(), shadow));
         }
         Ok((stepper, shadows))
     }
@@ -273,7 +317,8 @@ impl AgentEnv {
     fn start(&mut self) {
         let n = self.stepper.sim().poses().len();
         self.done = self.stepper.sim().arrived().to_vec();
-        self.phi = (0..n).map(|i| self.to_go(i)).collect();
+        self.aims = (0..n).map(|i| self.aim(i)).collect();
+        self.phi = self.aims.iter().map(|a| a.1).collect();
         if self.eager {
             self.decide();
         }
@@ -340,10 +385,6 @@ impl AgentEnv {
         }
     }
 
-    fn to_go(&self, i: usize) -> Real {
-        self.aim(i).1
-    }
-
     /// The commands the method `method` decides for every agent now, by id
     /// (the scene's own method or one of [`EnvOptions::experts`]); `None`
     /// for a method not tracked.
@@ -361,10 +402,20 @@ impl AgentEnv {
         let d = self.layout.dim();
         assert_eq!(out.len(), self.agents() * d, "observation buffer size");
         let mut readings = std::mem::take(&mut self.readings);
-        self.stepper.sim().range_readings(&mut readings);
         let sim = self.stepper.sim();
-        let (poses, speeds, omegas) = (sim.poses(), sim.speeds(), sim.turn_rates());
         let rays = self.layout.rays;
+        match sim.captured_readings() {
+            // Phase 1 of the coming step has sensed this state already.
+            Some(r) => {
+                readings.clear();
+                for x in r {
+                    readings.extend_from_slice(x);
+                    readings.resize(readings.len() + rays - x.len(), Real::NAN);
+                }
+            }
+            None => sim.range_readings(&mut readings),
+        }
+        let (poses, speeds, omegas) = (sim.poses(), sim.speeds(), sim.turn_rates());
         let k = self.layout.neighbours;
         for (i, o) in out.chunks_exact_mut(d).enumerate() {
             let g = sim.group_of()[i] as usize;
@@ -382,13 +433,18 @@ impl AgentEnv {
                 };
             }
             let pose = poses[i];
-            let (aim, _) = self.aim(i);
+            let aim = self.aims[i].0;
             let a = to_body(&pose, aim - pose.p);
             o[rays] = a.x as f32;
             o[rays + 1] = a.y as f32;
             o[rays + 2] = (speeds[i] / v_max.max(1e-9)) as f32;
             o[rays + 3] = (omegas[i] / omega_max.max(1e-9)) as f32;
-            let nb = &mut o[rays + 4..];
+            let (r, rv) = match sim.guidance()[i] {
+                Guidance::Reference { p, v } => (to_body(&pose, p - pose.p), to_body(&pose, v)),
+                Guidance::Velocity(v) => (Vec2::ZERO, to_body(&pose, v)),
+            };
+            o[rays + 4..rays + 8].copy_from_slice(&[r.x as f32, r.y as f32, rv.x as f32, rv.y as f32]);
+            let nb = &mut o[rays + 8..];
             nb.fill(0.0);
             if k == 0 {
                 continue;
@@ -474,11 +530,16 @@ impl AgentEnv {
                 Guidance::Velocity(_) => None,
             })
             .collect();
+        self.aims.clear();
+        for i in 0..n {
+            let a = self.aim(i);
+            self.aims.push(a);
+        }
         for i in 0..n {
             if self.done[i] {
                 continue;
             }
-            let phi = self.to_go(i);
+            let phi = self.aims[i].1;
             let mut r = w.progress * (self.phi[i] - phi) - w.time;
             self.phi[i] = phi;
             if sim.arrived()[i] {

@@ -139,6 +139,16 @@ impl Stepper {
         true
     }
 
+    /// Copies the range readings while deciding ([`Simulation::set_capture`]).
+    pub fn set_capture(&mut self, on: bool) {
+        self.sim.set_capture(on);
+    }
+
+    /// Makes walls solid, or not ([`Simulation::set_blocking`]).
+    pub fn set_blocking(&mut self, on: bool) {
+        self.sim.set_blocking(on);
+    }
+
     /// Hands group `g`'s frame to a pilot, or back ([`Simulation::set_pilot`]).
     pub fn set_pilot(&mut self, g: usize, pilot: Option<crate::methods::FramePilot>) -> bool {
         self.sim.set_pilot(g, pilot)

@@ -327,6 +327,16 @@ pub struct Simulation {
     /// ([`decide_now`](Simulation::decide_now)): the coming step commits
     /// `commands` without deciding again.
     decided: bool,
+    /// Stop robots at walls ([`set_blocking`](Simulation::set_blocking)).
+    blocking: bool,
+    /// Poses before the last commit (blocking only).
+    before: Vec<Pose>,
+    /// Copy each agent's range readings in phase 1
+    /// ([`set_capture`](Simulation::set_capture)).
+    capture: bool,
+    /// Each agent's readings of the last phase 1, by id (empty when not
+    /// capturing).
+    readings: Vec<Vec<Real>>,
     /// Instrumentation (not state).
     step_times: StepTimes,
 }
@@ -560,6 +570,10 @@ impl Simulation {
             sense: Vec::new(),
             touching_next: Vec::new(),
             decided: false,
+            blocking: false,
+            before: Vec::new(),
+            capture: false,
+            readings: vec![Vec::new(); n],
             step_times: StepTimes::default(),
         };
         sim.rebuild_index();
@@ -620,9 +634,16 @@ impl Simulation {
         }
         self.decided = false;
         f(&mut self.commands);
+        if self.blocking {
+            self.before.clone_from(&self.state.poses);
+        }
         self.commit();
         self.rebuild_index();
-        let chunks = self.find_contacts();
+        let mut chunks = self.find_contacts();
+        if self.blocking && self.block() {
+            self.rebuild_index();
+            chunks = self.find_contacts();
+        }
         self.record_events(false, chunks);
         self.step_times.add(clock.elapsed().as_secs_f64());
     }
@@ -712,8 +733,12 @@ impl Simulation {
         );
         let (speeds, avoid_radius) = (&self.state.speed, &self.avoid_radius);
         let (seed, step) = (self.cfg.noise_seed, self.state.step);
-        let lanes = (&mut self.commands[..], &mut self.state.memory[..]);
-        for_each_agent(lanes, &mut self.sense, parallel, |i, (cmd, mem), s| {
+        let capture = self.capture;
+        let lanes = (
+            &mut self.commands[..],
+            (&mut self.state.memory[..], &mut self.readings[..]),
+        );
+        for_each_agent(lanes, &mut self.sense, parallel, |i, (cmd, (mem, read)), s| {
             let gi = group_of[i] as usize;
             let g = &groups[gi];
             // Agent-level methods (ORCA) choose the command themselves.
@@ -726,16 +751,26 @@ impl Simulation {
                 index,
                 omega_max: g.robot.omega_max,
             };
-            if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.method) {
-                *cmd = c;
-                return;
-            }
             let fan = &fans[gi];
             let shaping = g.method.shaping();
-            sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
-            if g.robot.range_noisy() && !s.all_free {
-                let key = (seed, step, i as u64);
-                add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+            let sense = |s: &mut SenseScratch| {
+                sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
+                if g.robot.range_noisy() && !s.all_free {
+                    let key = (seed, step, i as u64);
+                    add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+                }
+            };
+            if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.method) {
+                *cmd = c;
+                if capture {
+                    sense(s);
+                    read.clone_from(&s.dist);
+                }
+                return;
+            }
+            sense(s);
+            if capture {
+                read.clone_from(&s.dist);
             }
             let rays = Rays {
                 fan,
@@ -1144,6 +1179,52 @@ impl Simulation {
             .groups
             .get_mut(g)
             .is_some_and(|grp| grp.method.set_pilot(pilot))
+    }
+
+    /// Makes walls solid for the coming steps (`true`; a learning
+    /// environment's default) or leaves them as the methods' runs have
+    /// them (`false`, the default: a robot may drive into an obstacle, and
+    /// the overlap is counted as a collision). Solid: a robot whose step
+    /// would end overlapping an obstacle it was clear of, or outside the
+    /// world's region, stays where it was, stopped (v = ω = 0); the overlap
+    /// never happens, so no collision is counted. A run whose robots never
+    /// meet a wall is the same either way.
+    pub fn set_blocking(&mut self, on: bool) {
+        self.blocking = on;
+    }
+
+    /// Puts back the robots the last commit moved into an obstacle (or out
+    /// of the world); whether any was.
+    fn block(&mut self) -> bool {
+        let bounds = self.world.bounds();
+        let mut any = false;
+        for (i, &pose) in self.before.iter().enumerate() {
+            let p = self.state.poses[i].p;
+            let out = p.x < bounds.min.x || p.y < bounds.min.y || p.x > bounds.max.x || p.y > bounds.max.y;
+            if (self.hit_now[i] && !self.state.in_obstacle[i]) || out {
+                self.state.poses[i] = pose;
+                self.rot[i] = inverse_rotation(pose.theta);
+                self.state.speed[i] = 0.0;
+                self.state.omega[i] = 0.0;
+                any = true;
+            }
+        }
+        any
+    }
+
+    /// Copies every agent's range readings while deciding (`true`; off by
+    /// default), so that [`captured_readings`](Self::captured_readings)
+    /// gives them without sensing again. The run is the same either way.
+    pub fn set_capture(&mut self, on: bool) {
+        self.capture = on;
+    }
+
+    /// Every agent's range readings as phase 1 took them for the coming
+    /// step, by id (what [`range_readings`](Self::range_readings) gives
+    /// once [`decide_now`](Self::decide_now) has run), when capturing and
+    /// decided for this state; `None` otherwise.
+    pub fn captured_readings(&self) -> Option<&[Vec<Real>]> {
+        (self.capture && self.decided).then_some(&self.readings[..])
     }
 
     /// Group `g`'s ray table (ALGORITHM §2).
