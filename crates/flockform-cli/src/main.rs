@@ -419,6 +419,10 @@ fn survive_file_size_limits() {
 
 fn main() -> ExitCode {
     survive_file_size_limits();
+    if let Some(message) = non_utf8_argument(std::env::args_os().skip(1)) {
+        eprintln!("error: {message}");
+        return ExitCode::from(2);
+    }
     let cli = match Cli::try_parse() {
         Ok(c) => c,
         Err(e) => {
@@ -451,6 +455,32 @@ fn main() -> ExitCode {
             }
         }
     }
+}
+
+/// The first command-line argument that is not UTF-8, named (its flag, or
+/// its position) with the fix: the argument parser's own message names
+/// neither. Every path and name flockform takes is UTF-8 text.
+fn non_utf8_argument(args: impl Iterator<Item = std::ffi::OsString>) -> Option<String> {
+    let mut previous: Option<String> = None;
+    for (i, a) in args.enumerate() {
+        let Some(text) = a.to_str() else {
+            let shown = a.to_string_lossy();
+            let flag = shown
+                .strip_prefix("--")
+                .and_then(|f| f.split_once('='))
+                .map(|(f, _)| format!("--{f}"))
+                .or_else(|| previous.clone().filter(|p| p.starts_with('-')));
+            let what = match flag {
+                Some(f) => format!("the value of {f}"),
+                None => format!("argument {} after `flockform`", i + 1),
+            };
+            return Some(format!(
+                "{what}, `{shown}`, is not valid UTF-8 (shown with � for the bytes that are not)\n  hint: paths and names must be UTF-8: rename the file or folder, or link to it from a UTF-8 name (ln -s)"
+            ));
+        };
+        previous = Some(text.to_string());
+    }
+    None
 }
 
 /// The fix for an I/O failure the user can fix (a full disk, a folder they
@@ -575,9 +605,22 @@ fn parse_param(s: &str) -> Result<(String, String), String> {
 /// Prepares a scene (`Scenario::prepare`: load, overrides, perturbation,
 /// check, plan) and prints its warnings: every problem is bad input.
 fn prepared(source: &Source, o: &Overrides) -> anyhow::Result<scenario::Prepared> {
-    let p = scenario::Scenario::prepare(source, o).map_err(bad)?;
+    let p = prepare_shown(source, o, Some(scenario::OVERRIDES_CONTEXT)).map_err(bad)?;
     warn(&p.warnings);
     Ok(p)
+}
+
+/// `Scenario::prepare_as` with the route planning's progress on stderr
+/// when it lasts (thousands of groups: [`output::RoutesProgress`]).
+pub(crate) fn prepare_shown(
+    source: &Source,
+    o: &Overrides,
+    context: Option<&str>,
+) -> Result<scenario::Prepared, ScenarioError> {
+    let routes = output::RoutesProgress::default();
+    scenario::Scenario::prepare_observed(source, o, context, &|done, total| {
+        routes.report(done, total)
+    })
 }
 
 /// Prints warnings about a scenario on stderr.
@@ -841,8 +884,7 @@ fn dispatch(cli: Cli) -> anyhow::Result<()> {
                 params: Vec::new(),
                 perturb: None,
             };
-            let p = scenario::Scenario::prepare_as(&source, &Overrides::default(), None)
-                .map_err(bad)?;
+            let p = prepare_shown(&source, &Overrides::default(), None).map_err(bad)?;
             warn(&p.warnings);
             let (sc, label) = (&p.scenario, &p.label);
             let map = match &sc.world.loaded_map {

@@ -234,7 +234,7 @@ fn route_between(yaml: &str, agents: usize, a: Vec2, b: Vec2) -> String {
         agents: Some(agents),
         ..Overrides::default()
     };
-    match Scenario::prepare(&src, &o) {
+    match crate::prepare_shown(&src, &o, Some(flockform::scenario::OVERRIDES_CONTEXT)) {
         Ok(p) => match p.plan.guide(0) {
             Some(g) => format!(
                 "the formation's route from A to B: {:.1} m",

@@ -201,60 +201,74 @@ pub fn render(dir: &Path, outputs: &Outputs, draw: &DrawOptions) -> anyhow::Resu
 }
 
 /// Progress on stderr: a bar on a terminal; otherwise (a log, a batch
-/// job) a plain line at most every [`LOG_EVERY_S`] seconds and at the end.
+/// job) a plain line at least every [`log_every_s`] seconds — a ticker
+/// thread prints one when nothing advanced, so a long run, a comparison's
+/// first runs or a long route planning are never silent — and at the end.
 pub struct Progress {
     bar: Option<indicatif::ProgressBar>,
+    shared: std::sync::Arc<Shared>,
+    ticker: std::sync::Mutex<Option<std::thread::JoinHandle<()>>>,
+}
+
+/// What the caller and the ticker thread share.
+struct Shared {
     total: u64,
     unit: String,
     pos: std::sync::atomic::AtomicU64,
+    /// When the last line was printed (the start before the first).
     last: std::sync::Mutex<std::time::Instant>,
     start: std::time::Instant,
+    /// Shown only once it lasts: the bar after [`QUIET_BAR_S`], the first
+    /// line after [`log_every_s`], the last line only after one before.
+    quiet: bool,
+    printed: std::sync::atomic::AtomicBool,
+    stop: std::sync::Mutex<bool>,
+    wake: std::sync::Condvar,
 }
 
-/// Seconds between plain progress lines.
+/// Seconds between plain progress lines, unless `FLOCKFORM_PROGRESS_S`
+/// says otherwise ([`log_every_s`]).
 pub const LOG_EVERY_S: f64 = 10.0;
 
-impl Progress {
-    /// Progress over `total` `unit`s.
-    pub fn new(total: u64, unit: &str) -> Self {
-        use std::io::IsTerminal;
-        let bar = std::io::stderr().is_terminal().then(|| {
-            let bar = indicatif::ProgressBar::new(total);
-            if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
-                "{{bar:40}} {{pos}}/{{len}} {unit} {{elapsed}} (eta {{eta}})"
-            )) {
-                bar.set_style(style);
+/// The environment variable that sets the seconds between plain progress
+/// lines (a positive number; default [`LOG_EVERY_S`]).
+pub const PROGRESS_ENV: &str = "FLOCKFORM_PROGRESS_S";
+
+/// Seconds between plain progress lines: `FLOCKFORM_PROGRESS_S` when it
+/// is a positive number of seconds (at most a day), else
+/// [`LOG_EVERY_S`] (with a warning once when it is set but unusable).
+pub fn log_every_s() -> f64 {
+    static EVERY: std::sync::OnceLock<f64> = std::sync::OnceLock::new();
+    *EVERY.get_or_init(|| {
+        let Some(v) = std::env::var_os(PROGRESS_ENV) else {
+            return LOG_EVERY_S;
+        };
+        match v.to_str().and_then(|t| t.trim().parse::<f64>().ok()) {
+            Some(s) if s > 0.0 && s <= 86_400.0 => s,
+            _ => {
+                eprintln!(
+                    "warning: {PROGRESS_ENV}={} is not a number of seconds in (0, 86400]; progress lines come every {LOG_EVERY_S} s",
+                    v.to_string_lossy()
+                );
+                LOG_EVERY_S
             }
-            bar
-        });
-        let now = std::time::Instant::now();
-        Self {
-            bar,
-            total,
-            unit: unit.to_string(),
-            pos: 0.into(),
-            last: std::sync::Mutex::new(now),
-            start: now,
         }
-    }
-    /// Advances by one (from any thread).
-    pub fn inc(&self) {
-        let p = self.pos.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-        self.show(p);
-    }
-    /// Moves to `pos`.
-    pub fn set_position(&self, pos: u64) {
-        self.pos.store(pos, std::sync::atomic::Ordering::Relaxed);
-        self.show(pos);
-    }
-    fn show(&self, pos: u64) {
-        if let Some(b) = &self.bar {
-            b.set_position(pos);
-            return;
-        }
+    })
+}
+
+/// Seconds before a quiet progress ([`Progress::quiet`]) shows its bar.
+const QUIET_BAR_S: f64 = 1.0;
+
+impl Shared {
+    /// Prints the line for `pos` when one is due (`end`: the last one).
+    fn line(&self, pos: u64, end: bool) {
+        use std::sync::atomic::Ordering::Relaxed;
         let mut last = self.last.lock().unwrap_or_else(|p| p.into_inner());
-        if last.elapsed().as_secs_f64() >= LOG_EVERY_S || pos == self.total {
+        let due = last.elapsed().as_secs_f64() >= log_every_s();
+        let last_line = end && (!self.quiet || self.printed.load(Relaxed));
+        if due || last_line {
             *last = std::time::Instant::now();
+            self.printed.store(true, Relaxed);
             eprintln!(
                 "progress: {pos}/{} {} ({:.0} s)",
                 self.total,
@@ -263,10 +277,147 @@ impl Progress {
             );
         }
     }
-    /// Clears the bar (a terminal) or says nothing more (a log).
+}
+
+impl Progress {
+    /// Progress over `total` `unit`s.
+    pub fn new(total: u64, unit: &str) -> Self {
+        Self::with(total, unit, false)
+    }
+
+    /// [`Progress::new`] for work that is usually short (route planning):
+    /// nothing is shown unless it lasts — a bar after a second, the first
+    /// line after [`log_every_s`].
+    pub fn quiet(total: u64, unit: &str) -> Self {
+        Self::with(total, unit, true)
+    }
+
+    fn with(total: u64, unit: &str, quiet: bool) -> Self {
+        use std::io::IsTerminal;
+        let bar = std::io::stderr().is_terminal().then(|| {
+            let target = match quiet {
+                true => indicatif::ProgressDrawTarget::hidden(),
+                false => indicatif::ProgressDrawTarget::stderr(),
+            };
+            let bar = indicatif::ProgressBar::with_draw_target(Some(total), target);
+            if let Ok(style) = indicatif::ProgressStyle::with_template(&format!(
+                "{{bar:40}} {{pos}}/{{len}} {unit} {{elapsed}} (eta {{eta}})"
+            )) {
+                bar.set_style(style);
+            }
+            bar
+        });
+        let now = std::time::Instant::now();
+        let shared = std::sync::Arc::new(Shared {
+            total,
+            unit: unit.to_string(),
+            pos: 0.into(),
+            last: std::sync::Mutex::new(now),
+            start: now,
+            quiet,
+            printed: false.into(),
+            stop: std::sync::Mutex::new(false),
+            wake: std::sync::Condvar::new(),
+        });
+        let ticker = {
+            let (shared, bar) = (shared.clone(), bar.clone());
+            std::thread::Builder::new()
+                .name("progress".into())
+                .spawn(move || tick(&shared, bar))
+                .ok()
+        };
+        Self {
+            bar,
+            shared,
+            ticker: std::sync::Mutex::new(ticker),
+        }
+    }
+    /// Advances by one (from any thread).
+    pub fn inc(&self) {
+        let p = self
+            .shared
+            .pos
+            .fetch_add(1, std::sync::atomic::Ordering::Relaxed)
+            + 1;
+        self.show(p);
+    }
+    /// Moves to `pos` (from any thread; never back).
+    pub fn set_position(&self, pos: u64) {
+        let p = self
+            .shared
+            .pos
+            .fetch_max(pos, std::sync::atomic::Ordering::Relaxed)
+            .max(pos);
+        self.show(p);
+    }
+    fn show(&self, pos: u64) {
+        match &self.bar {
+            Some(b) => b.set_position(pos),
+            None => self.shared.line(pos, pos == self.shared.total),
+        }
+    }
+    /// Stops the ticker and clears the bar (a terminal), or says nothing
+    /// more (a log).
     pub fn finish(&self) {
+        *self.shared.stop.lock().unwrap_or_else(|p| p.into_inner()) = true;
+        self.shared.wake.notify_all();
+        let ticker = self.ticker.lock().unwrap_or_else(|p| p.into_inner()).take();
+        if let Some(t) = ticker {
+            let _ = t.join();
+        }
         if let Some(b) = &self.bar {
             b.finish_and_clear();
+        }
+    }
+}
+
+impl Drop for Progress {
+    fn drop(&mut self) {
+        self.finish();
+    }
+}
+
+/// The ticker thread: every [`QUIET_BAR_S`] (or [`log_every_s`] when
+/// shorter) until stopped, redraws the bar (shown once a quiet one has
+/// lasted) or prints a line when one is due.
+fn tick(shared: &Shared, bar: Option<indicatif::ProgressBar>) {
+    let every = std::time::Duration::from_secs_f64(QUIET_BAR_S.min(log_every_s()));
+    let mut stop = shared.stop.lock().unwrap_or_else(|p| p.into_inner());
+    while !*stop {
+        stop = match shared.wake.wait_timeout(stop, every) {
+            Ok((g, _)) => g,
+            Err(p) => p.into_inner().0,
+        };
+        if *stop {
+            break;
+        }
+        let pos = shared.pos.load(std::sync::atomic::Ordering::Relaxed);
+        match &bar {
+            Some(b) => {
+                if b.is_hidden() && shared.start.elapsed().as_secs_f64() >= QUIET_BAR_S {
+                    b.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+                }
+                b.tick();
+            }
+            None => shared.line(pos, false),
+        }
+    }
+}
+
+/// Route planning's progress for `Scenario::prepare_observed`: a quiet
+/// [`Progress`] over the searches, made when they start (shown only when
+/// the planning lasts: thousands of groups on a large map).
+#[derive(Default)]
+pub struct RoutesProgress(std::sync::OnceLock<Progress>);
+
+impl RoutesProgress {
+    /// Reports `done` of `total` searches (the library's
+    /// `scenario::OnRoutes`).
+    pub fn report(&self, done: usize, total: usize) {
+        if total > 0 {
+            self.0
+                .get_or_init(|| Progress::quiet(total as u64, "routes planned"))
+                .set_position(done as u64);
         }
     }
 }

@@ -710,11 +710,11 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
     std::fs::write(Path::new(&cmp).join("table.md"), "# mine\n").unwrap();
     let jdir = out(&t, "journal-folder");
     std::fs::create_dir_all(Path::new(&jdir).join("journal.jsonl")).unwrap();
-    let jv2 = out(&t, "journal-v2");
-    std::fs::create_dir(&jv2).unwrap();
+    let jv3 = out(&t, "journal-v3");
+    std::fs::create_dir(&jv3).unwrap();
     std::fs::write(
-        Path::new(&jv2).join("journal.jsonl"),
-        "{\"flockform_journal\":2,\"key\":\"x\"}\n",
+        Path::new(&jv3).join("journal.jsonl"),
+        "{\"flockform_journal\":3,\"key\":\"x\"}\n",
     )
     .unwrap();
     let corridor_file = t.file("as-map.toml", &t.corridor.clone());
@@ -782,9 +782,9 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
             &["journal.jsonl", "not a journal file (a folder)", "hint"],
         ),
         (
-            "journal-version-2",
-            compare_into(&jv2).to_vec(),
-            &["format 2", "reads format 1"],
+            "journal-of-a-later-version",
+            compare_into(&jv3).to_vec(),
+            &["format 3", "reads formats 1 to 2"],
         ),
         (
             "map-given-a-toml",
@@ -842,4 +842,92 @@ fn sixty_and_more_bad_inputs_exit_2_with_a_clear_message_and_no_hang() {
         slowest.0,
         slowest.1
     );
+}
+
+/// A path that is not UTF-8 is named by its flag (or its position) with
+/// the rule that paths must be UTF-8, exit 2 — not the argument parser's
+/// generic message.
+#[cfg(unix)]
+#[test]
+fn a_non_utf8_argument_is_named_and_paths_must_be_utf8() {
+    use std::ffi::OsString;
+    use std::os::unix::ffi::OsStringExt;
+    let bytes = |b: &[u8]| OsString::from_vec(b.to_vec());
+    let cases: [(Vec<OsString>, &str); 3] = [
+        (
+            vec![
+                "run".into(),
+                "corridor".into(),
+                "--out".into(),
+                bytes(b"/tmp/bad\xff"),
+            ],
+            "the value of --out",
+        ),
+        (
+            vec!["run".into(), "corridor".into(), bytes(b"--out=/tmp/\xfe")],
+            "the value of --out",
+        ),
+        (
+            vec!["validate".into(), bytes(b"corr\xffidor.toml")],
+            "argument 2",
+        ),
+    ];
+    for (args, names) in cases {
+        let o = Command::new(env!("CARGO_BIN_EXE_flockform"))
+            .args(&args)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains(names) && err.contains("not valid UTF-8") && err.contains("must be UTF-8"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
+/// A comparison's journal line carries its key: a line copied from a
+/// comparison with the same scenario, methods and seeds but other
+/// settings (`--robot wheeled`) is refused by its line number; two
+/// different lines for one (method, seed) are refused naming both lines.
+/// Neither refusal changes the journal.
+#[test]
+fn a_journal_line_of_another_comparison_or_a_second_record_is_refused_by_its_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let compare = |out: &Path, extra: &[&str]| {
+        let mut args = vec!["compare", "corridor", "--methods", "frf", "--seeds", "1"];
+        args.extend_from_slice(extra);
+        args.extend(["--out", out.to_str().unwrap()]);
+        run_guarded(&args.iter().map(|s| s.to_string()).collect::<Vec<_>>())
+    };
+    let (x, y) = (dir.path().join("x"), dir.path().join("y"));
+    assert_eq!(compare(&x, &[]).0, Some(0));
+    assert_eq!(compare(&y, &["--robot", "wheeled"]).0, Some(0));
+    let journal = |d: &Path| std::fs::read_to_string(d.join("journal.jsonl")).unwrap();
+    let (jx, jy) = (journal(&x), journal(&y));
+    let lines = |t: &str| t.lines().map(String::from).collect::<Vec<_>>();
+    let (lx, ly) = (lines(&jx), lines(&jy));
+    assert_eq!((lx.len(), ly.len()), (2, 2), "{jx}\n{jy}");
+    assert_ne!(lx[1], ly[1], "the wheeled robot's run differs");
+    let key = |header: &str| {
+        let v: serde_json::Value = serde_json::from_str(header).unwrap();
+        v["key"].as_str().unwrap().to_string()
+    };
+    let (kx, ky) = (key(&lx[0]), key(&ly[0]));
+    // y's run in x's journal, in place of x's own.
+    let copied = format!("{}\n{}\n", lx[0], ly[1]);
+    // y's run with x's key written in: a second record of frf on seed 1.
+    let edited = format!("{jx}{}\n", ly[1].replacen(&ky, &kx, 1));
+    for (text, needles) in [
+        (copied, &[":2:", "another comparison", "hint:"][..]),
+        (edited, &[":3:", "lines 2 and 3", "frf on seed 1"][..]),
+    ] {
+        std::fs::write(x.join("journal.jsonl"), &text).unwrap();
+        let (code, err, _) = compare(&x, &[]);
+        assert_eq!(code, Some(2), "{err}");
+        for n in needles {
+            assert!(err.contains(n), "missing {n:?}: {err}");
+        }
+        assert_eq!(journal(&x), text, "the journal is left as it was");
+    }
 }

@@ -1787,3 +1787,95 @@ fn summary_json_is_the_typed_run_summary_of_the_library_run() {
     assert_eq!(typed.reproducible(), lib.rounded().reproducible());
     assert_ne!(lib, lib.rounded(), "the run has float noise to round");
 }
+
+/// `count` one-agent groups crossing a 40 m field past a post at its
+/// centre, each from the left edge to the right one (routes of ~36 m).
+fn many_groups(count: usize) -> String {
+    let mut s = String::from(
+        "name = \"many\"\nagents = 1\n[world]\nmin = [-20.0, -20.0]\nmax = [20.0, 20.0]\n\
+         [[world.obstacles]]\nkind = \"circle\"\ncenter = [0.0, 0.0]\nradius = 2.0\n\
+         [guidance]\nresolution = 0.1\n",
+    );
+    for i in 0..count {
+        let y = -18.0 + 36.0 * (i as f64 + 0.5) / count as f64;
+        s.push_str(&format!(
+            "[[groups]]\nstart = {{ position = [-18.0, {y:.3}] }}\ngoal = {{ position = [18.0, {:.3}] }}\n",
+            -y
+        ));
+    }
+    s
+}
+
+/// The `progress: …` lines of a command's stderr.
+fn progress_lines(o: &Output) -> Vec<String> {
+    stderr(o)
+        .lines()
+        .filter(|l| l.starts_with("progress: "))
+        .map(String::from)
+        .collect()
+}
+
+/// In a log (stderr not a terminal) long work is never silent: a line
+/// comes every FLOCKFORM_PROGRESS_S seconds even while nothing finishes
+/// (a comparison's first run), route planning for many groups reports its
+/// searches to the last one, and a short planning says nothing of routes.
+#[test]
+fn progress_lines_come_while_nothing_finishes_and_route_planning_reports_its_searches() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = dir.path().join("many.toml");
+    std::fs::write(&file, many_groups(16)).unwrap();
+    let every = |args: &[&str]| {
+        bin()
+            .args(args)
+            .current_dir(repo())
+            .env("FLOCKFORM_PROGRESS_S", "0.02")
+            .output()
+            .unwrap()
+    };
+    let o = every(&["validate", file.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let lines = progress_lines(&o);
+    assert!(
+        lines.len() >= 2 && lines.iter().all(|l| l.contains("routes planned")),
+        "{lines:?}"
+    );
+    assert!(
+        lines
+            .last()
+            .unwrap()
+            .starts_with("progress: 16/16 routes planned"),
+        "{lines:?}"
+    );
+    // The one run of a comparison: lines while it runs, then the end.
+    let out = dir.path().join("cmp");
+    let args = format!(
+        "compare corridor --methods frf --seeds 1 --out {}",
+        out.display()
+    );
+    let o = every(&args.split_whitespace().collect::<Vec<_>>());
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let lines = progress_lines(&o);
+    assert!(
+        lines.iter().any(|l| l.starts_with("progress: 0/1 runs")),
+        "{lines:?}"
+    );
+    assert!(
+        lines.last().unwrap().starts_with("progress: 1/1 runs"),
+        "{lines:?}"
+    );
+    // A bad interval is said once and the default (10 s) used, under
+    // which the corridor's one route says nothing.
+    let o = bin()
+        .args(["validate", "corridor"])
+        .current_dir(repo())
+        .env("FLOCKFORM_PROGRESS_S", "soon")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("FLOCKFORM_PROGRESS_S=soon is not a number of seconds"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(progress_lines(&o).is_empty(), "{}", stderr(&o));
+}

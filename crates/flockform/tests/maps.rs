@@ -681,3 +681,92 @@ fn mdrrf_ls_follows_the_route_through_the_s_bend() {
         assert_eq!(m.agent_obstacle_collisions, 0, "seed {seed}");
     }
 }
+
+/// A palette PNG of `w` × `h` 8-bit indices `px` (rows top first) with a
+/// palette of `colours` RGB triples.
+fn indexed_png(w: u32, h: u32, colours: &[[u8; 3]], px: &[u8]) -> Vec<u8> {
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, w, h);
+        e.set_color(png::ColorType::Indexed);
+        e.set_depth(png::BitDepth::Eight);
+        e.set_palette(colours.concat());
+        let mut wr = e.write_header().unwrap();
+        wr.write_image_data(px).unwrap();
+    }
+    out
+}
+
+/// A palette index beyond the palette (which a decoder reads as black: an
+/// occupied cell nobody drew) is refused, naming the image, the pixel
+/// and the index, instead of surfacing later as "start in an occupied
+/// cell".
+#[test]
+fn a_palette_index_beyond_the_palette_is_refused_naming_the_pixel() {
+    let d = tempfile::tempdir().unwrap();
+    let img = write(
+        d.path(),
+        "p.png",
+        &indexed_png(3, 2, &[[0, 0, 0], [255, 255, 255]], &[1, 1, 1, 1, 7, 1]),
+    );
+    let y = write(
+        d.path(),
+        "map.yaml",
+        yaml("p.png", 0.05, [0.0; 3], "").as_bytes(),
+    );
+    let e = OccupancyMap::load(&y).expect_err("index 7 of a 2-colour palette");
+    let text = format!("{e}\n{}", e.hint);
+    assert_eq!(e.file, img, "{text}");
+    assert!(
+        e.place.contains("x 1, y 1") && text.contains("index 7") && text.contains("2 colours"),
+        "{text}"
+    );
+    assert!(!text.contains("occupied"), "{text}");
+    // Every index inside the palette reads as before.
+    write(
+        d.path(),
+        "p.png",
+        &indexed_png(3, 2, &[[0, 0, 0], [255, 255, 255]], &[1, 1, 1, 1, 0, 1]),
+    );
+    let m = load(d.path(), &yaml("p.png", 0.05, [0.0; 3], ""));
+    assert_eq!((m.cell(1, 0), m.cell(0, 0)), (Cell::Occupied, Cell::Free));
+}
+
+/// An image over the cell limit is told to crop or downsample (saving it
+/// in another format cannot lower its cell count), for PNG and PGM alike.
+#[test]
+fn an_image_over_the_cell_limit_is_told_to_crop_or_downsample() {
+    let d = tempfile::tempdir().unwrap();
+    let (w, h) = (6000u32, 5000u32);
+    let mut out = Vec::new();
+    {
+        let mut e = png::Encoder::new(&mut out, w, h);
+        e.set_color(png::ColorType::Grayscale);
+        e.set_depth(png::BitDepth::One);
+        let mut wr = e.write_header().unwrap();
+        wr.write_image_data(&vec![0xff; (w as usize).div_ceil(8) * h as usize])
+            .unwrap();
+    }
+    write(d.path(), "big.png", &out);
+    write(
+        d.path(),
+        "big.pgm",
+        format!("P5\n{w} {h}\n255\n").as_bytes(),
+    );
+    for image in ["big.png", "big.pgm"] {
+        let y = write(
+            d.path(),
+            "map.yaml",
+            yaml(image, 0.05, [0.0; 3], "").as_bytes(),
+        );
+        let e = OccupancyMap::load(&y).expect_err("30,000,000 cells");
+        let text = format!("{e}\n{}", e.hint);
+        assert!(text.contains("over the limit of 25000000"), "{text}");
+        assert!(
+            e.hint.contains("crop")
+                && e.hint.contains("downsample")
+                && !e.hint.contains("greyscale"),
+            "{text}"
+        );
+    }
+}

@@ -14,8 +14,8 @@ use flockform::params::{ParamInfo, Params};
 use flockform::planner::PlannerParams;
 use flockform::robot::RobotParams;
 use flockform::scenario::{
-    self, FormationSpec, GoalSpec, GroupSpec, JitterSpec, MethodSpec, ObstacleFields, PoseSpec,
-    Scenario, ScenarioError,
+    self, FormationSpec, GoalSpec, GroupSpec, JitterSpec, MethodSpec, ObstacleFields, ObstacleSpec,
+    PoseSpec, Scenario, ScenarioError, WorldFields, WorldSpec,
 };
 use std::collections::BTreeSet;
 use std::path::Path;
@@ -88,6 +88,7 @@ fn every_field_of_every_parameter_struct_is_declared() {
     covered::<OrcaParams>();
     covered::<GuidanceParams>();
     covered::<ObstacleFields>();
+    covered::<WorldFields>();
     covered::<MetricsParams>();
     // Every numeric field has a range, every range a unit.
     for (prefix, table) in scenario::param_tables() {
@@ -120,6 +121,41 @@ fn the_limits_used_elsewhere_are_the_declared_ones() {
         flockform::params::param(GroupSpec::PARAMS, "agents").range,
         flockform::params::param(Scenario::PARAMS, "agents").range
     );
+}
+
+/// `flockform params` lists every key a scenario file's `[world]` and its
+/// obstacles can hold: `WorldFields` has exactly `WorldSpec`'s fields, and
+/// `ObstacleFields` the fields of every obstacle kind, `kind` included;
+/// their coordinates' range is the validator's `MAX_COORD`.
+#[test]
+fn params_lists_every_world_and_obstacle_field() {
+    assert_eq!(schema_fields::<WorldSpec>(), names(WorldFields::PARAMS));
+    let s = serde_json::to_value(schemars::schema_for!(ObstacleSpec)).unwrap();
+    let mut kinds = BTreeSet::new();
+    for v in s["oneOf"].as_array().expect("one schema per kind") {
+        kinds.extend(v["properties"].as_object().unwrap().keys().cloned());
+    }
+    assert_eq!(kinds, names(ObstacleFields::PARAMS));
+    let text = scenario::parameters_text();
+    for key in [
+        "[world]",
+        "  min ",
+        "  max ",
+        "  map ",
+        "  unknown ",
+        "  center ",
+        "  points ",
+    ] {
+        assert!(text.contains(key), "`flockform params` lacks {key:?}");
+    }
+    for (table, field) in [
+        (WorldFields::PARAMS, "min"),
+        (WorldFields::PARAMS, "max"),
+        (ObstacleFields::PARAMS, "center"),
+    ] {
+        let r = flockform::params::param(table, field).range.unwrap();
+        assert_eq!((r.lo, r.hi), (-scenario::MAX_COORD, scenario::MAX_COORD));
+    }
 }
 
 fn problems<T: Params>(v: &T) -> Vec<String> {

@@ -47,15 +47,26 @@ impl Plan {
 pub fn check_plan(sc: &Scenario) -> Result<Plan, Vec<Problem>> {
     let (problems, world) = validate_built(sc);
     match world {
-        Some(w) if problems.is_empty() => plan_on(sc, Arc::new(w)),
+        Some(w) if problems.is_empty() => plan_on(sc, Arc::new(w), &|_, _| {}),
         _ => Err(problems),
     }
 }
 
+/// What route planning reports as it goes: `(searches done, searches in
+/// all)`, once with 0 done when the searches start and then after each
+/// one, from any thread (the counts only grow; the routes do not depend
+/// on it). Thousands of groups on a large map take minutes; a front end
+/// shows this as progress ([`Scenario::prepare_observed`]).
+pub type OnRoutes<'a> = dyn Fn(usize, usize) + Sync + 'a;
+
 /// The route check of a valid scenario on `world` (its world, as
 /// [`validate`] built it): the plan, or the route problems.
-pub(super) fn plan_on(sc: &Scenario, world: Arc<World>) -> Result<Plan, Vec<Problem>> {
-    let (guides, problems) = plan_routes(sc, &world);
+pub(super) fn plan_on(
+    sc: &Scenario,
+    world: Arc<World>,
+    on_routes: &OnRoutes<'_>,
+) -> Result<Plan, Vec<Problem>> {
+    let (guides, problems) = plan_routes(sc, &world, on_routes);
     if !problems.is_empty() {
         return Err(problems);
     }
@@ -70,13 +81,17 @@ pub(super) fn plan_on(sc: &Scenario, world: Arc<World>) -> Result<Plan, Vec<Prob
 /// goal (empty when it has, or when guidance is off): a problem naming
 /// where the way is blocked and how wide the narrowest gap is.
 pub fn route_problems(sc: &Scenario) -> Vec<Problem> {
-    plan_routes(sc, &Arc::new(build_world(sc))).1
+    plan_routes(sc, &Arc::new(build_world(sc)), &|_, _| {}).1
 }
 
 /// Each group of a valid scenario's route on its `world` (`Some` for the
 /// route-guided groups whose route was planned) and the problems of
-/// [`route_problems`].
-fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Problem>) {
+/// [`route_problems`]; the searches' progress goes to `on_routes`.
+fn plan_routes(
+    sc: &Scenario,
+    world: &World,
+    on_routes: &OnRoutes<'_>,
+) -> (Vec<Option<RouteGuide>>, Vec<Problem>) {
     let groups = sc.groups();
     let mut guides: Vec<Option<RouteGuide>> = Vec::with_capacity(groups.len());
     let mut grids: Vec<((u64, u64), Arc<ClearanceGrid>)> = Vec::new();
@@ -120,11 +135,16 @@ fn plan_routes(sc: &Scenario, world: &World) -> (Vec<Option<RouteGuide>>, Vec<Pr
     // in group order whatever the thread count), and their outcomes in
     // group order.
     use rayon::prelude::*;
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    on_routes(0, searches.len());
     let found: Vec<_> = searches
         .par_iter()
         .map(|(gi, grid)| {
             let g = &groups[*gi];
-            g.route_guide(grid.clone(), vec(g.start.position), vec(g.goal.position))
+            let found = g.route_guide(grid.clone(), vec(g.start.position), vec(g.goal.position));
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            on_routes(k, searches.len());
+            found
         })
         .collect();
     for ((gi, _), found) in searches.iter().zip(found) {

@@ -122,6 +122,19 @@ impl Scenario {
         overrides: &Overrides,
         context: Option<&str>,
     ) -> Result<Prepared, ScenarioError> {
+        Self::prepare_observed(source, overrides, context, &|_, _| {})
+    }
+
+    /// [`Scenario::prepare_as`], reporting the route searches' progress to
+    /// `on_routes` ([`OnRoutes`]: searches done and in all, from any
+    /// thread), for a front end to show while thousands of routes are
+    /// planned. The result is the same whatever `on_routes` does.
+    pub fn prepare_observed(
+        source: &Source,
+        overrides: &Overrides,
+        context: Option<&str>,
+        on_routes: &OnRoutes<'_>,
+    ) -> Result<Prepared, ScenarioError> {
         let loaded = load_source(source, overrides.seed)?;
         let label = loaded.label;
         overrides
@@ -164,7 +177,7 @@ impl Scenario {
                 }
             }
         };
-        let mut plan = plan_on(&sc, Arc::new(world)).map_err(invalid)?;
+        let mut plan = plan_on(&sc, Arc::new(world), on_routes).map_err(invalid)?;
         if plan.scenario.time_limit.is_none() {
             let routes: Vec<Option<f64>> = (0..plan.guides.len())
                 .map(|g| plan.guide(g).map(|r| r.route().length()))

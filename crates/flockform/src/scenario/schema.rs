@@ -227,7 +227,8 @@ fn is_zero(x: &f64) -> bool {
 
 /// The world: a rectangular boundary and obstacles inside it, or a ROS
 /// occupancy-grid map (its extent the boundary, its blocked cells
-/// obstacles) with any extra obstacles on top.
+/// obstacles) with any extra obstacles on top. Its fields are declared
+/// for `flockform params` in [`WorldFields`] (a test keeps the two equal).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct WorldSpec {
@@ -301,11 +302,52 @@ fn default_thickness() -> f64 {
 }
 
 crate::declare_params! {
-    /// The numbers of the obstacle kinds ([`ObstacleSpec`]), declared once:
-    /// the validator checks each obstacle's fields against these ranges.
-    /// (Not a table of its own in scenario files.)
+    /// The fields of `[world]` ([`WorldSpec`]), declared for `flockform
+    /// params` and docs/PARAMETERS.md. (Not read from files: the file's
+    /// `[world]` is a [`WorldSpec`].) The corners' range is
+    /// [`crate::math::MAX_COORD`], which the validator checks.
+    #[serde(deny_unknown_fields, default)]
+    pub struct WorldFields {
+        /// Lower-left corner of the boundary [x, y]. Required without
+        /// `map`; with one, absent (the map's extent is the boundary).
+        min: Option<[f64; 2]> = None => "none (required without `map`)",
+            unit "m", ge -1e5, le 1e5;
+        /// Upper-right corner of the boundary [x, y], above and right of
+        /// `min`. Required without `map`, absent with one.
+        max: Option<[f64; 2]> = None => "none (required without `map`)",
+            unit "m", ge -1e5, le 1e5;
+        /// A ROS `map_server` YAML file (with the PGM or PNG image it
+        /// names), relative to the scenario file (README "Your own maps").
+        /// Its extent is the boundary, its occupied cells obstacles; at
+        /// most 25,000,000 cells.
+        map: Option<String> = None;
+        /// What the map's unknown cells are: `"occupied"` (a robot never
+        /// enters what was never seen) or `"free"`. Only with `map`.
+        unknown: UnknownCells = UnknownCells::Occupied;
+        /// Obstacles (`[[world.obstacles]]` tables, their fields below),
+        /// on top of the map's cells; at most 100,000, with at most
+        /// 1,000,000 polygon and wall points in all.
+        obstacles: Vec<ObstacleSpec> = Vec::new();
+    }
+}
+
+crate::declare_params! {
+    /// The fields of the obstacle kinds ([`ObstacleSpec`]), declared once:
+    /// the validator checks each obstacle's numbers against these ranges
+    /// (points and centres against [`crate::math::MAX_COORD`], the same
+    /// range). (Not a table of its own in scenario files.)
     #[serde(deny_unknown_fields, default)]
     pub struct ObstacleFields {
+        /// The shape: `"polygon"` (solid, `points`), `"wall"` (a polyline
+        /// `points` of `thickness`), `"circle"` (`center`, `radius`) or
+        /// `"rectangle"` (`center`, `size`, `angle_deg`).
+        kind: String = String::new() => "required";
+        /// Vertices [[x, y], …], m, each coordinate within ±1e5 m
+        /// (`kind = "polygon"`: at least 3 and a non-zero area; `"wall"`:
+        /// the polyline, at least 2); at most 20,000 per obstacle.
+        points: Vec<[f64; 2]> = Vec::new() => "required";
+        /// Centre [x, y] (`kind = "circle"` and `"rectangle"`).
+        center: [f64; 2] = [0.0, 0.0] => "required", unit "m", ge -1e5, le 1e5;
         /// Wall thickness (`kind = "wall"`).
         thickness: f64 = 0.05, unit "m", gt 0, le 100;
         /// Disc radius (`kind = "circle"`).

@@ -11,6 +11,7 @@ use crate::params::ParamInfo;
 pub fn param_tables() -> Vec<(String, &'static [ParamInfo])> {
     let mut out: Vec<(String, &'static [ParamInfo])> = [
         ("", Scenario::PARAMS),
+        ("world.", WorldFields::PARAMS),
         ("world.obstacles[].", ObstacleFields::PARAMS),
         ("start.", PoseSpec::PARAMS),
         ("goal.", GoalSpec::PARAMS),

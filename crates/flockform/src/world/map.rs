@@ -787,11 +787,11 @@ pub fn read_image(path: &Path) -> Result<Image, MapError> {
             hint,
         })
     } else if bytes.starts_with(b"\x89PNG") {
-        decode_png(&bytes).map_err(|message| MapError {
+        decode_png(&bytes).map_err(|e| MapError {
             file: path.into(),
-            place: String::new(),
-            message,
-            hint: "save the map again as an 8- or 16-bit greyscale PNG or a PGM".into(),
+            place: e.place,
+            message: e.message,
+            hint: e.hint,
         })
     } else {
         Err(MapError {
@@ -871,7 +871,7 @@ pub fn parse_pgm(b: &[u8]) -> Result<Image, PgmError> {
                 "{w} × {h} = {} cells is over the limit of {MAX_MAP_CELLS}",
                 w * h
             ),
-            "crop the map or coarsen its resolution".into(),
+            TOO_MANY_CELLS_HINT.into(),
         ));
     }
     let maxval = header("maxval", &mut pos, 1, 65535)? as u32;
@@ -969,33 +969,125 @@ pub fn parse_pgm(b: &[u8]) -> Result<Image, PgmError> {
     })
 }
 
-/// Decodes a PNG (any colour type and depth: palettes and low depths
-/// expanded; colour channels averaged to grey like map_server).
-pub fn decode_png(bytes: &[u8]) -> Result<Image, String> {
+/// Why a PNG cannot be a map image: where (`pixel (x, y)`, or empty for
+/// the whole image), what, and how to fix it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PngError {
+    /// Where in the image (empty: the whole image).
+    pub place: String,
+    /// What is wrong.
+    pub message: String,
+    /// How to fix it.
+    pub hint: String,
+}
+
+impl PngError {
+    /// A whole-image problem with the hint to save it again.
+    fn resave(message: String) -> Self {
+        Self {
+            place: String::new(),
+            message,
+            hint: "save the map again as an 8- or 16-bit greyscale PNG or a PGM".into(),
+        }
+    }
+}
+
+/// The hint for an image over [`MAX_MAP_CELLS`]: only fewer cells help.
+pub const TOO_MANY_CELLS_HINT: &str = "crop the map to the area used, or downsample it (e.g. halve the image's width and height and double `resolution` in the YAML) to a coarser resolution";
+
+/// A PNG decoder with the map limits and the given transformations.
+fn png_reader(
+    bytes: &[u8],
+    transformations: png::Transformations,
+) -> Result<png::Reader<std::io::Cursor<&[u8]>>, PngError> {
     let mut dec = png::Decoder::new_with_limits(
         std::io::Cursor::new(bytes),
         png::Limits {
             bytes: (MAX_MAP_CELLS as usize) * 8,
         },
     );
-    dec.set_transformations(png::Transformations::EXPAND);
-    let mut reader = dec
+    dec.set_transformations(transformations);
+    let reader = dec
         .read_info()
-        .map_err(|e| format!("is not a readable PNG: {e}"))?;
+        .map_err(|e| PngError::resave(format!("is not a readable PNG: {e}")))?;
     let (w, h) = (reader.info().width as u64, reader.info().height as u64);
     if w * h > MAX_MAP_CELLS {
-        return Err(format!(
-            "{w} × {h} = {} cells is over the limit of {MAX_MAP_CELLS}",
-            w * h
-        ));
+        return Err(PngError {
+            place: String::new(),
+            message: format!(
+                "{w} × {h} = {} cells is over the limit of {MAX_MAP_CELLS} cells",
+                w * h
+            ),
+            hint: TOO_MANY_CELLS_HINT.into(),
+        });
     }
+    Ok(reader)
+}
+
+/// The image's first frame: its bytes and layout.
+fn decode_frame(
+    reader: &mut png::Reader<std::io::Cursor<&[u8]>>,
+) -> Result<(Vec<u8>, png::OutputInfo), PngError> {
     let size = reader
         .output_buffer_size()
-        .ok_or_else(|| "the PNG is too large to decode".to_string())?;
+        .ok_or_else(|| PngError::resave("the PNG is too large to decode".into()))?;
     let mut buf = vec![0u8; size];
-    let frame = reader
-        .next_frame(&mut buf)
-        .map_err(|e| format!("is not a readable PNG (truncated or corrupt): {e}"))?;
+    let frame = reader.next_frame(&mut buf).map_err(|e| {
+        PngError::resave(format!("is not a readable PNG (truncated or corrupt): {e}"))
+    })?;
+    Ok((buf, frame))
+}
+
+/// For a palette PNG, the first pixel (row-major from the top left) whose
+/// index lies beyond the palette, as an error naming it: a decoder would
+/// read it as black, an occupied cell the user never drew.
+fn check_palette_indices(bytes: &[u8]) -> Result<(), PngError> {
+    let mut reader = png_reader(bytes, png::Transformations::IDENTITY)?;
+    let info = reader.info();
+    if info.color_type != png::ColorType::Indexed {
+        return Ok(());
+    }
+    let (entries, w) = (
+        info.palette.as_ref().map_or(0, |p| p.len() / 3),
+        info.width as usize,
+    );
+    let (buf, frame) = decode_frame(&mut reader)?;
+    let depth = frame.bit_depth as usize;
+    let per_byte = 8 / depth.clamp(1, 8);
+    let mask = ((1u16 << depth.min(8)) - 1) as u8;
+    for (y, row) in buf
+        .chunks(frame.line_size)
+        .take(frame.height as usize)
+        .enumerate()
+    {
+        for x in 0..w {
+            let byte = row[x / per_byte];
+            let shift = 8 - depth.min(8) * (x % per_byte + 1);
+            let index = ((byte >> shift) & mask) as usize;
+            if index >= entries {
+                return Err(PngError {
+                    place: format!("pixel x {x}, y {y}, counted from the top left"),
+                    message: format!(
+                        "has palette index {index}, but the palette has {entries} colours (0–{})",
+                        entries.saturating_sub(1)
+                    ),
+                    hint: "give the palette a colour for every index the image uses, or save the map again as an 8- or 16-bit greyscale PNG or a PGM".into(),
+                });
+            }
+        }
+    }
+    Ok(())
+}
+
+/// Decodes a PNG (any colour type and depth: palettes and low depths
+/// expanded; colour channels averaged to grey like map_server). A palette
+/// index beyond the palette, or more than [`MAX_MAP_CELLS`] cells, is an
+/// error.
+pub fn decode_png(bytes: &[u8]) -> Result<Image, PngError> {
+    check_palette_indices(bytes)?;
+    let mut reader = png_reader(bytes, png::Transformations::EXPAND)?;
+    let (w, h) = (reader.info().width as u64, reader.info().height as u64);
+    let (buf, frame) = decode_frame(&mut reader)?;
     let (ct, depth) = (frame.color_type, frame.bit_depth);
     let channels = ct.samples();
     let sixteen = depth == png::BitDepth::Sixteen;
