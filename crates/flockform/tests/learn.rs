@@ -218,5 +218,8 @@ fn randomised_draws_the_checks_refuse_are_redrawn_the_same_way_every_time() {
             redrawn += 1;
         }
     }
-    assert!(redrawn > 0, "some first draws are refused (the redraw is exercised)");
+    assert!(
+        redrawn > 0,
+        "some first draws are refused (the redraw is exercised)"
+    );
 }

@@ -443,7 +443,12 @@ impl AgentEnv {
                 Guidance::Reference { p, v } => (to_body(&pose, p - pose.p), to_body(&pose, v)),
                 Guidance::Velocity(v) => (Vec2::ZERO, to_body(&pose, v)),
             };
-            o[rays + 4..rays + 8].copy_from_slice(&[r.x as f32, r.y as f32, rv.x as f32, rv.y as f32]);
+            o[rays + 4..rays + 8].copy_from_slice(&[
+                r.x as f32,
+                r.y as f32,
+                rv.x as f32,
+                rv.y as f32,
+            ]);
             let nb = &mut o[rays + 8..];
             nb.fill(0.0);
             if k == 0 {

@@ -738,59 +738,64 @@ impl Simulation {
             &mut self.commands[..],
             (&mut self.state.memory[..], &mut self.readings[..]),
         );
-        for_each_agent(lanes, &mut self.sense, parallel, |i, (cmd, (mem, read)), s| {
-            let gi = group_of[i] as usize;
-            let g = &groups[gi];
-            // Agent-level methods (ORCA) choose the command themselves.
-            let view = AgentView {
-                world,
-                dt,
-                poses,
-                speeds,
-                radius: avoid_radius,
-                index,
-                omega_max: g.robot.omega_max,
-            };
-            let fan = &fans[gi];
-            let shaping = g.method.shaping();
-            let sense = |s: &mut SenseScratch| {
-                sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
-                if g.robot.range_noisy() && !s.all_free {
-                    let key = (seed, step, i as u64);
-                    add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+        for_each_agent(
+            lanes,
+            &mut self.sense,
+            parallel,
+            |i, (cmd, (mem, read)), s| {
+                let gi = group_of[i] as usize;
+                let g = &groups[gi];
+                // Agent-level methods (ORCA) choose the command themselves.
+                let view = AgentView {
+                    world,
+                    dt,
+                    poses,
+                    speeds,
+                    radius: avoid_radius,
+                    index,
+                    omega_max: g.robot.omega_max,
+                };
+                let fan = &fans[gi];
+                let shaping = g.method.shaping();
+                let sense = |s: &mut SenseScratch| {
+                    sense_agent(world, index, poses, rot, bodies, fan, i, shaping, s);
+                    if g.robot.range_noisy() && !s.all_free {
+                        let key = (seed, step, i as u64);
+                        add_range_noise(&g.robot, fan, key, &mut s.dist, &mut s.solid);
+                    }
+                };
+                if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.method) {
+                    *cmd = c;
+                    if capture {
+                        sense(s);
+                        read.clone_from(&s.dist);
+                    }
+                    return;
                 }
-            };
-            if let Some(c) = g.method.command(&view, i, guidance[i], &mut s.method) {
-                *cmd = c;
+                sense(s);
                 if capture {
-                    sense(s);
                     read.clone_from(&s.dist);
                 }
-                return;
-            }
-            sense(s);
-            if capture {
-                read.clone_from(&s.dist);
-            }
-            let rays = Rays {
-                fan,
-                dirs: &s.dirs,
-                dist: &s.dist,
-                solid: Some(&s.solid),
-                all_free: s.all_free,
-            };
-            *cmd = plan_rays(
-                &poses[i],
-                guidance[i],
-                &rays,
-                &g.robot,
-                &g.planner,
-                g.method.agent_speed(),
-                shaping,
-                mem,
-                dt,
-            );
-        });
+                let rays = Rays {
+                    fan,
+                    dirs: &s.dirs,
+                    dist: &s.dist,
+                    solid: Some(&s.solid),
+                    all_free: s.all_free,
+                };
+                *cmd = plan_rays(
+                    &poses[i],
+                    guidance[i],
+                    &rays,
+                    &g.robot,
+                    &g.planner,
+                    g.method.agent_speed(),
+                    shaping,
+                    mem,
+                    dt,
+                );
+            },
+        );
     }
 
     /// Phase 2: commit every command at once: the robot executes it
@@ -1200,7 +1205,10 @@ impl Simulation {
         let mut any = false;
         for (i, &pose) in self.before.iter().enumerate() {
             let p = self.state.poses[i].p;
-            let out = p.x < bounds.min.x || p.y < bounds.min.y || p.x > bounds.max.x || p.y > bounds.max.y;
+            let out = p.x < bounds.min.x
+                || p.y < bounds.min.y
+                || p.x > bounds.max.x
+                || p.y > bounds.max.y;
             if (self.hit_now[i] && !self.state.in_obstacle[i]) || out {
                 self.state.poses[i] = pose;
                 self.rot[i] = inverse_rotation(pose.theta);
