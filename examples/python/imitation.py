@@ -113,9 +113,9 @@ def main():
     args = ap.parse_args()
     clock = time.perf_counter()
     rng = np.random.default_rng(7)
-    steps = 600 if args.quick else 2400
+    steps = 600 if args.quick else 1600
     scene = Scenario.builtin("tunnel")
-    venv = VectorEnv(scene, args.copies, randomize=True, threads=1)
+    venv = VectorEnv(scene, args.copies, randomize=True)
     rays = venv.native.rays
     limits = venv.native.limits()
 
@@ -129,9 +129,11 @@ def main():
         err = np.abs(policy(dx) - dy).mean(axis=0)
         print(f"DAgger round {k + 1} (beta {beta}): {len(x):,} samples, mean |error| v {err[0]:.4f} m/s, ω {err[1]:.3f} rad/s")
 
-    held_out = [9001, 9002] if args.quick else [9001, 9002, 9003, 9004]
+    print(f"training done at {time.perf_counter() - clock:.1f} s")
+    held_out = [9001, 9002] if args.quick else [9001, 9002, 9003]
     table = []
     for name, pol in (("bc+dagger", policy), ("mdrrf-ls", "mdrrf-ls"), ("orca", "orca")):
+        t0 = time.perf_counter()
         rows = evaluate(
             (lambda o, env, p=pol: p(o)) if callable(pol) else pol,
             "tunnel",
@@ -140,6 +142,7 @@ def main():
             name=name,
         )
         table.append(rows)
+        print(f"evaluated {name} on {len(held_out)} held-out tunnels in {time.perf_counter() - t0:.1f} s")
     try:
         import pandas as pd
 

@@ -170,6 +170,10 @@ struct Latch {
     clear_time: Real,
 }
 
+/// Longest band (m) [`Mdrrf::band_clear`] tests with one box query; longer
+/// ones walk the grid along each line (the same answers, fewer cells).
+const BAND_QUERY_MAX: Real = 2.0;
+
 /// An MDRRF formation.
 #[derive(Clone, Debug)]
 pub struct Mdrrf {
@@ -723,9 +727,15 @@ impl Mdrrf {
         } else {
             &[Vec2::ZERO]
         };
-        // One grid query for the whole band (its box holds every line, so
-        // the candidates hold every primitive a line can hit: the same
-        // answers as a query per line, from one walk of the grid).
+        // A short band: one grid query for the whole band (its box holds
+        // every line, so the candidates hold every primitive a line can
+        // hit: the same answers as a query per line, from one walk of the
+        // grid). A long one: a walk along each line, whose cells grow with
+        // the length where the box's grow with its square (an agent far
+        // behind its formation tests many long bands every step).
+        if len > BAND_QUERY_MAX {
+            return lines.iter().all(|&o| !self.hits(world, a + o, u, len));
+        }
         let area = crate::math::Aabb::around(a, half).union(crate::math::Aabb::around(b, half));
         world.query(&area, &mut self.cand);
         lines.iter().all(|&o| {
