@@ -28,6 +28,10 @@
 //! zoomed in on group 1, `?selftest=3` drives the
 //! page with real wheel, drag, double-click, click-on-agent-3, list and
 //! key events and records the view after each (`extra.selftest`).
+//! `?bench=100` times 100 frames of playback spread over the run (each
+//! interpolated, drawn and rasterised, by part) and writes their median,
+//! 95th percentile and parts, ms, into `<pre id="test-output">`;
+//! `scripts/replay-bench` reads them back from headless Chromium.
 
 use super::snapshot::frame_at;
 use crate::math::{Real, Vec2};

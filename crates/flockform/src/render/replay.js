@@ -15,10 +15,14 @@
   var extra = {};
   window.flockform = api;
   function report() {
-    if (!testMode) return;
+    if (!testMode) {
+      // `?bench=n` alone: only the timings (and any errors).
+      if (extra.bench !== undefined) out.textContent = JSON.stringify({ ready: api.ready, bench: extra.bench, errors: window.__flockformErrors });
+      return;
+    }
     out.textContent = JSON.stringify({
       ready: api.ready, frame: api.frameIndex(), t: api.time ? api.time() : null,
-      agents: api.drawnAgents(), draw_ms: api.drawMs || null, view: api.view ? api.view() : null,
+      agents: api.drawnAgents(), view: api.view ? api.view() : null,
       time_label: document.getElementById("time").textContent, extra: extra, errors: window.__flockformErrors
     });
   }
@@ -384,25 +388,46 @@
       ctx.strokeStyle = C.ink; ctx.lineWidth = 0.9 * u; ctx.stroke(outline);
     }
 
+    // Benchmark timings (`?bench=`): null unless api.bench is running.
+    var prof = null;
+    // Adds the time since the last mark to part `name`, the part's
+    // rasterisation included (forced by reading one pixel back: a canvas
+    // may defer its drawing until then).
+    function mark(name) {
+      if (!prof) return;
+      ctx.getImageData(0, 0, 1, 1);
+      var t = performance.now();
+      prof.parts[name] = (prof.parts[name] || 0) + t - prof.t; prof.t = t;
+    }
+
     function draw() {
       var u = ui();
       if (st.follow >= 0 && F.length) { var c = followCentre(); view.cx = c[0]; view.cy = c[1]; }
       var key = [view.w, view.sh, view.s, view.cx, view.cy].join(",");
       var dpr = window.devicePixelRatio || 1;
-      if (key !== view.key) { bgx.setTransform(dpr, 0, 0, dpr, 0, 0); drawStatic(bgx, u); view.key = key; }
+      if (key !== view.key) {
+        bgx.setTransform(dpr, 0, 0, dpr, 0, 0); drawStatic(bgx, u); view.key = key;
+        if (prof) bgx.getImageData(0, 0, 1, 1);
+        mark("world");
+      }
       ctx.setTransform(1, 0, 0, 1, 0, 0);
       ctx.drawImage(bg, 0, 0);
       ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
       drawScale(u);
       timeEl.textContent = "t = " + cur.t.toFixed(1) + " / " + T_END.toFixed(1) + " s";
+      mark("blit");
       if (!F.length) return;
       ctx.save(); ctx.beginPath(); ctx.rect(0, 0, view.w, view.sh); ctx.clip();
       st.crowded = crowded(u);
       if (layers.trails && D.trail > 0) drawTrails(u);
+      mark("trails");
       drawGroups(u);
+      mark("groups");
       drawAgents(u);
+      mark("agents");
       drawArrows(u);
       ctx.restore();
+      mark("arrows");
     }
 
     function setTime(t) {
@@ -605,14 +630,40 @@
     };
     api.pause = function () { setPlaying(false); };
 
-    // Mean time to draw one state over n times spread across the run, ms
-    // (`?bench=n`: how responsive playback is for this run's size).
+    // `?bench=n`: how long one frame of playback takes at this run's size.
+    // Draws n states at times spread over the run (after 5 untimed ones)
+    // and times each, by part: the interpolation (`stateAt`) and each part
+    // of `draw` with its rasterisation (see `mark`). Returns
+    // {n, agents, frames, crowded, median_ms, p95_ms, mean_ms, max_ms,
+    // parts: {part: median ms}}; a frame's time is the sum of its parts.
     api.bench = function (n) {
-      if (!F.length) return 0;
-      var t0 = F[0].t, t1 = F[F.length - 1].t, start = performance.now();
-      for (var k = 0; k < n; k++) setTime(t0 + (t1 - t0) * (k + 0.5) / n);
-      return (performance.now() - start) / n;
+      n = Math.max(1, Math.min(100000, Math.floor(n) || 1));
+      if (!F.length) return null;
+      var t0 = F[0].t, t1 = F[F.length - 1].t, totals = [], byPart = {}, warm = 5;
+      for (var k = -warm; k < n; k++) {
+        var t = t0 + (t1 - t0) * ((k + warm) % n + 0.5) / n;
+        prof = { t: performance.now(), parts: {} };
+        var a = prof.t;
+        stateAt(t); st.t = t; st.fi = cur.fi;
+        mark("state");
+        draw();
+        var total = performance.now() - a;
+        if (k < 0) continue;
+        totals.push(total);
+        for (var name in prof.parts) (byPart[name] = byPart[name] || []).push(prof.parts[name]);
+      }
+      prof = null;
+      var parts = {};
+      for (var name2 in byPart) parts[name2] = quantile(byPart[name2], 0.5);
+      var mean = totals.reduce(function (s, x) { return s + x; }, 0) / totals.length;
+      return { n: n, agents: N, frames: F.length, crowded: !!st.crowded, median_ms: quantile(totals, 0.5),
+        p95_ms: quantile(totals, 0.95), mean_ms: mean, max_ms: quantile(totals, 1), parts: parts };
     };
+    // The nearest-rank q-quantile of xs (sorted in place).
+    function quantile(xs, q) {
+      xs.sort(function (x, y) { return x - y; });
+      return xs.length ? xs[Math.min(xs.length - 1, Math.max(0, Math.ceil(q * xs.length) - 1))] : null;
+    }
 
     document.title = D.title;
     layout();
@@ -620,7 +671,7 @@
     // `?zoom=4&follow=1`: open zoomed in, following group 1 (a view to share).
     if (params.has("zoom")) { view.zoom = Math.max(0.25, Math.min(500, Number(params.get("zoom")) || 1)); view.s = view.s0 * view.zoom; }
     if (params.has("follow")) setFollow(Number(params.get("follow")));
-    if (params.has("bench")) api.drawMs = api.bench(Number(params.get("bench")) || 20);
+    if (params.has("bench")) extra.bench = api.bench(Number(params.get("bench")) || 100);
     setTime(params.has("t") ? parseFloat(params.get("t")) : (F.length ? F[0].t : 0));
     if (params.has("selftest")) extra.selftest = api.selfTest();
     if (params.has("hover")) {
