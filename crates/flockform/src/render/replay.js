@@ -1,11 +1,15 @@
 // The replay page's viewer (embedded by html.rs). Reads the JSON in
 // #flockform-data: world geometry, goals, groups (agent ranges and body
 // sizes), routes and frames ({t, s, a: [x,y,θ,v,ω,flags]*, g: [...]}).
-// Between two frames it interpolates; bodies, trails and headings are drawn
-// in a few batched paths, the static world once per view (layout, zoom,
-// pan, follow). The camera: a zoom factor over the fitted view and the
-// world point at the scene's centre; the scale bar sits in a strip under
-// the scene, never over it.
+// Between two frames it interpolates. Drawing is sized for 1,000 agents
+// (`?bench=N` times it; scripts/replay-bench, docs/PERFORMANCE.md): the
+// static world goes into a layer a quarter of the view larger on each
+// side, drawn again only on a new layout or zoom or when the view moves
+// past that margin; many small shapes are filled or stroked 64 to a path;
+// tiny dots are `fillRect` squares; large runs draw lines up to 1.5 px as
+// 1 px ones; groups out of view are skipped. The camera: a zoom factor
+// over the fitted view and the world point at the scene's centre; the
+// scale bar sits in a strip under the scene, never over it.
 (function () {
   "use strict";
   var out = document.getElementById("test-output");
@@ -66,10 +70,13 @@
       view.s0 = s; view.w = w; view.sh = sh; view.h = sh + FOOT;
       view.s = s * view.zoom;
       var dpr = window.devicePixelRatio || 1;
-      cv.width = bg.width = Math.round(w * dpr); cv.height = bg.height = Math.round(view.h * dpr);
+      // The static layer reaches a quarter of the view beyond each side, so
+      // a pan or a followed group moves it without a redraw.
+      view.mx = Math.ceil(w / 4); view.my = Math.ceil(sh / 4);
+      cv.width = Math.round(w * dpr); cv.height = Math.round(view.h * dpr);
+      bg.width = Math.round((w + 2 * view.mx) * dpr); bg.height = Math.round((sh + 2 * view.my) * dpr);
       cv.style.width = w + "px"; cv.style.height = view.h + "px";
       ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
-      bgx.setTransform(dpr, 0, 0, dpr, 0, 0);
       view.key = null;
     }
     // The whole world in view, centred, no group followed.
@@ -138,11 +145,13 @@
       extra.scale = label;
     }
 
-    // Obstacles, world frame and goals: drawn once per layout.
+    // Obstacles, world frame and goals, into the static layer `c` (whose
+    // origin is the view's top left corner): drawn again only when the
+    // layout or the zoom changes, or the view moves past the layer's margin.
     function drawStatic(c, u) {
       var i, q, p;
-      c.fillStyle = "#ffffff"; c.fillRect(0, 0, view.w, view.h);
-      c.save(); c.beginPath(); c.rect(0, 0, view.w, view.sh); c.clip();
+      c.fillStyle = "#ffffff"; c.fillRect(-view.mx, -view.my, view.w + 2 * view.mx, view.sh + 2 * view.my);
+      c.save(); c.beginPath(); c.rect(-view.mx, -view.my, view.w + 2 * view.mx, view.sh + 2 * view.my); c.clip();
       var a = px(B[0], B[3]), bw = (B[2] - B[0]) * view.s, bh = (B[3] - B[1]) * view.s;
       c.save(); c.beginPath(); c.rect(a[0], a[1], bw, bh); c.clip();
       c.fillStyle = C.obstacle; c.strokeStyle = C.obstacleEdge; c.lineWidth = 0.8 * u;
@@ -208,99 +217,198 @@
       cur.t = t; cur.fi = fi;
     }
 
+    // Many small shapes go 64 to a path: Chromium's software canvas
+    // rasterises one path of a thousand shapes several times slower than
+    // the same shapes in paths of 64 (docs/PERFORMANCE.md, "The replay
+    // page"). `paint(path)` fills or strokes one full path, sets its own style.
+    var CHUNK = 64;
+    function Batch(paint) { this.paint = paint; this.p = new Path2D(); this.n = 0; }
+    // Counts a shape added to `this.p`; paints the path when it is full.
+    Batch.prototype.add = function () { if (++this.n >= CHUNK) this.flush(); };
+    Batch.prototype.flush = function () {
+      if (this.n) { this.paint(this.p); this.p = new Path2D(); this.n = 0; }
+    };
+    // A line width of `w` px, or with 200 agents or more 1 px for any width
+    // up to 1.5: the canvas draws 1 px lines on a fast path, several times
+    // quicker than 1.1 px ones.
+    function thin(w) { return N >= 200 && w <= 1.5 ? 1 : w; }
+    function onScreen(x, y, pad) { return x >= -pad && y >= -pad && x <= view.w + pad && y <= view.sh + pad; }
+
     // Trails: each frame's positions back to `trail` seconds, then the
-    // current ones; one path per opacity band for all agents.
+    // current ones; batched by opacity band and group colour.
     function drawTrails(u) {
-      var now = cur.t, secs = D.trail, BANDS = 6, fi = cur.fi, start = fi;
+      var now = cur.t, secs = D.trail, BANDS = 6, fi = cur.fi, start = fi, k;
       while (start > 0 && F[start - 1].t >= now - secs) start--;
       var pts = [];
-      for (var k = start; k <= fi; k++) if (F[k].t < now - 1e-9) pts.push(F[k]);
+      for (k = start; k <= fi; k++) if (F[k].t < now - 1e-9) pts.push(F[k]);
       pts.push({ t: now, a: cur.a });
       if (pts.length < 2) return;
-      ctx.lineWidth = 1.4 * u; ctx.lineCap = "round"; ctx.lineJoin = "round";
-      var colours = Math.min(GC.length, groups.length);
+      ctx.lineWidth = thin(1.4 * u); ctx.lineCap = "round"; ctx.lineJoin = "round";
+      var colours = Math.min(GC.length, groups.length), batches = [], style = [];
+      for (k = 0; k < colours; k++) {
+        batches.push(new Batch((function (k) { return function (path) { ctx.strokeStyle = style[k]; ctx.stroke(path); }; })(k)));
+      }
       for (var band = 0; band < BANDS; band++) {
-        var paths = [], any = false;
-        for (var k = 0; k < colours; k++) paths.push(new Path2D());
+        var alpha = (0.12 + 0.75 * (band + 1) / BANDS).toFixed(3);
+        for (k = 0; k < colours; k++) style[k] = "rgba(" + GRGB[k] + "," + alpha + ")";
         for (var j = 0; j + 1 < pts.length; j++) {
           var b = Math.min(BANDS - 1, Math.max(0, Math.floor((1 - (now - pts[j + 1].t) / secs) * BANDS)));
           if (b !== band) continue;
           var A = pts[j].a, Z = pts[j + 1].a;
           for (var id = 0; id < N; id++) {
-            var p = px(A[id * 6], A[id * 6 + 1]), q = px(Z[id * 6], Z[id * 6 + 1]), path = paths[groupOf[id] % GC.length];
-            path.moveTo(p[0], p[1]); path.lineTo(q[0], q[1]);
+            var p = px(A[id * 6], A[id * 6 + 1]), q = px(Z[id * 6], Z[id * 6 + 1]);
+            if (!onScreen(p[0], p[1], 4) && !onScreen(q[0], q[1], 4)) continue;
+            var bt = batches[groupOf[id] % GC.length];
+            bt.p.moveTo(p[0], p[1]); bt.p.lineTo(q[0], q[1]); bt.add();
           }
-          any = true;
         }
-        if (!any) continue;
-        var alpha = (0.12 + 0.75 * (band + 1) / BANDS).toFixed(3);
-        for (k = 0; k < colours; k++) { ctx.strokeStyle = "rgba(" + GRGB[k] + "," + alpha + ")"; ctx.stroke(paths[k]); }
+        for (k = 0; k < colours; k++) batches[k].flush();
       }
     }
 
+    // Each group's routes in time order, each with its bounding box, so a
+    // frame finds a group's current route without a scan of them all.
+    var routesOf = groups.map(function () { return []; });
+    (D.routes || []).forEach(function (r) {
+      if (!routesOf[r.g] || r.p.length < 4) return;
+      var bb = [Infinity, Infinity, -Infinity, -Infinity];
+      for (var i = 0; i + 1 < r.p.length; i += 2) grow(bb, r.p[i], r.p[i + 1]);
+      routesOf[r.g].push({ t: r.t, p: r.p, bb: bb });
+    });
+    routesOf.forEach(function (list) { list.sort(function (x, y) { return x.t - y.t; }); });
     function routeAt(gi, t) {
-      var R = D.routes || [], best = null;
-      for (var k = 0; k < R.length; k++) if (R[k].g === gi && R[k].t <= t + 1e-9) best = R[k];
+      var list = routesOf[gi] || [], best = null;
+      for (var k = 0; k < list.length && list[k].t <= t + 1e-9; k++) best = list[k];
       return best;
     }
+    function grow(bb, x, y) {
+      if (x < bb[0]) bb[0] = x; if (y < bb[1]) bb[1] = y; if (x > bb[2]) bb[2] = x; if (y > bb[3]) bb[3] = y;
+    }
+    // Whether the world box bb, widened by pad px, reaches into the scene.
+    function visible(bb, pad) {
+      var a = px(bb[0], bb[3]), b = px(bb[2], bb[1]);
+      return b[0] >= -pad && a[0] <= view.w + pad && b[1] >= -pad && a[1] <= view.sh + pad;
+    }
+    // Adds the polyline `flat` (x, y, x, y, …) to path `P`, closed if asked.
+    function addPoly(P, flat, close) {
+      for (var i = 0; i + 1 < flat.length; i += 2) {
+        var p = px(flat[i], flat[i + 1]);
+        if (i === 0) P.moveTo(p[0], p[1]); else P.lineTo(p[0], p[1]);
+      }
+      if (close && flat.length >= 4) P.closePath();
+    }
 
+    // Dots every `gap` px along the screen polyline `flat` (closed), of
+    // diameter `d` px and colour `col`: discs into batch `bt`, or below
+    // 3 px, where a square and a disc look alike, squares (`fillRect`, far
+    // quicker than any path).
+    function dotted(bt, col, flat, gap, d) {
+      var n = flat.length >> 1, carry = 0, r = d / 2, prev = px(flat[0], flat[1]);
+      for (var i = 1; i <= n; i++) {
+        var q = px(flat[(i % n) * 2], flat[(i % n) * 2 + 1]);
+        var dx = q[0] - prev[0], dy = q[1] - prev[1], len = Math.hypot(dx, dy), at = carry;
+        for (; at < len; at += gap) {
+          var x = prev[0] + dx * at / len, y = prev[1] + dy * at / len;
+          if (d < 3) { ctx.fillStyle = col; ctx.fillRect(x - r, y - r, d, d); continue; }
+          bt.p.moveTo(x + r, y); bt.p.arc(x, y, r, 0, TAU); bt.add();
+        }
+        carry = at - len; prev = q;
+      }
+    }
+
+    // Routes, boundaries, sensors, control nodes and reference points of
+    // every group in view, layer by layer, batched by colour and style.
+    var shown = new Uint8Array(groups.length + 1), bb = [0, 0, 0, 0];
     function drawGroups(u) {
-      var gi, g, i, p;
-      for (gi = 0; gi < cur.g.length; gi++) {
+      var gi, g, i, p, k, K = GC.length, G = cur.g.length;
+      var dotRefs = st.crowded, rr = 2.8 * u, s = 3.2 * u, tipR = 2.2 * u;
+      function fill(col) { return new Batch(function (path) { ctx.fillStyle = col; ctx.fill(path); }); }
+      function stroke(col, w, dash, cap) {
+        return new Batch(function (path) {
+          ctx.strokeStyle = col; ctx.lineWidth = w; ctx.setLineDash(dash); ctx.lineCap = cap; ctx.stroke(path); ctx.setLineDash([]);
+        });
+      }
+      function flush(list) { list.forEach(function (b) { b.flush(); }); }
+      if (shown.length < G) shown = new Uint8Array(G);
+      // Which groups reach into the view (their centre, boundary, sensors, nodes and reference points).
+      for (gi = 0; gi < G; gi++) {
         g = cur.g[gi];
-        var rt = layers.route ? routeAt(gi, cur.t) : null;
-        if (rt && rt.p.length >= 4) {
-          ctx.strokeStyle = ctx.fillStyle = C.route; ctx.lineWidth = 1.6 * u; ctx.setLineDash([7 * u, 4 * u]);
-          poly(ctx, rt.p, false); ctx.stroke(); ctx.setLineDash([]);
-          ctx.beginPath();
+        bb[0] = bb[1] = Infinity; bb[2] = bb[3] = -Infinity;
+        if (g.c) grow(bb, g.c[0], g.c[1]);
+        [g.b, g.se, g.n, g.r].forEach(function (v) { for (var j = 0; j + 1 < v.length; j += 2) grow(bb, v[j], v[j + 1]); });
+        shown[gi] = bb[0] <= bb[2] && visible(bb, 8 * u) ? 1 : 0;
+      }
+      if (layers.route) {
+        var route = stroke(C.route, 1.6 * u, [7 * u, 4 * u], "butt"), routeDots = fill(C.route);
+        for (gi = 0; gi < G; gi++) {
+          var rt = routeAt(gi, cur.t);
+          if (!rt || !visible(rt.bb, 4 * u)) continue;
+          addPoly(route.p, rt.p, false); route.add();
           for (i = 2; i + 3 < rt.p.length; i += 2) {
-            p = px(rt.p[i], rt.p[i + 1]); ctx.moveTo(p[0] + 2 * u, p[1]); ctx.arc(p[0], p[1], 2.0 * u, 0, TAU);
+            p = px(rt.p[i], rt.p[i + 1]); routeDots.p.moveTo(p[0] + 2 * u, p[1]); routeDots.p.arc(p[0], p[1], 2.0 * u, 0, TAU); routeDots.add();
           }
-          ctx.fill();
         }
-        if (layers.boundary && g.b.length >= 4 && g.k !== "none") {
-          ctx.strokeStyle = GC[gi % GC.length]; ctx.lineCap = "round";
-          if (g.k === "spline") { ctx.setLineDash([0.01, 5 * u]); ctx.lineWidth = 2.6 * u; }
-          else if (g.k === "ellipse") { ctx.setLineDash([6 * u, 4 * u]); ctx.lineWidth = 1.0 * u; ctx.lineCap = "butt"; }
-          else { ctx.setLineDash([]); ctx.lineWidth = 1.8 * u; }
-          poly(ctx, g.b, true); ctx.stroke(); ctx.setLineDash([]);
+        flush([route, routeDots]);
+      }
+      if (layers.boundary) {
+        // By style (0 spline: dots, 1 ellipse: dashed, 2 polygon: solid) and colour.
+        var bounds = [[], [], []];
+        for (i = 0; i < K; i++) {
+          bounds[0].push(fill(GC[i]));
+          bounds[1].push(stroke(GC[i], thin(1.0 * u), [6 * u, 4 * u], "butt"));
+          bounds[2].push(stroke(GC[i], thin(1.8 * u), [], "round"));
         }
-        if (layers.sensors && g.se.length) {
+        for (gi = 0; gi < G; gi++) {
+          g = cur.g[gi];
+          if (!shown[gi] || g.b.length < 4 || g.k === "none") continue;
+          k = g.k === "spline" ? 0 : g.k === "ellipse" ? 1 : 2;
+          if (k === 0) dotted(bounds[0][gi % K], GC[gi % K], g.b, 5 * u, 2.6 * u);
+          else { addPoly(bounds[k][gi % K].p, g.b, true); bounds[k][gi % K].add(); }
+        }
+        flush(bounds[0].concat(bounds[1], bounds[2]));
+      }
+      if (layers.sensors) {
+        var rays = [stroke(C.sensor, thin(0.9 * u), [], "butt"), stroke(C.blocked, thin(1.4 * u), [], "butt")];
+        var tips = [fill(C.sensor), fill(C.blocked)];
+        for (gi = 0; gi < G; gi++) {
+          g = cur.g[gi];
+          if (!shown[gi] || !g.se.length) continue;
           var c = px(g.c[0], g.c[1]);
-          for (var blocked = 0; blocked < 2; blocked++) {
-            var col = blocked ? C.blocked : C.sensor;
-            ctx.strokeStyle = ctx.fillStyle = col; ctx.lineWidth = (blocked ? 1.4 : 0.9) * u;
-            var rays = new Path2D(), dots = new Path2D();
-            for (i = 0; i + 1 < g.se.length; i += 2) {
-              if ((g.sb[i / 2] === 1) !== (blocked === 1)) continue;
-              p = px(g.se[i], g.se[i + 1]);
-              rays.moveTo(c[0], c[1]); rays.lineTo(p[0], p[1]);
-              dots.moveTo(p[0] + 2.2 * u, p[1]); dots.arc(p[0], p[1], 2.2 * u, 0, TAU);
-            }
-            ctx.stroke(rays); ctx.fill(dots);
+          for (i = 0; i + 1 < g.se.length; i += 2) {
+            var bl = g.sb[i / 2] === 1 ? 1 : 0;
+            p = px(g.se[i], g.se[i + 1]);
+            rays[bl].p.moveTo(c[0], c[1]); rays[bl].p.lineTo(p[0], p[1]); rays[bl].add();
+            tips[bl].p.moveTo(p[0] + tipR, p[1]); tips[bl].p.arc(p[0], p[1], tipR, 0, TAU); tips[bl].add();
           }
         }
-        if (layers.nodes) {
-          ctx.fillStyle = C.node; var s = 3.2 * u;
-          ctx.beginPath();
-          for (i = 0; i + 1 < g.n.length; i += 2) { p = px(g.n[i], g.n[i + 1]); ctx.rect(p[0] - s, p[1] - s, 2 * s, 2 * s); }
-          ctx.fill();
-        }
-        if (layers.refs && g.r.length && st.crowded) {
-          ctx.fillStyle = C.ref; ctx.beginPath();
-          for (i = 0; i + 1 < g.r.length; i += 2) { p = px(g.r[i], g.r[i + 1]); ctx.rect(p[0] - 0.5, p[1] - 0.5, 1, 1); }
-          ctx.fill();
-        } else if (layers.refs && g.r.length) {
-          ctx.strokeStyle = C.ref; ctx.lineWidth = 1.2 * u; var r = 2.8 * u;
-          ctx.beginPath();
-          for (i = 0; i + 1 < g.r.length; i += 2) {
-            p = px(g.r[i], g.r[i + 1]);
-            ctx.moveTo(p[0] - r, p[1] - r); ctx.lineTo(p[0] + r, p[1] + r);
-            ctx.moveTo(p[0] - r, p[1] + r); ctx.lineTo(p[0] + r, p[1] - r);
-          }
-          ctx.stroke();
+        flush([rays[0], tips[0], rays[1], tips[1]]);
+      }
+      if (layers.nodes) {
+        ctx.fillStyle = C.node;
+        for (gi = 0; gi < G; gi++) {
+          g = cur.g[gi];
+          if (!shown[gi]) continue;
+          for (i = 0; i + 1 < g.n.length; i += 2) { p = px(g.n[i], g.n[i + 1]); ctx.fillRect(p[0] - s, p[1] - s, 2 * s, 2 * s); }
         }
       }
+      if (layers.refs) {
+        // Crowded: a pixel each; otherwise a cross each.
+        var refs = stroke(C.ref, thin(1.2 * u), [], "butt");
+        ctx.fillStyle = C.ref;
+        for (gi = 0; gi < G; gi++) {
+          g = cur.g[gi];
+          if (!shown[gi]) continue;
+          for (i = 0; i + 1 < g.r.length; i += 2) {
+            p = px(g.r[i], g.r[i + 1]);
+            if (dotRefs) { ctx.fillRect(p[0] - 0.5, p[1] - 0.5, 1, 1); continue; }
+            refs.p.moveTo(p[0] - rr, p[1] - rr); refs.p.lineTo(p[0] + rr, p[1] + rr);
+            refs.p.moveTo(p[0] - rr, p[1] + rr); refs.p.lineTo(p[0] + rr, p[1] - rr);
+            refs.add();
+          }
+        }
+        refs.flush();
+      }
+      ctx.lineCap = "butt";
     }
 
     function bodySize(u, body) {
@@ -324,46 +432,56 @@
       return area / N < Math.pow(8 * u, 2);
     }
 
-    // Bodies in one path per colour, outlines and heading ticks in one each.
-    // Bodies: one path per group colour for moving agents and one for
-    // arrived ones (drawn faded), each filled and outlined; red rings
-    // round those outside their boundary; heading ticks in one path.
+    // A body's ellipse (radii rx, ry px, heading th) added to path P: below
+    // 8 px as a 16-gon (within 0.2 px of the curve, and quicker to fill).
+    var RING = [];
+    for (var ri = 0; ri < 16; ri++) RING.push([Math.cos(ri * TAU / 16), Math.sin(ri * TAU / 16)]);
+    function ellipse(P, x, y, rx, ry, th) {
+      var c = Math.cos(th), s = Math.sin(th);
+      if (rx >= 8) { P.moveTo(x + c * rx, y - s * rx); P.ellipse(x, y, rx, ry, -th, 0, TAU); return; }
+      for (var i = 0; i < 16; i++) {
+        var ex = rx * RING[i][0], ey = ry * RING[i][1], X = x + ex * c - ey * s, Y = y - ex * s - ey * c;
+        if (i === 0) P.moveTo(X, Y); else P.lineTo(X, Y);
+      }
+      P.closePath();
+    }
+
+    // Bodies batched by group colour, moving agents filled and arrived ones
+    // faded, each chunk outlined; red rings round those outside their
+    // boundary; heading ticks in one batch.
     function drawAgents(u) {
       var a = cur.a, sizes = groups.map(function (g) { return bodySize(u, g.body || D.body); });
-      var K = GC.length, moving = [], arrived = [], ring = new Path2D(), ticks = new Path2D();
-      for (var k = 0; k < K; k++) { moving.push(new Path2D()); arrived.push(new Path2D()); }
-      var dots = st.crowded, rings = 0;
+      var K = GC.length, moving = [], arrived = [], dots = st.crowded, edge = thin(0.9 * u);
+      function body(col, alpha) {
+        return new Batch(function (path) {
+          ctx.globalAlpha = alpha; ctx.fillStyle = col; ctx.fill(path); ctx.globalAlpha = 1;
+          if (!dots) { ctx.strokeStyle = C.edge; ctx.lineWidth = edge; ctx.stroke(path); }
+        });
+      }
+      for (var k = 0; k < K; k++) { moving.push(body(GC[k], 1)); arrived.push(body(GC[k], 0.4)); }
+      var ring = new Batch(function (path) { ctx.strokeStyle = C.outside; ctx.lineWidth = 2.2 * u; ctx.stroke(path); });
+      var ticks = new Batch(function (path) { ctx.strokeStyle = C.edge; ctx.lineWidth = thin(1.3 * u); ctx.stroke(path); });
       for (var id = 0; id < N; id++) {
         var o = id * 6, th = a[o + 2], fl = a[o + 5], gi = groupOf[id], sz = sizes[gi];
         var p = px(a[o], a[o + 1]);
         screen[2 * id] = p[0]; screen[2 * id + 1] = p[1];
-        if (p[0] < -20 || p[1] < -20 || p[0] > view.w + 20 || p[1] > view.sh + 20) continue;
-        var path = (fl & 1) ? arrived[gi % K] : moving[gi % K];
+        if (!onScreen(p[0], p[1], 20)) continue;
+        var bt = (fl & 1) ? arrived[gi % K] : moving[gi % K];
         if (dots) {
           var r = Math.max(0.75, Math.min(sz[0], sz[1]) * 0.5);
-          path.rect(p[0] - r, p[1] - r, 2 * r, 2 * r);
-          if (fl & 2) { ring.rect(p[0] - r - 1, p[1] - r - 1, 2 * r + 2, 2 * r + 2); rings++; }
+          ctx.fillStyle = GC[gi % K]; ctx.globalAlpha = (fl & 1) ? 0.4 : 1;
+          ctx.fillRect(p[0] - r, p[1] - r, 2 * r, 2 * r); ctx.globalAlpha = 1;
+          if (fl & 2) { ring.p.rect(p[0] - r - 1, p[1] - r - 1, 2 * r + 2, 2 * r + 2); ring.add(); }
           continue;
         }
-        path.moveTo(p[0] + Math.cos(-th) * sz[0], p[1] + Math.sin(-th) * sz[0]);
-        path.ellipse(p[0], p[1], sz[0], sz[1], -th, 0, TAU);
-        if (fl & 2) {
-          ring.moveTo(p[0] + Math.cos(-th) * sz[0], p[1] + Math.sin(-th) * sz[0]);
-          ring.ellipse(p[0], p[1], sz[0], sz[1], -th, 0, TAU); rings++;
-        }
-        ticks.moveTo(p[0], p[1]);
-        ticks.lineTo(p[0] + Math.cos(th) * sz[0] * 1.7, p[1] - Math.sin(th) * sz[0] * 1.7);
+        ellipse(bt.p, p[0], p[1], sz[0], sz[1], th); bt.add();
+        if (fl & 2) { ellipse(ring.p, p[0], p[1], sz[0], sz[1], th); ring.add(); }
+        ticks.p.moveTo(p[0], p[1]);
+        ticks.p.lineTo(p[0] + Math.cos(th) * sz[0] * 1.7, p[1] - Math.sin(th) * sz[0] * 1.7); ticks.add();
       }
-      for (k = 0; k < K; k++) {
-        ctx.fillStyle = GC[k]; ctx.fill(moving[k]);
-        ctx.globalAlpha = 0.4; ctx.fill(arrived[k]); ctx.globalAlpha = 1;
-      }
-      if (!dots) {
-        ctx.strokeStyle = C.edge; ctx.lineWidth = 0.9 * u;
-        for (k = 0; k < K; k++) { ctx.stroke(moving[k]); ctx.stroke(arrived[k]); }
-        ctx.lineWidth = 1.3 * u; ctx.stroke(ticks);
-      }
-      if (rings) { ctx.strokeStyle = C.outside; ctx.lineWidth = 2.2 * u; ctx.stroke(ring); }
+      for (k = 0; k < K; k++) { moving[k].flush(); arrived[k].flush(); }
+      if (!dots) ticks.flush();
+      ring.flush();
     }
 
     // An arrow on each formation's centre along its heading.
@@ -403,15 +521,19 @@
     function draw() {
       var u = ui();
       if (st.follow >= 0 && F.length) { var c = followCentre(); view.cx = c[0]; view.cy = c[1]; }
-      var key = [view.w, view.sh, view.s, view.cx, view.cy].join(",");
-      var dpr = window.devicePixelRatio || 1;
-      if (key !== view.key) {
-        bgx.setTransform(dpr, 0, 0, dpr, 0, 0); drawStatic(bgx, u); view.key = key;
+      // The static layer, drawn at the camera (view.bx, view.by), placed to
+      // the nearest device pixel (at most half a pixel off).
+      var key = [view.w, view.sh, view.s].join(","), dpr = window.devicePixelRatio || 1;
+      var ox = Math.round((view.bx - view.cx) * view.s * dpr), oy = Math.round((view.cy - view.by) * view.s * dpr);
+      if (key !== view.key || !(Math.abs(ox) <= view.mx * dpr && Math.abs(oy) <= view.my * dpr)) {
+        view.bx = view.cx; view.by = view.cy; ox = oy = 0;
+        bgx.setTransform(dpr, 0, 0, dpr, view.mx * dpr, view.my * dpr); drawStatic(bgx, u); view.key = key;
         if (prof) bgx.getImageData(0, 0, 1, 1);
         mark("world");
       }
       ctx.setTransform(1, 0, 0, 1, 0, 0);
-      ctx.drawImage(bg, 0, 0);
+      var sw = cv.width, shp = Math.round(view.sh * dpr);
+      ctx.drawImage(bg, Math.round(view.mx * dpr) - ox, Math.round(view.my * dpr) - oy, sw, shp, 0, 0, sw, shp);
       ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
       drawScale(u);
       timeEl.textContent = "t = " + cur.t.toFixed(1) + " / " + T_END.toFixed(1) + " s";
