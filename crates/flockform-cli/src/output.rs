@@ -193,6 +193,9 @@ pub fn render(dir: &Path, outputs: &Outputs, draw: &DrawOptions) -> anyhow::Resu
     let clock = std::time::Instant::now();
     let files =
         flockform::run::draw::render_folder(dir, draw, outputs.pictures()).map_err(sink_error)?;
+    for w in &files.warnings {
+        eprintln!("{w}");
+    }
     print_drawn(
         &flockform::run::draw::labelled(&files),
         clock.elapsed().as_secs_f64(),

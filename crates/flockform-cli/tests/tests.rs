@@ -1787,3 +1787,51 @@ fn summary_json_is_the_typed_run_summary_of_the_library_run() {
     assert_eq!(typed.reproducible(), lib.rounded().reproducible());
     assert_ne!(lib, lib.rounded(), "the run has float noise to round");
 }
+
+/// Issue 29: `render` of a run whose ROS map changed since the run draws
+/// and exits 0 but warns on stderr, naming the map's file; unchanged, it
+/// says nothing of the map.
+#[test]
+fn render_warns_on_stderr_when_the_runs_map_changed() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = repo().join("scenarios/maps");
+    for f in ["hall.yaml", "hall.pgm"] {
+        std::fs::copy(maps.join(f), dir.path().join(f)).unwrap();
+    }
+    let toml = std::fs::read_to_string(maps.join("hall.toml"))
+        .unwrap()
+        .replace("time_limit = 600.0", "time_limit = 2.0");
+    let sc = dir.path().join("hall.toml");
+    std::fs::write(&sc, toml).unwrap();
+    let out = dir.path().join("run");
+    let o = run(&[
+        "run",
+        sc.to_str().unwrap(),
+        "--outputs",
+        "summary,recording",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let render = || run(&["render", out.to_str().unwrap(), "--outputs", "snapshot"]);
+    let o = render();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(!stderr(&o).contains("warning"), "{}", stderr(&o));
+    let pgm = dir.path().join("hall.pgm");
+    let mut bytes = std::fs::read(&pgm).unwrap();
+    let mid = bytes.len() / 2;
+    bytes[mid] ^= 1;
+    std::fs::write(&pgm, &bytes).unwrap();
+    let o = render();
+    let err = stderr(&o);
+    assert!(o.status.success(), "{err}");
+    let yaml = dir.path().join("hall.yaml");
+    assert!(
+        err.contains(&format!(
+            "warning: {}: the map changed since the run",
+            yaml.display()
+        )),
+        "{err}"
+    );
+    assert!(err.contains("hint:"), "{err}");
+}

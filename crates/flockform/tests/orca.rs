@@ -57,6 +57,7 @@ fn fixture_sim(fx: &Value) -> Simulation {
             parallel_threshold: 64,
         },
         groups: vec![Group {
+            name: "orca".into(),
             method: Box::new(method),
             agents: 0..n,
             guide: None,

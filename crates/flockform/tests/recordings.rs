@@ -254,3 +254,143 @@ proptest! {
         prop_assert!(checked.is_ok(), "{}", checked.unwrap_err());
     }
 }
+
+/// The header names every group as the scenario does; a recording
+/// written before names were recorded (no `name` keys, so the pictures
+/// fall back to the scenario's names or `group K`) still reads and
+/// renders; a name no scenario could give is refused at the header's line.
+#[test]
+fn header_names_the_groups_and_a_recording_without_names_still_renders() {
+    let lines = good_lines();
+    let h: Value = serde_json::from_str(&lines[0]).unwrap();
+    let names: Vec<&str> = h["groups"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|g| g["name"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(names, ["east", "north"], "crossing.toml's names: {h}");
+    let mut older = h.clone();
+    for g in older["groups"].as_array_mut().unwrap() {
+        g.as_object_mut().unwrap().remove("name");
+    }
+    let mut l = lines.clone();
+    l[0] = older.to_string();
+    let dir = folder_with(&(l.join("\n") + "\n"));
+    let file =
+        flockform::output::recording::RecordingFile::open(&dir.path().join("recording.jsonl"))
+            .expect("an older header reads");
+    use flockform::output::recording::FrameSource;
+    assert_eq!(file.header().names(), ["", ""]);
+    assert_eq!(file.header().map, None);
+    render_folder(dir.path(), &DrawOptions::default(), snapshot_only()).expect("draws");
+
+    let mut bad = h.clone();
+    bad["groups"][1]["name"] = Value::from("no<script>");
+    l[0] = bad.to_string();
+    let dir = folder_with(&(l.join("\n") + "\n"));
+    match render_folder(dir.path(), &DrawOptions::default(), snapshot_only()) {
+        Err(SinkError::Bad(m)) => assert!(
+            m.contains("recording.jsonl:1") && m.contains("no<script>") && m.contains("40 ASCII"),
+            "{m}"
+        ),
+        other => panic!("a bad group name accepted: {other:?}"),
+    }
+}
+
+/// A run on a ROS map records the map's YAML file and the hash of its
+/// files in the recording's header; drawing the run again says nothing
+/// while the map is as it was, warns naming the map's file once its image
+/// changed, and refuses the run (bad input naming the image) once the
+/// image is gone.
+#[test]
+fn render_warns_when_the_map_changed_since_the_run() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/maps");
+    for f in ["hall.toml", "hall.yaml", "hall.pgm"] {
+        std::fs::copy(maps.join(f), dir.path().join(f)).unwrap();
+    }
+    let (sc, _) =
+        scenario::load(dir.path().join("hall.toml").to_str().unwrap()).expect("hall loads");
+    let sc = sc.with(&Overrides::default());
+    let out = dir.path().join("run");
+    let names: Vec<String> = ["recording", "snapshot"].map(String::from).to_vec();
+    let outputs = Outputs::parse(&names, &output_names(), "--outputs").unwrap();
+    let folder = RunFolder::begin(&out).unwrap();
+    folder.write("scenario.toml", &sc.to_toml()).unwrap();
+    let mut sinks = outputs.sinks(folder.stage(), 10, &DrawOptions::default());
+    let outcome = Runner::new(&sc)
+        .options(RunOptions {
+            max_steps: Some(20),
+            record_every: Some(10),
+            ..Default::default()
+        })
+        .run(&mut sinks)
+        .unwrap();
+    drop(sinks);
+    folder.commit(&outcome.summary).unwrap();
+
+    let header: Value = serde_json::from_str(
+        std::fs::read_to_string(out.join("recording.jsonl"))
+            .unwrap()
+            .lines()
+            .next()
+            .unwrap(),
+    )
+    .unwrap();
+    let file = header["map"]["file"].as_str().unwrap();
+    let hash = header["map"]["hash"].as_str().unwrap();
+    assert!(
+        file.ends_with("hall.yaml") && Path::new(file).is_absolute(),
+        "{header}"
+    );
+    assert!(hash.starts_with("fnv1a64:") && hash.len() == 24, "{hash}");
+
+    let draw = || render_folder(&out, &DrawOptions::default(), snapshot_only());
+    assert_eq!(
+        draw().unwrap().warnings,
+        Vec::<String>::new(),
+        "the map is as it was"
+    );
+    // One pixel of the image changed.
+    let pgm = dir.path().join("hall.pgm");
+    let mut bytes = std::fs::read(&pgm).unwrap();
+    let last = bytes.len() - 1;
+    bytes[last] = bytes[last].wrapping_add(1);
+    std::fs::write(&pgm, &bytes).unwrap();
+    let w = draw().unwrap().warnings;
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!(
+        w[0].starts_with("warning: ")
+            && w[0].contains("hall.yaml")
+            && w[0].contains("changed since the run")
+            && w[0].contains(hash)
+            && w[0].contains("hint:"),
+        "{}",
+        w[0]
+    );
+    // The image gone: bad input naming it (nothing drawn over no map).
+    std::fs::remove_file(&pgm).unwrap();
+    match draw() {
+        Err(SinkError::Bad(m)) => assert!(m.contains("hall.pgm") && m.contains("hint:"), "{m}"),
+        other => panic!("drawn without the map: {other:?}"),
+    }
+    // A world without the recorded map (a library caller's own world) is told too.
+    let stamp = flockform::world::map::MapStamp {
+        file: file.into(),
+        hash: hash.into(),
+    };
+    let w = flockform::run::draw::map_changed(Some(&stamp), None, Path::new("r.jsonl")).unwrap();
+    assert!(
+        w.contains("hall.yaml") && w.contains("cannot be read now"),
+        "{w}"
+    );
+    assert_eq!(
+        flockform::run::draw::map_changed(Some(&stamp), Some(&stamp), Path::new("r")),
+        None
+    );
+    assert_eq!(
+        flockform::run::draw::map_changed(None, None, Path::new("r")),
+        None
+    );
+}

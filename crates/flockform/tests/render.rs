@@ -82,6 +82,7 @@ fn recording() -> Recording {
         sensing: (0.3, 0.2),
         goals: vec![(v2(9.4, 2.5), 0.4); 3],
         groups: vec![GroupInfo {
+            name: String::new(),
             agents: 0..3,
             body: (0.12, 0.08),
             sensing: (0.3, 0.2),
@@ -100,6 +101,7 @@ fn recording() -> Recording {
                 points: vec![v2(4.0, 3.0), v2(6.0, 4.2), v2(8.0, 4.0), v2(9.4, 2.5)],
             },
         ],
+        map: None,
     }
 }
 
@@ -712,11 +714,13 @@ fn replay_page_zooms_pans_and_follows_groups_in_chromium() {
     // Two groups: agents 0–1 ("east", centred on agent 1) and 2 ("north").
     rec.groups = vec![
         GroupInfo {
+            name: String::new(),
             agents: 0..2,
             body: (0.12, 0.08),
             sensing: (0.3, 0.2),
         },
         GroupInfo {
+            name: String::new(),
             agents: 2..3,
             body: (0.12, 0.08),
             sensing: (0.3, 0.2),
@@ -856,6 +860,7 @@ fn every_character_the_pictures_write_has_a_glyph() {
     use flockform::experiment::{GROUP_TABLE_METRICS, TABLE_METRICS};
     let (w, mut rec) = (world(), recording());
     rec.groups.push(GroupInfo {
+        name: String::new(),
         agents: 3..3,
         body: (0.12, 0.08),
         sensing: (0.3, 0.2),
@@ -971,11 +976,13 @@ fn snapshot_keeps_the_scale_bar_and_legend_under_the_scene() {
     let (w, mut rec) = (world(), recording());
     rec.groups = vec![
         GroupInfo {
+            name: String::new(),
             agents: 0..2,
             body: (0.12, 0.08),
             sensing: (0.3, 0.2),
         },
         GroupInfo {
+            name: String::new(),
             agents: 2..3,
             body: (0.12, 0.08),
             sensing: (0.3, 0.2),
@@ -1137,4 +1144,49 @@ fn plots_name_groups_and_band_many_of_them() {
         },
     ]);
     assert_eq!(band, vec![(0.0, 2.0, 1.0, 3.0), (1.0, 3.0, 2.0, 4.0)]);
+}
+
+/// Drawn without names in the options (a library user drawing a
+/// recording alone), the pictures name the groups as the recording's
+/// header does; a group named nowhere is `group K`.
+#[test]
+fn pictures_name_groups_from_the_recording_when_the_options_do_not() {
+    use flockform::output::recording::MemorySource;
+    let (w, mut rec) = (world(), recording());
+    rec.groups = vec![
+        GroupInfo {
+            name: "east".into(),
+            agents: 0..2,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+        GroupInfo {
+            name: String::new(),
+            agents: 2..3,
+            body: (0.12, 0.08),
+            sensing: (0.3, 0.2),
+        },
+    ];
+    for f in &mut rec.frames {
+        let g = f.groups[0].clone();
+        f.groups.push(g);
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let opts = RenderOptions {
+        pictures: Pictures {
+            replay: true,
+            snapshot: true,
+            ..Pictures::NONE
+        },
+        ..RenderOptions::default()
+    };
+    let files = render_source(&w, &mut MemorySource::new(&rec), dir.path(), &opts).unwrap();
+    let html = std::fs::read_to_string(files.html.unwrap()).unwrap();
+    assert!(html.contains("{\"name\":\"east\""), "the header's name");
+    assert!(html.contains("{\"name\":\"group 1\""), "the fallback");
+    let svg = std::fs::read_to_string(files.snapshot_svg.unwrap()).unwrap();
+    assert!(
+        svg.contains(">east<") && svg.contains(">group 1<"),
+        "legend"
+    );
 }

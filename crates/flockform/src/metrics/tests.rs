@@ -480,6 +480,7 @@ fn mdrrf_group(mode: crate::methods::BoundaryMode, x: Real) -> Group {
         MdrrfParams::default(),
     );
     Group {
+        name: String::new(),
         method: Box::new(m),
         agents: 0..1,
         guide: None,

@@ -7,9 +7,10 @@
 //! robots (a 5.5 cm body moving under 0.12 m/s) and no finer, with trailing
 //! zeros dropped: see [`Precision`]. The summaries (`summary.json`,
 //! `events.json`, a comparison's tables) are rounded by the unit of each
-//! key: [`numbers`].
+//! key: [`numbers`]. The group colours of every output: [`palette`].
 
 pub mod numbers;
+pub mod palette;
 pub mod recording;
 pub mod trajectory;
 

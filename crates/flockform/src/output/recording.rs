@@ -3,9 +3,12 @@
 //! side holds the run in memory.
 //!
 //! Line 1 is the header: `{"format":"flockform-recording","version":2,
-//! "dt","every","agents","body","sensing","groups":[{"agents":{"start","end"},
+//! "dt","every","agents","body","sensing","groups":[{"name","agents":{"start","end"},
 //! "body","sensing"}],"goals":[[x,y,r],…],"agent_fields":[…],
-//! "outline_tolerance"}`. Then, in time
+//! "outline_tolerance","map":{"file","hash"}}`: a group's `name` (absent
+//! when unnamed, and in recordings written before names were) and `map`,
+//! the ROS map the world was built from with the hash of its files
+//! (absent without a map), are optional, so older recordings still read. Then, in time
 //! order, one line per frame and one per route as it is planned:
 //!
 //! - frame: `{"t":s,"s":step,"a":[x,y,θ,v,ω,flags, …],"g":[{…}]}` — `a` holds
@@ -25,7 +28,9 @@ use super::{PRECISION, Precision, push_fixed, round_to};
 use crate::guidance::RouteSample;
 use crate::math::{Real, Vec2};
 use crate::sim::Simulation;
-use crate::sim::record::{AgentSample, BoundaryKind, Frame, GroupInfo, GroupSample, Recording};
+use crate::sim::record::{
+    AgentSample, BoundaryKind, Frame, GroupInfo, GroupSample, MapStamp, Recording,
+};
 use serde::{Deserialize, Serialize};
 use std::io::{self, BufRead, Write};
 use std::path::{Path, PathBuf};
@@ -92,6 +97,8 @@ struct HeaderLine {
     agent_fields: Vec<String>,
     #[serde(default)]
     outline_tolerance: Real,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    map: Option<MapStamp>,
 }
 
 /// Appends `pts` as a flat `[x,y,…]` array.
@@ -282,6 +289,7 @@ impl<W: Write> RecordingWriter<W> {
                 .collect(),
             agent_fields: AGENT_FIELDS.iter().map(|s| s.to_string()).collect(),
             outline_tolerance: OUTLINE_TOLERANCE_M,
+            map: header.map.clone(),
         };
         serde_json::to_writer(&mut out, &h).map_err(io::Error::other)?;
         out.write_all(b"\n")?;
@@ -456,6 +464,23 @@ struct Line {
     end: Option<EndLine>,
 }
 
+/// A recorded group name: empty, or what a scenario accepts (1–40 ASCII
+/// letters, digits, `-`, `_`).
+fn name_ok(n: &str) -> bool {
+    n.len() <= 40
+        && n.chars()
+            .all(|c| c.is_ascii_alphanumeric() || matches!(c, '-' | '_'))
+}
+
+/// A map hash as written: `fnv1a64:` and 16 lower-case hex digits.
+fn hash_ok(h: &str) -> bool {
+    h.strip_prefix("fnv1a64:").is_some_and(|d| {
+        d.len() == 16
+            && d.bytes()
+                .all(|b| b.is_ascii_digit() || (b'a'..=b'f').contains(&b))
+    })
+}
+
 fn num(x: Option<Real>) -> Real {
     x.unwrap_or(Real::NAN)
 }
@@ -587,6 +612,21 @@ impl<R: BufRead> Reader<R> {
                 g.agents.start, g.agents.end, g.body, g.sensing
             )));
         }
+        if let Some(g) = h.groups.iter().find(|g| !name_ok(&g.name)) {
+            return Err(self.format(format!(
+                "a group named `{}`: a name is at most 40 ASCII letters, digits, `-` or `_`",
+                g.name.escape_debug()
+            )));
+        }
+        if let Some(m) = &h.map
+            && (m.file.is_empty() || m.file.len() > 4096 || !hash_ok(&m.hash))
+        {
+            return Err(self.format(format!(
+                "a map stamp with file `{}` and hash `{}`: the file is a path of 1 to 4096 bytes, the hash `fnv1a64:` and 16 hex digits",
+                m.file.escape_debug(),
+                m.hash.escape_debug()
+            )));
+        }
         self.agents = h.agents;
         self.groups = h.groups.len();
         self.dt = h.dt;
@@ -603,6 +643,7 @@ impl<R: BufRead> Reader<R> {
             groups: h.groups,
             frames: Vec::new(),
             routes: Vec::new(),
+            map: h.map,
         })
     }
 

@@ -159,6 +159,7 @@ pub fn tunnel_run(
         body,
         sensing: (0.3, 0.2),
         groups: vec![crate::sim::record::GroupInfo {
+            name: String::new(),
             agents: 0..n_agents,
             body,
             sensing: (0.3, 0.2),
@@ -166,5 +167,6 @@ pub fn tunnel_run(
         goals,
         frames,
         routes: Vec::new(),
+        map: None,
     }
 }

@@ -211,6 +211,13 @@ impl ReplayBuilder {
         push_fixed(&mut d, header.body.0, 4, "null");
         d.push(',');
         push_fixed(&mut d, header.body.1, 4, "null");
+        d.push_str("],\"palette\":[");
+        for k in 0..crate::output::palette::GROUPS.len() {
+            if k > 0 {
+                d.push(',');
+            }
+            d.push_str(&format!("\"{}\"", crate::output::palette::group_hex(k)));
+        }
         d.push_str("],\"groups\":[");
         for (i, g) in header.group_infos().iter().enumerate() {
             if i > 0 {

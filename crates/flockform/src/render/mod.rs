@@ -120,6 +120,10 @@ pub struct RenderedFiles {
     pub html: Option<PathBuf>,
     /// `plot_*.svg` and `plot_*.png`.
     pub plots: Vec<PathBuf>,
+    /// What the caller should tell the user although everything was drawn
+    /// (e.g. a map changed since the run: [`run::draw`](crate::run::draw)),
+    /// one message each, `warning: ` first.
+    pub warnings: Vec<String>,
 }
 
 impl RenderedFiles {

@@ -1,6 +1,7 @@
 // The replay page's viewer (embedded by html.rs). Reads the JSON in
 // #flockform-data: world geometry, goals, groups (agent ranges and body
-// sizes), routes and frames ({t, s, a: [x,y,θ,v,ω,flags]*, g: [...]}).
+// sizes), the group colours (palette), routes and frames
+// ({t, s, a: [x,y,θ,v,ω,flags]*, g: [...]}).
 // Between two frames it interpolates. Drawing is sized for 1,000 agents
 // (`?bench=N` times it; scripts/replay-bench, docs/PERFORMANCE.md): the
 // static world goes into a layer a quarter of the view larger on each
@@ -48,9 +49,10 @@
     var C = { obstacle: "#969696", obstacleEdge: "#5a5a5a", frame: "#3c3c3c", goal: "#28963c",
       node: "#141414", sensor: "#6eaa6e", blocked: "#dc1e1e", ref: "#aa3caa", outside: "#dc1e1e",
       edge: "#0a1432", route: "#e67800", ink: "#141414" };
-    // Group colours: the Okabe-Ito palette (colour-blind safe), as in the pictures.
-    var GC = ["#0072b2", "#d55e00", "#009e73", "#cc79a7", "#e69f00", "#56b4e9", "#000000", "#aa9600"];
-    var GRGB = ["0,114,178", "213,94,0", "0,158,115", "204,121,167", "230,159,0", "86,180,233", "0,0,0", "170,150,0"];
+    // Group colours (`#rrggbb`, and "r,g,b" for the trails' rgba()): the
+    // library's one palette (output::palette, Okabe-Ito), from the page's data.
+    var GC = D.palette && D.palette.length ? D.palette : ["#0072b2"];
+    var GRGB = GC.map(function (h) { return [1, 3, 5].map(function (i) { return parseInt(h.substr(i, 2), 16); }).join(","); });
     // Each agent's group, for its body size.
     var groups = D.groups && D.groups.length ? D.groups : [{ a: [0, N], body: D.body }];
     function groupName(gi) { return (groups[gi] && groups[gi].name) || ("group " + gi); }

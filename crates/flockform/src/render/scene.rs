@@ -70,19 +70,19 @@ pub mod palette {
     pub const AGENT_OUTSIDE: Rgba = Rgba::rgb(220, 30, 30);
     /// Opacity of an arrived agent's body (its group's colour, faded).
     pub const ARRIVED_ALPHA: f32 = 0.4;
-    /// Group colours: the Okabe–Ito palette, safe for the common colour
-    /// vision deficiencies, its yellow darkened to read on white; group
-    /// `k` gets `GROUPS[k % 8]`.
-    pub const GROUPS: [Rgba; 8] = [
-        Rgba::rgb(0, 114, 178),
-        Rgba::rgb(213, 94, 0),
-        Rgba::rgb(0, 158, 115),
-        Rgba::rgb(204, 121, 167),
-        Rgba::rgb(230, 159, 0),
-        Rgba::rgb(86, 180, 233),
-        Rgba::rgb(0, 0, 0),
-        Rgba::rgb(170, 150, 0),
-    ];
+    /// Group colours: `output::palette::GROUPS` (Okabe–Ito, the one
+    /// definition shared with the replay page and `run.mcap`); group `k`
+    /// gets `GROUPS[k % 8]`.
+    pub const GROUPS: [Rgba; 8] = {
+        let c = crate::output::palette::GROUPS;
+        let mut out = [Rgba::rgb(0, 0, 0); 8];
+        let mut k = 0;
+        while k < 8 {
+            out[k] = Rgba::rgb(c[k][0], c[k][1], c[k][2]);
+            k += 1;
+        }
+        out
+    };
     /// Outline and heading tick of bodies.
     pub const AGENT_EDGE: Rgba = Rgba::rgb(10, 20, 50);
     /// Trails (of the first group; each group's trail is its colour).

@@ -53,7 +53,31 @@ impl Times {
     }
 }
 
+/// `opts` with each group that has no name there named as the recording
+/// names it (so a recording drawn without the scenario still names its groups).
+fn with_recorded_names(opts: &RenderOptions, header: &Recording) -> RenderOptions {
+    let recorded = header.names();
+    let fill = |names: &mut Vec<String>| {
+        if names.len() < recorded.len() {
+            names.resize(recorded.len(), String::new());
+        }
+        for (n, r) in names.iter_mut().zip(&recorded) {
+            if n.is_empty() {
+                n.clone_from(r);
+            }
+        }
+    };
+    let mut o = opts.clone();
+    fill(&mut o.snapshot.style.names);
+    fill(&mut o.sheet.style.names);
+    fill(&mut o.gif.style.names);
+    fill(&mut o.html.names);
+    o
+}
+
 /// Draws every picture `opts.pictures` asks for from `src` into `out_dir`.
+/// A group the options do not name is named as the recording's header
+/// names it (`GroupInfo::name`); one named nowhere is `group K`.
 pub fn render_source(
     world: &World,
     src: &mut dyn FrameSource,
@@ -67,6 +91,7 @@ pub fn render_source(
     let p = |name: &str| out_dir.join(name);
     let want: Pictures = opts.pictures;
     let header = src.header().clone();
+    let opts = &with_recorded_names(opts, &header);
     let span = src.span();
     let mut files = RenderedFiles::default();
 

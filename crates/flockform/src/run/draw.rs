@@ -240,6 +240,7 @@ fn draw_into(
         (None, None) => unreachable!("one recording was read"),
     };
     let header = src.header();
+    let recorded_map = header.map.clone();
     let agents_ok = match &older {
         Some(r) => r.frames.iter().all(|f| f.agents.len() == sc.total_agents()),
         None => true, // every frame was checked against the header
@@ -263,12 +264,44 @@ fn draw_into(
         )));
     }
     let world = scenario::build_world(&sc);
-    Ok(crate::render::render_source(
-        &world,
-        src,
-        out,
-        &render_options(&sc, opts, pictures),
-    )?)
+    let mut files =
+        crate::render::render_source(&world, src, out, &render_options(&sc, opts, pictures))?;
+    files.warnings.extend(map_changed(
+        recorded_map.as_ref(),
+        world.map_stamp(),
+        &rec_path,
+    ));
+    Ok(files)
+}
+
+/// A warning when the map a recording's run was on (`recorded`, from its
+/// header) is not the map the world is built from now (`now`): its files
+/// changed (another hash), or it cannot be read. `None` when they agree
+/// or the run had no map.
+#[cfg(feature = "render")]
+pub fn map_changed(
+    recorded: Option<&crate::world::map::MapStamp>,
+    now: Option<&crate::world::map::MapStamp>,
+    recording: &Path,
+) -> Option<String> {
+    let rec = recorded?;
+    let hint = "hint: re-run the scenario to draw the run on the map it ran on, or put the map's YAML file and image back as they were";
+    match now {
+        Some(n) if n.hash == rec.hash => None,
+        Some(n) => Some(format!(
+            "warning: {}: the map changed since the run ({} records {}, its files now hash {}): the pictures draw today's map under the recorded trajectories\n  {hint}",
+            n.file,
+            recording.display(),
+            rec.hash,
+            n.hash
+        )),
+        None => Some(format!(
+            "warning: {}: the map the run was on cannot be read now ({} records {}): the pictures are drawn without it\n  {hint}",
+            rec.file,
+            recording.display(),
+            rec.hash
+        )),
+    }
 }
 
 /// The renderer's options for `pictures` of a run of `sc` drawn as `opts` asks.

@@ -49,7 +49,9 @@ pub fn build_world(sc: &Scenario) -> World {
             let mut all = map.obstacles(sc.world.unknown);
             let n = all.len();
             all.extend(obstacles);
-            World::new(map.extent(), &all).with_grid_polygons(n)
+            World::new(map.extent(), &all)
+                .with_grid_polygons(n)
+                .with_map(crate::world::map::MapStamp::of(&map))
         }
         // Validation refuses a map that cannot be read; built anyway, the
         // world is the extra obstacles alone in an empty box.
@@ -179,6 +181,7 @@ impl Scenario {
                 None
             };
             groups.push(Group {
+                name: g.name.clone(),
                 method,
                 agents: first..first + n,
                 guide,

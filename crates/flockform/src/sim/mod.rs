@@ -94,6 +94,9 @@ impl Default for SimConfig {
 /// One group of agents and the method that leads it.
 #[derive(Debug)]
 pub struct Group {
+    /// The group's name (a scenario's `[[groups]] name`, or its default
+    /// `g0`, `g1`, …; empty when unnamed), recorded for the pictures.
+    pub name: String,
     /// The method.
     pub method: Box<dyn GroupMethod>,
     /// Agent ids of the group (contiguous).
@@ -111,6 +114,7 @@ pub struct Group {
 impl Clone for Group {
     fn clone(&self) -> Self {
         Self {
+            name: self.name.clone(),
             method: self.method.clone_box(),
             agents: self.agents.clone(),
             guide: self.guide.clone(),
@@ -1199,6 +1203,7 @@ impl Simulation {
             groups: record::GroupInfo::of(&self.state.groups),
             frames: Vec::new(),
             routes: self.routes(),
+            map: self.world.map_stamp().cloned(),
         }
     }
 }

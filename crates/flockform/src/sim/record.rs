@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 use std::ops::Range;
 
 pub use crate::methods::{BoundaryKind, GroupSample};
+pub use crate::world::map::MapStamp;
 
 /// One agent at one sampled instant.
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
@@ -44,9 +45,13 @@ pub struct Frame {
     pub groups: Vec<GroupSample>,
 }
 
-/// One group's constant data: which agents it leads and their robots.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+/// One group's constant data: its name, which agents it leads and their robots.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, Default)]
 pub struct GroupInfo {
+    /// The group's name (empty when unnamed, as in recordings written
+    /// before names were recorded; the pictures then say `group K`).
+    #[serde(default, skip_serializing_if = "String::is_empty")]
+    pub name: String,
     /// Agent ids of the group (contiguous, `start..end`).
     pub agents: Range<usize>,
     /// Body semi-axes of the group's robots (along, across heading), m.
@@ -61,6 +66,7 @@ impl GroupInfo {
         groups
             .iter()
             .map(|g| GroupInfo {
+                name: g.name.clone(),
                 agents: g.agents.clone(),
                 body: (g.robot.body_a, g.robot.body_b),
                 sensing: (g.robot.sense_a, g.robot.sense_b),
@@ -168,6 +174,11 @@ pub struct Recording {
     /// planned (empty without route guidance; absent in older recordings).
     #[serde(default)]
     pub routes: Vec<RouteSample>,
+    /// The ROS map the run's world was built from (its YAML file and the
+    /// hash of its files), so that drawing over a map changed since the
+    /// run is told; `None` without a map, and in older recordings.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub map: Option<MapStamp>,
 }
 
 impl Recording {
@@ -183,6 +194,7 @@ impl Recording {
             groups: self.groups.clone(),
             frames: Vec::new(),
             routes: self.routes.clone(),
+            map: self.map.clone(),
         }
     }
 
@@ -196,6 +208,7 @@ impl Recording {
     pub fn group_infos(&self) -> Vec<GroupInfo> {
         if self.groups.is_empty() {
             vec![GroupInfo {
+                name: String::new(),
                 agents: 0..self.agents(),
                 body: self.body,
                 sensing: self.sensing,
@@ -203,6 +216,12 @@ impl Recording {
         } else {
             self.groups.clone()
         }
+    }
+
+    /// The recorded group names by group id (an empty string for a group
+    /// without one; empty for an older recording without groups).
+    pub fn names(&self) -> Vec<String> {
+        self.groups.iter().map(|g| g.name.clone()).collect()
     }
 
     /// Body semi-axes of agent `id`'s robot, m (its group's; [`body`](Self::body)

@@ -159,14 +159,52 @@ pub struct OccupancyMap {
     pub values: Vec<i8>,
     /// Class per cell, same layout.
     pub cells: Vec<Cell>,
+    /// FNV-1a 64 hash of the YAML file's and the image's bytes as read
+    /// ([`file_hash`]); 0 for a map not read from files ([`from_image`](Self::from_image)).
+    pub hash: u64,
+}
+
+/// Which map a world was built from: its YAML file and the hash of its
+/// YAML and image bytes (`fnv1a64:` and 16 hex digits), recorded in a
+/// recording's header so that drawing it over a map changed since is told.
+#[derive(Clone, Debug, PartialEq, Eq, Serialize, Deserialize)]
+pub struct MapStamp {
+    /// The map's YAML file, as the scenario named it (made absolute).
+    pub file: String,
+    /// `fnv1a64:` and the 16 hex digits of [`OccupancyMap::hash`].
+    pub hash: String,
+}
+
+impl MapStamp {
+    /// The stamp of `map`.
+    pub fn of(map: &OccupancyMap) -> Self {
+        Self {
+            file: map.yaml.display().to_string(),
+            hash: format!("fnv1a64:{:016x}", map.hash),
+        }
+    }
+}
+
+/// The hash of a map's files: FNV-1a 64 over the YAML file's length (8
+/// bytes, little-endian), its bytes and the image's bytes.
+pub fn file_hash(yaml_bytes: &[u8], image_bytes: &[u8]) -> u64 {
+    let mut h = crate::math::Fnv1a::default();
+    h.write(&(yaml_bytes.len() as u64).to_le_bytes());
+    h.write(yaml_bytes);
+    h.write(image_bytes);
+    h.0
 }
 
 impl OccupancyMap {
     /// Reads a map YAML file and the image it names.
     pub fn load(yaml: &Path) -> Result<Self, MapError> {
-        let meta = read_meta(yaml)?;
-        let image = read_image(&meta.image)?;
-        Self::from_image(yaml, meta, &image)
+        let yaml_bytes = read_bytes(yaml, MAX_YAML_BYTES, "map YAML file")?;
+        let meta = meta_from(yaml, &yaml_bytes)?;
+        let image_bytes = read_bytes(&meta.image, MAX_IMAGE_BYTES, "map image")?;
+        let image = image_from(&meta.image, &image_bytes)?;
+        let mut map = Self::from_image(yaml, meta, &image)?;
+        map.hash = file_hash(&yaml_bytes, &image_bytes);
+        Ok(map)
     }
 
     /// Classifies a decoded image's pixels with `meta`'s rules. `yaml`
@@ -228,6 +266,7 @@ impl OccupancyMap {
             height: h,
             values,
             cells,
+            hash: 0,
         })
     }
 
@@ -576,7 +615,12 @@ fn duplicate_key_line(text: &str) -> Option<(usize, String, usize)> {
 
 /// Reads and checks a map YAML file (not its image).
 pub fn read_meta(yaml: &Path) -> Result<MapMeta, MapError> {
-    let bytes = read_bytes(yaml, MAX_YAML_BYTES, "map YAML file")?;
+    meta_from(yaml, &read_bytes(yaml, MAX_YAML_BYTES, "map YAML file")?)
+}
+
+/// Checks the bytes of the map YAML file `yaml`.
+fn meta_from(yaml: &Path, bytes: &[u8]) -> Result<MapMeta, MapError> {
+    let bytes = bytes.to_vec();
     let err = |place: String, message: String, hint: &str| MapError {
         file: yaml.into(),
         place,
@@ -778,16 +822,20 @@ fn show(v: &serde_norway::Value) -> String {
 
 /// Reads a PGM (P2 or P5, 8 or 16 bit) or PNG image, by its first bytes.
 pub fn read_image(path: &Path) -> Result<Image, MapError> {
-    let bytes = read_bytes(path, MAX_IMAGE_BYTES, "map image")?;
+    image_from(path, &read_bytes(path, MAX_IMAGE_BYTES, "map image")?)
+}
+
+/// Decodes the bytes of the image file `path`.
+fn image_from(path: &Path, bytes: &[u8]) -> Result<Image, MapError> {
     if bytes.starts_with(b"P2") || bytes.starts_with(b"P5") {
-        parse_pgm(&bytes).map_err(|(place, message, hint)| MapError {
+        parse_pgm(bytes).map_err(|(place, message, hint)| MapError {
             file: path.into(),
             place,
             message,
             hint,
         })
     } else if bytes.starts_with(b"\x89PNG") {
-        decode_png(&bytes).map_err(|message| MapError {
+        decode_png(bytes).map_err(|message| MapError {
             file: path.into(),
             place: String::new(),
             message,

@@ -79,6 +79,8 @@ pub struct World {
     /// How many of the first polygons are an occupancy grid's merged cells
     /// (drawn without outlines, so a map looks like its grid).
     grid_polygons: usize,
+    /// The map file the world was built from (drawing checks it is unchanged).
+    map: Option<map::MapStamp>,
 }
 
 /// One coarse level of the grid's edge and disc bins (no `Poly` entries:
@@ -274,6 +276,7 @@ impl World {
             empty_rings,
             levels,
             grid_polygons: 0,
+            map: None,
         }
     }
 
@@ -287,6 +290,18 @@ impl World {
     /// How many of the first polygons are an occupancy grid's cells.
     pub fn grid_polygons(&self) -> usize {
         self.grid_polygons
+    }
+
+    /// Says which map file the world was built from (its YAML file and
+    /// the hash of its bytes), for a recording's header.
+    pub fn with_map(mut self, stamp: map::MapStamp) -> Self {
+        self.map = Some(stamp);
+        self
+    }
+
+    /// The map file the world was built from, if any.
+    pub fn map_stamp(&self) -> Option<&map::MapStamp> {
+        self.map.as_ref()
     }
 
     /// The rectangular boundary, m.

@@ -39,17 +39,6 @@ use std::path::{Path, PathBuf};
 /// Height walls and discs are extruded to in the 3D view, m.
 const WALL_HEIGHT_M: Real = 0.15;
 
-/// Colour-blind-safe colours per group (Okabe–Ito), RGB 0–1.
-const GROUP_COLOURS: [[f64; 3]; 7] = [
-    [0.0, 0.447, 0.698],
-    [0.835, 0.369, 0.0],
-    [0.0, 0.620, 0.451],
-    [0.800, 0.475, 0.655],
-    [0.337, 0.706, 0.914],
-    [0.902, 0.624, 0.0],
-    [0.941, 0.894, 0.259],
-];
-
 /// The channels, in the order they are added.
 #[derive(Clone, Copy)]
 enum Topic {
@@ -450,8 +439,10 @@ fn rgba(rgb: &[f64; 3], a: f64) -> Value {
     json!({"r": rgb[0], "g": rgb[1], "b": rgb[2], "a": a})
 }
 
-fn group_colour(g: usize) -> &'static [f64; 3] {
-    &GROUP_COLOURS[g % GROUP_COLOURS.len()]
+/// Group `g`'s colour (`output::palette`, as in the pictures and the
+/// replay page), RGB 0–1 to 3 decimals.
+fn group_colour(g: usize) -> [f64; 3] {
+    crate::output::palette::group(g).map(|c| (c as f64 / 255.0 * 1000.0).round() / 1000.0)
 }
 
 fn kv(key: &str, value: &str) -> Value {
@@ -596,7 +587,7 @@ fn robots_scene(sim: &Simulation, group_of: &[u32]) -> Value {
             Vec2::ZERO,
             0.0,
             (2.0 * a, 2.0 * b, 0.03),
-            rgba(colour, 1.0)
+            rgba(&colour, 1.0)
         )]);
         e["arrows"] = json!([arrow(
             Vec2::ZERO,
@@ -620,7 +611,7 @@ fn formations_scene(frame: &Frame) -> Value {
         let mut e = entity(&format!("formation_{k}"), "world", frame.t, false);
         let mut lines = Vec::new();
         if g.boundary.len() >= 2 {
-            lines.push(line(1, &g.boundary, 0.01, 0.012, rgba(colour, 1.0)));
+            lines.push(line(1, &g.boundary, 0.01, 0.012, rgba(&colour, 1.0)));
         }
         let (mut free, mut blocked) = (Vec::new(), Vec::new());
         for (j, &end) in g.sensor_ends.iter().enumerate() {
@@ -660,7 +651,7 @@ fn formations_scene(frame: &Frame) -> Value {
             0.3,
             0.06,
             0.05,
-            rgba(colour, 1.0)
+            rgba(&colour, 1.0)
         )]);
         e["metadata"] = json!([
             kv("group", &k.to_string()),
@@ -941,6 +932,25 @@ fn schema_json(name: &str) -> Value {
                 name,
                 &[("deletions", array(deletion)), ("entities", array(entity))],
             )
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    /// The MCAP scene colours a group as the pictures and the replay page
+    /// do: the one palette, `output::palette`.
+    #[test]
+    fn groups_have_the_pictures_colours() {
+        for g in 0..10 {
+            let c = super::group_colour(g);
+            let p = crate::output::palette::group(g);
+            for k in 0..3 {
+                assert!(
+                    (c[k] * 255.0 - p[k] as f64).abs() < 0.2,
+                    "group {g}: {c:?} vs {p:?}"
+                );
+            }
         }
     }
 }
