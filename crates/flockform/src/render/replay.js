@@ -434,18 +434,10 @@
       return area / N < Math.pow(8 * u, 2);
     }
 
-    // A body's ellipse (radii rx, ry px, heading th) added to path P: below
-    // 8 px as a 16-gon (within 0.2 px of the curve, and quicker to fill).
-    var RING = [];
-    for (var ri = 0; ri < 16; ri++) RING.push([Math.cos(ri * TAU / 16), Math.sin(ri * TAU / 16)]);
+    // A body's ellipse (radii rx, ry px, heading th) added to path P.
     function ellipse(P, x, y, rx, ry, th) {
-      var c = Math.cos(th), s = Math.sin(th);
-      if (rx >= 8) { P.moveTo(x + c * rx, y - s * rx); P.ellipse(x, y, rx, ry, -th, 0, TAU); return; }
-      for (var i = 0; i < 16; i++) {
-        var ex = rx * RING[i][0], ey = ry * RING[i][1], X = x + ex * c - ey * s, Y = y - ex * s - ey * c;
-        if (i === 0) P.moveTo(X, Y); else P.lineTo(X, Y);
-      }
-      P.closePath();
+      P.moveTo(x + Math.cos(th) * rx, y - Math.sin(th) * rx);
+      P.ellipse(x, y, rx, ry, -th, 0, TAU);
     }
 
     // Bodies batched by group colour, moving agents filled and arrived ones
