@@ -28,6 +28,10 @@
 //! zoomed in on group 1, `?selftest=3` drives the
 //! page with real wheel, drag, double-click, click-on-agent-3, list and
 //! key events and records the view after each (`extra.selftest`).
+//! `?bench=100` times 100 frames of playback spread over the run (each
+//! interpolated, drawn and rasterised, by part) and writes their median,
+//! 95th percentile and parts, ms, into `<pre id="test-output">`;
+//! `scripts/replay-bench` reads them back from headless Chromium.
 
 use super::snapshot::frame_at;
 use crate::math::{Real, Vec2};
@@ -207,6 +211,13 @@ impl ReplayBuilder {
         push_fixed(&mut d, header.body.0, 4, "null");
         d.push(',');
         push_fixed(&mut d, header.body.1, 4, "null");
+        d.push_str("],\"palette\":[");
+        for k in 0..crate::output::palette::GROUPS.len() {
+            if k > 0 {
+                d.push(',');
+            }
+            d.push_str(&format!("\"{}\"", crate::output::palette::group_hex(k)));
+        }
         d.push_str("],\"groups\":[");
         for (i, g) in header.group_infos().iter().enumerate() {
             if i > 0 {
