@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import functools
 import math
+import operator
 import os
 from typing import Any, Callable, Iterable, Sequence
 
@@ -109,6 +110,7 @@ class _Seeds:
 
     def next(self, seed: int | None) -> int:
         if seed is not None:
+            seed = operator.index(seed)
             if seed < 0:
                 raise ValueError(f"seed must be >= 0, not {seed}")
             self.rng = np.random.default_rng(seed)
@@ -137,6 +139,7 @@ class _AgentsCore:
         render_mode,
         render_width,
         solid_walls,
+        park_with_method,
     ):
         if actions not in ("box", "discrete"):
             raise ValueError(f'actions must be "box" or "discrete", not {actions!r}')
@@ -156,6 +159,7 @@ class _AgentsCore:
             experts=list(experts),
             measure=measure,
             solid_walls=solid_walls,
+            park_with_method=park_with_method,
         )
         self.n = self._native.agents
         self.limits = self._native.limits()
@@ -165,9 +169,30 @@ class _AgentsCore:
     def _commands(self, a: np.ndarray) -> np.ndarray:
         """(agents, 2) float64 commands from box or discrete actions."""
         if self.actions_kind == "discrete":
-            idx = np.asarray(a, dtype=np.int64).reshape(self.n)
-            return self._table[np.arange(self.n), idx]
-        return np.asarray(a, dtype=np.float64).reshape(self.n, 2)
+            idx = np.asarray(a).reshape(self.n)
+            return self._table[np.arange(self.n), [self._discrete(k) for k in idx]]
+        a = np.asarray(a, dtype=np.float64)
+        if a.shape != (self.n, 2):
+            raise ValueError(f"actions must have shape ({self.n}, 2), not {a.shape}")
+        return a
+
+    def _discrete(self, k) -> int:
+        """A discrete action index, checked."""
+        try:
+            i = operator.index(k)
+        except TypeError:
+            raise ValueError(f"a discrete action is an integer in 0..14, not {k!r}") from None
+        if not 0 <= i < 15:
+            raise ValueError(f"a discrete action is an integer in 0..14, not {i}")
+        return i
+
+    def _check_agents(self):
+        if self._native.agents != self.n:
+            raise RuntimeError(
+                f"this episode's scene has {self._native.agents} robots, the env {self.n}: "
+                "fix the agent count (e.g. Scenario.agents, or the generator parameters that change it) "
+                "so every draw has the same robots"
+            )
 
     def expert_commands(self, method: str | None = None) -> np.ndarray:
         """(agents, 2) float64: what `method` (default: the scene's own)
@@ -197,7 +222,9 @@ class ParallelEnv(_AgentsCore, _PZParallel):
     ``rays + 8 + 5·neighbours`` values (docs/LEARNING.md). Reward terms and
     weights: ``rewards={"progress": 1, "arrival": 10, "collision": 1,
     "wall": 1, "formation": 0, "time": 0}``. An agent terminates when it
-    arrives (its robot then follows its method); every agent truncates at
+    arrives; its robot then stops there (``park_with_method=True``: it
+    follows the scene's method, which parks it in the goal layout as in the
+    method's own runs — what an exact expert replay needs); every agent truncates at
     the scene's time limit or when no robot progresses for its stall time.
     Walls are solid (``solid_walls=True``): a robot commanded into an
     obstacle or out of the world stays where it was, stopped; with
@@ -222,12 +249,14 @@ class ParallelEnv(_AgentsCore, _PZParallel):
         render_mode: str | None = None,
         render_width: int = 800,
         solid_walls: bool = True,
+        park_with_method: bool = False,
     ):
         if _PZParallel is object:
             raise ImportError('ParallelEnv needs pettingzoo: pip install "./python[env]"')
         self._setup(
             scenario, params, randomize, neighbours, neighbour_radius, rewards,
             experts, measure, actions, render_mode, render_width, solid_walls,
+            park_with_method,
         )
         self.possible_agents = [f"robot_{i}" for i in range(self.n)]
         self.agents = list(self.possible_agents)
@@ -259,11 +288,7 @@ class ParallelEnv(_AgentsCore, _PZParallel):
 
     def reset(self, seed: int | None = None, options: dict | None = None):
         self._native.reset(self._seeds.next(seed))
-        if self._native.agents != self.n:
-            raise RuntimeError(
-                f"this episode's scene has {self._native.agents} robots, the env {self.n}: "
-                "fix the agent count so every draw has the same robots"
-            )
+        self._check_agents()
         self.agents = list(self.possible_agents)
         return self._obs(), self._info()
 
@@ -272,7 +297,7 @@ class ParallelEnv(_AgentsCore, _PZParallel):
         for a, act in actions.items():
             i = self._index[a]
             if self.actions_kind == "discrete":
-                cmds[i] = self._table[i, int(act)]
+                cmds[i] = self._table[i, self._discrete(act)]
             else:
                 cmds[i] = np.asarray(act, dtype=np.float64).reshape(2)
         rew, term, trunc = self._native.step(cmds)
@@ -333,10 +358,12 @@ class SceneEnv(_AgentsCore, gymnasium.Env):
         render_width: int = 800,
         seed_stride: int = 1,
         solid_walls: bool = True,
+        park_with_method: bool = False,
     ):
         self._setup(
             scenario, params, randomize, neighbours, neighbour_radius, rewards,
             experts, measure, "box", render_mode, render_width, solid_walls,
+            park_with_method,
         )
         self.observation_space = spaces.Box(
             np.broadcast_to(self._single_obs.low, (self.n, self._native.dim)).copy(),
@@ -350,6 +377,7 @@ class SceneEnv(_AgentsCore, gymnasium.Env):
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         self._native.reset(self._seeds.next(seed))
+        self._check_agents()
         return self._native.observe(), {}
 
     def step(self, action):
@@ -393,6 +421,8 @@ class VectorEnv(gymnasium.vector.VectorEnv):
         render_width: int = 800,
         solid_walls: bool = True,
     ):
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f'render_mode must be None or "rgb_array", not {render_mode!r}')
         self.scenario = _scenario(scenario, params)
         self._native = _native.VecEnv(
             self.scenario,
@@ -424,12 +454,14 @@ class VectorEnv(gymnasium.vector.VectorEnv):
 
     def reset(self, *, seed: int | Sequence[int] | None = None, options: dict | None = None):
         if seed is None:
-            seed = self._seed + self.num_envs
-        elif not isinstance(seed, int):
+            # The next seed no copy has run yet.
+            seed = max(self._native.seeds) + 1
+        elif isinstance(seed, (list, tuple, np.ndarray)):
             seeds = list(seed)
             if seeds != list(range(seeds[0], seeds[0] + self.num_envs)):
                 raise ValueError("VectorEnv seeds copies consecutively: give one int seed")
             seed = seeds[0]
+        seed = operator.index(seed)
         if seed < 0:
             raise ValueError(f"seed must be >= 0, not {seed}")
         self._seed = int(seed)
@@ -498,8 +530,8 @@ class FormationEnv(gymnasium.Env):
     ):
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f'render_mode must be None or "rgb_array", not {render_mode!r}')
-        if frame_skip < 1:
-            raise ValueError(f"frame_skip must be >= 1, not {frame_skip}")
+        if not isinstance(frame_skip, int) or frame_skip < 1:
+            raise ValueError(f"frame_skip must be an integer >= 1, not {frame_skip!r}")
         self.scenario = _scenario(scenario, params)
         self._native = _native.FormationEnv(
             self.scenario,
@@ -529,6 +561,11 @@ class FormationEnv(gymnasium.Env):
 
     def step(self, action):
         a = np.asarray(action, dtype=np.float64).ravel()
+        want = 3 if self.scale else 2
+        if a.shape != (want,):
+            raise ValueError(f"a FormationEnv action is {want} numbers ([v, ω{', scale' if self.scale else ''}]), not {a.shape}")
+        if not np.isfinite(a).all():
+            raise ValueError(f"every action value must be a finite number, not {a}")
         s = float(a[2]) if self.scale else 1.0
         total, term, trunc = 0.0, False, False
         for _ in range(self.frame_skip):

@@ -101,7 +101,7 @@ def test_observation_layout_and_spaces():
 
 def test_expert_actions_replayed_reproduce_flockform_run(tmp_path):
     want = cli_summary(tmp_path, "tunnel", "--seed", 2)
-    env = ParallelEnv("tunnel", experts=["orca"])
+    env = ParallelEnv("tunnel", experts=["orca"], park_with_method=True)
     env.reset(seed=2)
     arrived_at = {}
     steps = 0
@@ -126,7 +126,7 @@ def test_orca_expert_replayed_through_an_orca_scene_equals_the_cli(tmp_path):
     want = cli_summary(tmp_path, "u-gap", "--method", "orca", "--seed", 1)
     sc = Scenario.builtin("u-gap")
     sc.method = "orca"
-    env = SceneEnv(sc)
+    env = SceneEnv(sc, park_with_method=True)
     env.reset(seed=1)
     while env.native.stop_reason is None:
         env.step(env.expert_actions())
@@ -324,3 +324,49 @@ def test_imitation_example_runs_and_prints_its_table():
     for name in ("bc+dagger", "mdrrf-ls", "orca"):
         assert name in r.stdout
     assert "DAgger round 2" in r.stdout
+
+
+def test_commands_beyond_the_limits_are_clamped_and_bad_actions_refused():
+    env = SceneEnv(short("tunnel", 10.0))
+    env.reset(seed=0)
+    for _ in range(3):
+        env.step(np.tile([100.0, 0.0], (env.n, 1)))
+    st = env.native.state()
+    assert (st["v"] <= env.limits[:, 0] + 1e-12).all()
+    assert (st["x"] < 3.0).all()  # ~0.35 m in 3 steps, not 15 m through the walls
+    with pytest.raises(ValueError, match="finite"):
+        env.step(np.full((env.n, 2), np.nan))
+    d = ParallelEnv(short("tunnel"), actions="discrete")
+    d.reset(seed=0)
+    for bad in (-1, 15, 3.7):
+        with pytest.raises(ValueError, match="0..14"):
+            d.step({a: bad for a in d.agents})
+    f = FormationEnv(short("tunnel"), scale=True)
+    f.reset(seed=0)
+    with pytest.raises(ValueError, match="3 numbers"):
+        f.step([0.1, 0.0])
+
+
+def test_arrived_robots_stay_home_under_another_methods_commands():
+    # ORCA's commands bring the robots of an MDRRF scene home ahead of the
+    # formation; terminated robots stop there, so the env's termination,
+    # the state's arrivals and the measured summary agree.
+    env = SceneEnv("u-gap", experts=["orca"], measure=True)
+    env.reset(seed=2)
+    while True:
+        _, _, te, tr, info = env.step(env.expert_actions("orca"))
+        if te or tr:
+            break
+    assert te and info["agent_terminated"].all()
+    assert env.native.state()["arrived"].all()
+    assert env.native.summary()["arrived"] == env.n
+
+
+def test_vector_reset_without_a_seed_starts_unused_seeds():
+    v = VectorEnv(short("tunnel"), 3)
+    v.reset(seed=10)
+    assert v.seeds == [10, 11, 12]
+    v.reset()
+    assert v.seeds == [13, 14, 15]
+    v.reset(seed=np.int64(20))
+    assert v.seeds == [20, 21, 22]

@@ -55,6 +55,7 @@ fn options(
     experts: Vec<String>,
     measure: bool,
     solid_walls: bool,
+    park_with_method: bool,
 ) -> PyResult<EnvOptions> {
     let k = whole("neighbours", neighbours)? as usize;
     if k > 32 {
@@ -82,6 +83,7 @@ fn options(
         experts,
         measure,
         solid_walls,
+        park_with_method,
     })
 }
 
@@ -143,7 +145,7 @@ impl PyAgentEnv {
 #[pymethods]
 impl PyAgentEnv {
     #[new]
-    #[pyo3(signature = (scenario, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, experts=Vec::new(), measure=false, solid_walls=true))]
+    #[pyo3(signature = (scenario, seed=0, randomize=false, neighbours=4, neighbour_radius=2.0, rewards=None, experts=Vec::new(), measure=false, solid_walls=true, park_with_method=false))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         py: Python<'_>,
@@ -156,6 +158,7 @@ impl PyAgentEnv {
         experts: Vec<String>,
         measure: bool,
         solid_walls: bool,
+        park_with_method: bool,
     ) -> PyResult<Self> {
         let opts = options(
             neighbours,
@@ -164,6 +167,7 @@ impl PyAgentEnv {
             experts,
             measure,
             solid_walls,
+            park_with_method,
         )?;
         let seed = whole("seed", seed)?;
         let maker = scenario.maker(randomize);
@@ -232,6 +236,14 @@ impl PyAgentEnv {
                     return Err(PyValueError::new_err(format!(
                         "actions must have shape ({n}, 2), not {:?}",
                         a.shape()
+                    )));
+                }
+                if let Some(k) = a.iter().position(|x| !x.is_finite()) {
+                    return Err(PyValueError::new_err(format!(
+                        "actions[{}, {}] is {}: every command must be a finite number",
+                        k / 2,
+                        k % 2,
+                        a.iter().nth(k).copied().unwrap_or(f64::NAN)
                     )));
                 }
                 Some(a.rows().into_iter().map(|r| [r[0], r[1]]).collect())
@@ -443,6 +455,7 @@ impl PyVecEnv {
             Vec::new(),
             false,
             solid_walls,
+            false,
         )?;
         let seed = whole("seed", seed)?;
         let pool = match threads {
@@ -503,6 +516,14 @@ impl PyVecEnv {
             return Err(PyValueError::new_err(format!(
                 "actions must have shape ({b}, {n}, 2), not {:?}",
                 a.shape()
+            )));
+        }
+        if let Some(k) = a.iter().position(|x| !x.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "actions[{}, {}, {}] is not a finite number: every command must be",
+                k / (2 * n),
+                (k / 2) % n,
+                k % 2
             )));
         }
         let acts: Vec<[f64; 2]> = match a.as_slice() {
@@ -645,7 +666,7 @@ impl PyFormationEnv {
         measure: bool,
         solid_walls: bool,
     ) -> PyResult<Self> {
-        let opts = options(0, 2.0, rewards, Vec::new(), measure, solid_walls)?;
+        let opts = options(0, 2.0, rewards, Vec::new(), measure, solid_walls, false)?;
         let (group, seed) = (whole("group", group)? as usize, whole("seed", seed)?);
         let maker = scenario.maker(randomize);
         let env = py

@@ -60,6 +60,8 @@ fn the_experts_commands_replayed_give_the_runs_state_hash() {
         let (want, steps) = run_hash(name, seed);
         let opts = EnvOptions {
             experts: vec!["orca".into(), "frf".into()],
+            // Arrived robots parked by the method, as in its own runs.
+            park_with_method: true,
             ..EnvOptions::default()
         };
         let mut env = AgentEnv::new(maker(name), opts, seed).expect("env");

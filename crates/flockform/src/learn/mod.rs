@@ -163,6 +163,14 @@ pub struct EnvOptions {
     /// meet a wall on the built-in scenes, so expert replays are the same
     /// either way.
     pub solid_walls: bool,
+    /// What an agent does once it is done (arrived): `false` (the default)
+    /// stops it where it arrived (v = ω = 0), so it stays home whatever
+    /// commanded it there; `true` hands it back to the scene's method,
+    /// which parks it in its goal layout as in the method's own runs (an
+    /// expert replay is then `flockform run` bit for bit; a robot brought
+    /// home early by another controller may be pulled back toward the
+    /// formation).
+    pub park_with_method: bool,
 }
 
 impl Default for EnvOptions {
@@ -174,6 +182,7 @@ impl Default for EnvOptions {
             experts: Vec::new(),
             measure: false,
             solid_walls: true,
+            park_with_method: false,
         }
     }
 }
@@ -481,10 +490,12 @@ impl AgentEnv {
         self.readings = readings;
     }
 
-    /// One step: agent i takes `actions[i] = (v, ω)` (m/s, rad/s; through
-    /// its robot's limits and noise) unless it is done (then its method's
-    /// own command), or every agent its method's command when `actions` is
-    /// `None`. Nothing happens once the scene's stop rule holds; after every
+    /// One step: agent i takes `actions[i] = (v, ω)` (m/s, rad/s; v
+    /// clamped to [0, v_max] of [`command_limits`], a non-finite value
+    /// taken as 0, then through its robot's limits — |ω| ≤ ω_max — and
+    /// noise) unless it is done (then it stops, or
+    /// follows its method with [`EnvOptions::park_with_method`]), or every
+    /// agent its method's command when `actions` is `None`. Nothing happens once the scene's stop rule holds; after every
     /// agent is done (the episode is [`over`](Self::over)) the scene still
     /// steps, with zero rewards.
     pub fn step(&mut self, actions: Option<&[[Real; 2]]>) -> StepOutcome {
@@ -502,13 +513,22 @@ impl AgentEnv {
             };
         }
         let done = &self.done;
+        let park = self.opts.park_with_method;
+        let limits = command_limits(self.stepper.sim());
         let mut applied: Vec<Command> = Vec::new();
         self.stepper.step_with(|cmds| {
             if let Some(a) = actions {
                 for (i, c) in cmds.iter_mut().enumerate() {
-                    if !done[i] {
-                        c.v = a[i][0];
-                        c.omega = a[i][1];
+                    let v_max = limits[i].0;
+                    let finite = |x: Real| if x.is_finite() { x } else { 0.0 };
+                    let (v, w) = if done[i] {
+                        if park { (c.v, c.omega) } else { (0.0, 0.0) }
+                    } else {
+                        (finite(a[i][0]).clamp(0.0, v_max), finite(a[i][1]))
+                    };
+                    if !(done[i] && park) {
+                        c.v = v;
+                        c.omega = w;
                         c.heading = None;
                     }
                 }
