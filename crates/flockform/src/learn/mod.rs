@@ -239,6 +239,8 @@ pub struct AgentEnv {
     phi: Vec<Real>,
     /// Each agent's aim point and distance to go now (see `aim`).
     aims: Vec<(Vec2, Real)>,
+    /// Each agent's [`command_limits`] (fixed for an episode).
+    limits: Vec<(Real, Real)>,
     done: Vec<bool>,
     readings: Vec<Real>,
     near: Vec<u32>,
@@ -278,6 +280,7 @@ impl AgentEnv {
             layout,
             phi: Vec::new(),
             aims: Vec::new(),
+            limits: Vec::new(),
             done: Vec::new(),
             readings: Vec::new(),
             near: Vec::new(),
@@ -326,6 +329,7 @@ impl AgentEnv {
     fn start(&mut self) {
         let n = self.stepper.sim().poses().len();
         self.done = self.stepper.sim().arrived().to_vec();
+        self.limits = command_limits(self.stepper.sim());
         self.aims = (0..n).map(|i| self.aim(i)).collect();
         self.phi = self.aims.iter().map(|a| a.1).collect();
         if self.eager {
@@ -514,7 +518,7 @@ impl AgentEnv {
         }
         let done = &self.done;
         let park = self.opts.park_with_method;
-        let limits = command_limits(self.stepper.sim());
+        let limits = &self.limits;
         let mut applied: Vec<Command> = Vec::new();
         self.stepper.step_with(|cmds| {
             if let Some(a) = actions {
@@ -547,14 +551,6 @@ impl AgentEnv {
             touching[b as usize] = true;
         }
         let mut rewards = vec![0.0; n];
-        let refs: Vec<Option<Vec2>> = sim
-            .guidance()
-            .iter()
-            .map(|g| match g {
-                Guidance::Reference { p, .. } => Some(*p),
-                Guidance::Velocity(_) => None,
-            })
-            .collect();
         self.aims.clear();
         for i in 0..n {
             let a = self.aim(i);
@@ -577,7 +573,7 @@ impl AgentEnv {
             if st.in_obstacle[i] {
                 r -= w.wall;
             }
-            if let Some(p) = refs[i]
+            if let Guidance::Reference { p, .. } = sim.guidance()[i]
                 && w.formation != 0.0
             {
                 r -= w.formation * (sim.poses()[i].p - p).length();
@@ -594,11 +590,6 @@ impl AgentEnv {
             terminated: self.done.clone(),
             truncated,
         }
-    }
-
-    /// The stepper, mutably (for a formation pilot).
-    fn stepper_mut(&mut self) -> &mut Stepper {
-        &mut self.stepper
     }
 }
 
@@ -916,7 +907,7 @@ impl FormationEnv {
             .filter(|&&d| d)
             .count();
         // Not decided yet (the env is lazy): the step decides with it.
-        self.env.stepper_mut().set_pilot(g, Some(pilot));
+        self.env.stepper.set_pilot(g, Some(pilot));
         let out = self.env.step(None);
         let r = self.group_range();
         let n = r.len().max(1) as Real;
